@@ -289,6 +289,7 @@ class DdsConfig:
     domain_id: int | None = opt(None, "DDS domain (ROS_DOMAIN_ID); null = derived per run so parallel runs do not cross-talk", between(0, 232))
     peers: tuple[str, ...] = opt((), "addresses of other hosts to discover (unicast); empty = loopback only")
     interface: str | None = opt(None, "network interface (name or address) to use with peers")
+    node_timeout: float = opt(30.0, "s of wall time a node may stay busy on one step (since its last report) before the run fails, naming it", positive)
 
 
 @dataclass(frozen=True)
@@ -300,6 +301,7 @@ class RunConfig:
     seed: int = opt(0, "seed of every random number stream (sensor noise, dropouts)", non_negative)
     transport: str = opt("inproc", "node transport", one_of("inproc", "dds", "ros"))
     realtime_factor: float = opt(0.0, "pace the run at this real-time factor; 0 = as fast as possible", non_negative)
+    blas_threads: int = opt(1, "BLAS/OpenMP threads per solver process (1: small dense solves thrash with more on a shared machine)", at_least(1))
     dds: DdsConfig = opt(DdsConfig(), "dds transport settings")
 
 
