@@ -34,6 +34,7 @@ setup(
         "PyYAML>=6.0,<7",
         "matplotlib>=3.8,<4",
         "cyclonedds>=0.10.5,<12",
+        "threadpoolctl>=3.1,<4",  # one BLAS thread per solver process (run.blas_threads, flexwing_ros/blas.py)
         "numba>=0.61,<0.70",  # compiled kernels: UVLM Biot-Savart and beam kinematics (docs/uvlm.md, docs/beam.md)
     ],
     extras_require={

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from flexwing_ros.bag import BagRecorder
+from flexwing_ros.blas import blas_threads
 from flexwing_ros.config import Config, config_from_dict, dump_yaml, to_dict
 from flexwing_ros.errors import FlexwingError, TransportError, UsageError
 
@@ -176,7 +177,8 @@ def run_tunnel(
         from flexwing_ros.transport.dds import DdsSettings
 
         d = cfg.run.dds
-        dds_settings = DdsSettings(domain_id=d.domain_id, peers=tuple(d.peers), interface=d.interface)
+        dds_settings = DdsSettings(domain_id=d.domain_id, peers=tuple(d.peers), interface=d.interface,
+                                   blas_threads=cfg.run.blas_threads)
     factories = node_factories(cfg) + list(extra_factories or [])
     custom = {"config": cfg.name, "seed": str(cfg.run.seed), "transport": transport, "dt": repr(cfg.run.dt),
               CONFIG_KEY: dump_yaml(cfg)}
@@ -195,8 +197,9 @@ def run_tunnel(
     error: FlexwingError | None = None
     result = None
     try:
-        result = run_graph(factories, transport, recorder=record, until=cfg.run.duration, progress=progress,
-                           dds_settings=dds_settings)
+        with blas_threads(cfg.run.blas_threads):  # the inproc graph (and the launcher) in this process
+            result = run_graph(factories, transport, recorder=record, until=cfg.run.duration, progress=progress,
+                               dds_settings=dds_settings)
     except FlexwingError as exc:
         error = exc
     except KeyboardInterrupt:

@@ -7,6 +7,7 @@ pickled to each process on dds) or from its ``config`` parameter (a YAML path, a
 
 from __future__ import annotations
 
+from flexwing_ros.blas import limit_blas_threads
 from flexwing_ros.config import Config, load_config
 from flexwing_ros.errors import ConfigError
 from flexwing_ros.transport.api import LATCHED, LOCKSTEP, Node, QoSProfile
@@ -53,7 +54,9 @@ def node_config(node: Node, cfg: Config | None) -> Config:
         return cfg
     if not path:
         raise ConfigError(f"node {node.get_name()} needs a config: set its 'config' parameter to a YAML file")
-    return load_config(path)
+    cfg = load_config(path)
+    limit_blas_threads(cfg.run.blas_threads)  # a node started on its own (ros2 run): its own process
+    return cfg
 
 
 def stamp_ns(msg: object) -> int:

@@ -46,6 +46,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from flexwing_ros import msgs
+from flexwing_ros.blas import limit_blas_threads
 from flexwing_ros.errors import TransportError
 from flexwing_ros.transport import _runtime as rt
 from flexwing_ros.transport.api import (
@@ -95,6 +96,7 @@ class DdsSettings:
             a probe) that every writer of ``topic`` must match before the graph starts.
         trace_file: write Cyclone's config and discovery trace here (debugging, and the test
             that proves discovery stays on loopback); "{pid}" in it is replaced per process.
+        blas_threads: BLAS/OpenMP threads of each node process (``run.blas_threads``).
     """
 
     domain_id: int | None = None
@@ -106,6 +108,7 @@ class DdsSettings:
     stall_timeout: float = 30.0
     external_readers: tuple[tuple[str, int], ...] = ()
     trace_file: str | None = None
+    blas_threads: int = 1
 
     def resolved_domain(self) -> int:
         if self.domain_id is not None:
@@ -439,6 +442,7 @@ def _child_main(factory: NodeFactory, index: int, settings: DdsSettings,
     """Entry point of a node process."""
     # The launcher owns SIGINT: it stops every child in order and reports the sim time.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    limit_blas_threads(settings.blas_threads)
     ctx: DdsContext | None = None
     try:
         ctx = DdsContext(settings, parameters, end_ns)
