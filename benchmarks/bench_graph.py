@@ -1,6 +1,12 @@
 """Real-time factor of the tunnel node graph, and where its time goes (printed, never asserted).
 
     .venv/bin/python benchmarks/bench_graph.py [--config config/meng2021.yaml] [--duration 1.0] [--dds]
+    .venv/bin/python benchmarks/bench_graph.py --busy 2 [--duration 1.0]
+
+``--busy N`` runs the graph beside N busy loops (a shared machine), each case in a fresh process:
+the default ``run.blas_threads`` (1), one thread forced from the environment before numpy loads
+(``OPENBLAS_NUM_THREADS=1``), and ``run.blas_threads: 2`` (OpenBLAS's own default on 2 cores),
+and prints their ms/step and ratios to the forced case.
 
 Runs the default tunnel test for a short simulated time on inproc (and optionally on dds), reports
 the real-time factor of the running graph (set-up excluded), the wall time per coupled step, and,
@@ -54,14 +60,89 @@ def instrument() -> dict[str, float]:
     return spent
 
 
+BUSY_CASES = {
+    # name: (run.blas_threads, extra environment)
+    "default": (None, {}),
+    "forced-1": (None, {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}),
+    "blas-2": (2, {}),
+}
+
+
+def _spin(deadline: float) -> None:
+    """A busy loop (another user's job), bounded in time so it always ends by itself."""
+    x = 0
+    while time.monotonic() < deadline:
+        x += 1
+
+
+def _one_case(config: str, duration: float, threads: int | None) -> None:
+    """Child mode: one warm run, one measured run; prints ms/step as JSON."""
+    import dataclasses
+    import json
+
+    from flexwing_ros.blas import blas_thread_counts
+
+    cfg = load_config(config)
+    if threads is not None:
+        cfg = dataclasses.replace(cfg, run=dataclasses.replace(cfg.run, blas_threads=threads))
+    tmp = Path(tempfile.mkdtemp())
+    try:
+        run_tunnel(cfg, tmp / "warm", duration=10 * cfg.run.dt)
+        s = run_tunnel(cfg, tmp / "run", duration=duration)
+        print(json.dumps({"ms_per_step": 1e3 * s.wall_time / s.steps, "rtf": s.realtime_factor,
+                          "threads_after": sorted(set(blas_thread_counts().values()))}))
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def busy(config: str, duration: float, loops: int) -> None:
+    """The graph beside ``loops`` busy loops, once per case of :data:`BUSY_CASES`."""
+    import json
+    import multiprocessing
+    import subprocess
+    import sys
+
+    deadline = time.monotonic() + 900.0  # the busy loops end by themselves even if we are killed
+    spinners = [multiprocessing.Process(target=_spin, args=(deadline,), daemon=True) for _ in range(loops)]
+    for p in spinners:
+        p.start()
+    results = {}
+    try:
+        for name, (threads, env) in BUSY_CASES.items():
+            cmd = [sys.executable, __file__, "--config", config, "--duration", str(duration), "--case-threads",
+                   str(threads or 0)]
+            out = subprocess.run(cmd, env={**os.environ, **env}, capture_output=True, text=True, check=True,
+                                 timeout=1800).stdout
+            results[name] = json.loads(out.strip().splitlines()[-1])
+            r = results[name]
+            print(f"  {name:9s} {r['ms_per_step']:8.2f} ms/step  RTF {r['rtf']:.3f}  BLAS threads {r['threads_after']}",
+                  flush=True)
+    finally:
+        for p in spinners:
+            p.terminate()
+            p.join(5)
+    forced = results["forced-1"]["ms_per_step"]
+    print(f"\ndefault / forced-1: {results['default']['ms_per_step'] / forced:.2f}   "
+          f"blas-2 / forced-1: {results['blas-2']['ms_per_step'] / forced:.2f}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--config", default="config/meng2021.yaml")
     ap.add_argument("--duration", type=float, default=1.0)
     ap.add_argument("--dds", action="store_true", help="also run on dds")
+    ap.add_argument("--busy", type=int, metavar="N", help="run beside N busy loops, per BLAS-thread setting")
+    ap.add_argument("--case-threads", type=int, help=argparse.SUPPRESS)  # child mode of --busy
     args = ap.parse_args()
+    if args.case_threads is not None:
+        _one_case(args.config, args.duration, args.case_threads or None)
+        return
     cfg = load_config(args.config)
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, python {platform.python_version()}")
+    if args.busy:
+        print(f"config {cfg.name}, {args.duration:g} s simulated, beside {args.busy} busy loops:")
+        busy(args.config, args.duration, args.busy)
+        return
     print(f"config {cfg.name}: {cfg.wing.elements} elements, {cfg.aero.chordwise_panels} chordwise panels, "
           f"wake {cfg.aero.wake_length_chords:g} chords, dt {cfg.run.dt:g} s, {args.duration:g} s simulated")
     tmp = Path(tempfile.mkdtemp())
