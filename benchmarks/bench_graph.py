@@ -80,8 +80,6 @@ def _one_case(config: str, duration: float, threads: int | None) -> None:
     import dataclasses
     import json
 
-    from flexwing_ros.blas import blas_thread_counts
-
     cfg = load_config(config)
     if threads is not None:
         cfg = dataclasses.replace(cfg, run=dataclasses.replace(cfg.run, blas_threads=threads))
@@ -90,7 +88,7 @@ def _one_case(config: str, duration: float, threads: int | None) -> None:
         run_tunnel(cfg, tmp / "warm", duration=10 * cfg.run.dt)
         s = run_tunnel(cfg, tmp / "run", duration=duration)
         print(json.dumps({"ms_per_step": 1e3 * s.wall_time / s.steps, "rtf": s.realtime_factor,
-                          "threads_after": sorted(set(blas_thread_counts().values()))}))
+                          "blas_threads": cfg.run.blas_threads}))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
@@ -115,7 +113,8 @@ def busy(config: str, duration: float, loops: int) -> None:
                                  timeout=1800).stdout
             results[name] = json.loads(out.strip().splitlines()[-1])
             r = results[name]
-            print(f"  {name:9s} {r['ms_per_step']:8.2f} ms/step  RTF {r['rtf']:.3f}  BLAS threads {r['threads_after']}",
+            print(f"  {name:9s} {r['ms_per_step']:8.2f} ms/step  RTF {r['rtf']:.3f}  "
+                  f"(run.blas_threads {r['blas_threads']}, environment {env or 'as is'})",
                   flush=True)
     finally:
         for p in spinners:
