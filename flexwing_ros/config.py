@@ -14,6 +14,9 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
+import os
+import re
+import stat
 import types
 import typing
 from collections.abc import Callable, Mapping
@@ -29,7 +32,17 @@ Check = Callable[[Any], "str | None"]
 
 
 # --------------------------------------------------------------------------------------------
-# Field checks: each returns None when the value is fine, else what was expected.
+# Field checks: each returns None when the value is fine, else what was expected. A check may
+# carry ``json`` (JSON Schema keywords for the value), ``json_items`` (for each list item) and
+# ``limit`` (a bound with its reason, listed by ``flexwing config schema``).
+
+
+def _meta(check: Check, json: dict[str, Any] | None = None, items: dict[str, Any] | None = None,
+          limit: str | None = None) -> Check:
+    check.json = json or {}  # type: ignore[attr-defined]
+    check.json_items = items or {}  # type: ignore[attr-defined]
+    check.limit = limit  # type: ignore[attr-defined]
+    return check
 
 
 def positive(v: Any) -> str | None:
@@ -52,36 +65,113 @@ def fractions(v: Any) -> str | None:
     return None if all(0.0 <= x <= 1.0 for x in v) else "fractions of span in [0, 1]"
 
 
+def non_empty(v: Any) -> str | None:
+    return None if len(v) > 0 else "a non-empty list"
+
+
+_meta(positive, {"exclusiveMinimum": 0})
+_meta(non_negative, {"minimum": 0})
+_meta(fraction, {"minimum": 0, "maximum": 1})
+_meta(open_fraction, {"exclusiveMinimum": 0, "maximum": 1})
+_meta(fractions, items={"minimum": 0, "maximum": 1})
+_meta(non_empty, {"minItems": 1})
+
+
 def one_of(*choices: Any) -> Check:
     def check(v: Any) -> str | None:
         return None if v in choices else "one of " + ", ".join(repr(c) for c in choices)
 
-    return check
+    return _meta(check, {"enum": list(choices)})
 
 
 def at_least(lo: float) -> Check:
     def check(v: Any) -> str | None:
         return None if v >= lo else f"a number >= {lo}"
 
-    return check
+    return _meta(check, {"minimum": lo})
 
 
 def between(lo: float, hi: float) -> Check:
     def check(v: Any) -> str | None:
         return None if lo <= v <= hi else f"a number in [{lo}, {hi}]"
 
-    return check
+    return _meta(check, {"minimum": lo, "maximum": hi})
 
 
 def length(n: int) -> Check:
     def check(v: Any) -> str | None:
         return None if len(v) == n else f"a list of {n} numbers"
 
-    return check
+    return _meta(check, {"minItems": n, "maxItems": n})
 
 
-def non_empty(v: Any) -> str | None:
-    return None if len(v) > 0 else "a non-empty list"
+def at_most(hi: float, reason: str) -> Check:
+    """An upper bound on a size-like number, with the reason for it (what the solvers or the
+    bag can hold)."""
+
+    def check(v: Any) -> str | None:
+        return None if v <= hi else f"a number <= {hi:g} ({reason})"
+
+    return _meta(check, {"maximum": hi}, limit=f"at most {hi:g}: {reason}")
+
+
+def no_less_than(lo: float, reason: str) -> Check:
+    """A lower bound with its reason (a step too small to resolve)."""
+
+    def check(v: Any) -> str | None:
+        return None if v >= lo else f"a number >= {lo:g} ({reason})"
+
+    return _meta(check, {"minimum": lo}, limit=f"at least {lo:g}: {reason}")
+
+
+def at_most_items(n: int, reason: str) -> Check:
+    """An upper bound on the length of a list, with its reason."""
+
+    def check(v: Any) -> str | None:
+        return None if len(v) <= n else f"at most {n} entries ({reason})"
+
+    return _meta(check, {"maxItems": n}, limit=f"at most {n} entries: {reason}")
+
+
+#: What a config ``name`` may hold: it becomes the bag directory ``bags/<name>-<time>``.
+NAME_PATTERN = r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,99}"
+_NAME_RE = re.compile(NAME_PATTERN)
+
+
+def safe_name(v: Any) -> str | None:
+    ok = _NAME_RE.fullmatch(v) is not None
+    return None if ok else ("letters, digits, '-', '_' or '.', not starting with '.' or '-', "
+                            "at most 100 characters (the name becomes the bag directory)")
+
+
+_meta(safe_name, {"pattern": f"^{NAME_PATTERN}$", "maxLength": 100},
+      limit="letters, digits and -_. (no leading dot or dash), 1 to 100 characters: it becomes the bag directory bags/<name>-<time>")
+
+
+# Limits of the size-like keys, each with what it protects. The run's total (memory of the main
+# arrays, messages and bytes per simulated second) is bounded again by :func:`estimate_run`.
+_BEAM = "the structure solver holds about 22 dense n_dof x n_dof float64 arrays (up to 6 DOF per element): 1000 elements of 4 DOF are 2.9 GB"
+_UVLM = "the UVLM holds about 23 dense P x P float64 arrays for its P = chordwise x spanwise rings (influence matrix, its LU, segment influences)"
+_WAKE = "the fixed wake has wake_length_chords x chord / (speed x dt) rows of rings, all convected and summed every step"
+_SCAN = "each FBG scan is a bag message and an SDT reconstruction"
+_ROWS = "every row is validated and evaluated by the solvers; a longer table belongs in a data file"
+ELEMENTS_MAX = 1000
+CHORDWISE_MAX = 64
+WAKE_CHORDS_MAX = 1000.0
+WAKE_ROWS_MAX = 50_000
+FBG_STATIONS_MAX = 1000
+FBG_RATE_MAX = 20_000.0
+FBG_CHANNELS_MAX = 64
+SDT_STATIONS_MAX = 1000
+GUST_SAMPLES_MAX = 50_000
+SCHEDULE_ROWS_MAX = 10_000
+SECTION_ROWS_MAX = 1000
+POINT_MASSES_MAX = 1000
+DURATION_MAX = 1e6
+DT_MIN = 1e-6
+STEPS_MAX = 10_000_000
+BLAS_THREADS_MAX = 256
+PEERS_MAX = 64
 
 
 def opt(default: Any, doc: str, *checks: Check, many: bool = False) -> Any:
@@ -155,11 +245,11 @@ class WingConfig:
 
     span: float = req("m, spar length root to tip", positive)
     chord: float = req("m, wing chord", positive)
-    elements: int = req("number of constant-strain beam elements", at_least(1))
-    section: tuple[SectionConfig, ...] = req("sectional properties: one mapping (uniform) or a list of rows with s", non_empty, many=True)
+    elements: int = req("number of constant-strain beam elements", at_least(1), at_most(ELEMENTS_MAX, _BEAM))
+    section: tuple[SectionConfig, ...] = req("sectional properties: one mapping (uniform) or a list of rows with s", non_empty, at_most_items(SECTION_ROWS_MAX, _ROWS), many=True)
     elastic_axis: float = opt(0.5, "chord fraction of the elastic axis (spar) from the leading edge", fraction)
     spar: SparConfig = opt(SparConfig(), "the spar's geometry and material (for the strain gauges)")
-    point_masses: tuple[PointMassConfig, ...] = opt((), "concentrated masses")
+    point_masses: tuple[PointMassConfig, ...] = opt((), "concentrated masses", at_most_items(POINT_MASSES_MAX, _ROWS))
     root_alpha_deg: float = opt(0.0, "deg, root angle of attack (positive raises the leading edge toward +Z)", between(-90.0, 90.0))
     gravity: tuple[float, ...] = opt((0.0, 0.0, 0.0), "m/s^2, gravity in frame B (the tunnel wing hangs along +X)", length(3))
     damping: DampingConfig = opt(DampingConfig(), "structural damping")
@@ -171,9 +261,9 @@ class AeroConfig:
     """Unsteady vortex lattice settings and the air."""
 
     density: float = opt(1.225, "kg/m^3, air density", positive)
-    chordwise_panels: int = opt(4, "vortex rings along the chord", at_least(1))
-    spanwise_panels: int | None = opt(None, "vortex rings along the span; null = one strip per beam element", at_least(1))
-    wake_length_chords: float = opt(20.0, "length of the fixed wake in chords", positive)
+    chordwise_panels: int = opt(4, "vortex rings along the chord", at_least(1), at_most(CHORDWISE_MAX, _UVLM))
+    spanwise_panels: int | None = opt(None, "vortex rings along the span; null = one strip per beam element", at_least(1), at_most(ELEMENTS_MAX, _UVLM))
+    wake_length_chords: float = opt(20.0, "length of the fixed wake in chords", positive, at_most(WAKE_CHORDS_MAX, _WAKE))
     mirror_root: bool = opt(False, "add the image wing about the root plane (half model on a wall)")
     core_radius: float = opt(1e-3, "vortex core cut-off as a fraction of the chord", non_negative)
     far_wake: str = opt("horseshoe", "behind the fixed wake's last row: a horseshoe carrying the shed circulation on, or none (it leaves)", one_of("horseshoe", "none"))
@@ -185,15 +275,15 @@ class ScheduleRow:
     """One step of a tunnel speed schedule."""
 
     t: float = req("s, time the speed takes effect", non_negative)
-    speed: float = req("m/s, free-stream speed", non_negative)
+    speed: float = req("m/s, free-stream speed (the UVLM needs a stream)", positive)
 
 
 @dataclass(frozen=True)
 class TunnelConfig:
     """The tunnel: a constant speed, or a schedule of speeds."""
 
-    speed: float | None = opt(None, "m/s, constant free-stream speed", non_negative)
-    schedule: tuple[ScheduleRow, ...] | None = opt(None, "list of {t, speed} rows, t increasing from 0")
+    speed: float | None = opt(None, "m/s, constant free-stream speed (the UVLM needs a stream)", positive)
+    schedule: tuple[ScheduleRow, ...] | None = opt(None, "list of {t, speed} rows, t increasing from 0", at_most_items(SCHEDULE_ROWS_MAX, _ROWS))
     settle_time: float = opt(0.0, "s, time before the gust generator starts (the test phase)", non_negative)
 
 
@@ -226,7 +316,7 @@ class GustConfig:
     ramp_cycles: float = opt(0.0, "cycles over which the blade amplitude ramps up (0 = a step)", non_negative)
     length: float = opt(1.0, "m, gust length of a one_minus_cosine gust", positive)
     amplitude: float = opt(0.5, "m/s, peak of a one_minus_cosine gust", non_negative)
-    samples: tuple[tuple[float, ...], ...] = opt((), "[[t, w], ...] for a sampled gust (m/s at the wing)")
+    samples: tuple[tuple[float, ...], ...] = opt((), "[[t, w], ...] for a sampled gust (m/s at the wing)", at_most_items(GUST_SAMPLES_MAX, _ROWS))
     servo: ServoConfig = opt(ServoConfig(), "servo model")
 
 
@@ -234,16 +324,16 @@ class GustConfig:
 class FbgConfig:
     """The FBG interrogator and its gratings on the spar."""
 
-    stations: tuple[float, ...] = opt((0.1, 0.3, 0.5, 0.7, 0.9), "fractions of span of the gratings", non_empty, fractions)
+    stations: tuple[float, ...] = opt((0.1, 0.3, 0.5, 0.7, 0.9), "fractions of span of the gratings", non_empty, fractions, at_most_items(FBG_STATIONS_MAX, _SCAN))
     faces: tuple[str, ...] = opt(("flap",), "spar faces carrying a grating at every station: flap (= flap+), flap-, edge (= edge+), edge-", non_empty)
-    rate_hz: float = opt(500.0, "Hz, interrogator scan rate", positive)
+    rate_hz: float = opt(500.0, "Hz, interrogator scan rate", positive, at_most(FBG_RATE_MAX, _SCAN + "; interrogators scan at up to a few tens of kHz"))
     noise_pm: float = opt(1.0, "pm, wavelength noise (1 sigma)", non_negative)
     resolution_pm: float = opt(1.0, "pm, wavelength resolution (quantization step)", non_negative)
     photoelastic: float = opt(0.22, "effective photo-elastic coefficient p_e", between(0.0, 0.99))
     grating_length: float = opt(0.01, "m, gauge length of a grating (strain averaged over it)", positive)
     temperature_offset: float = opt(0.0, "K, actual minus reference temperature (uncompensated thermal shift)")
     strain_range: float = opt(2000e-6, "largest |strain| the wavelength plan must fit without spectra overlapping", positive)
-    channels: int = opt(1, "interrogator channels (fibres); gratings are dealt round-robin", at_least(1))
+    channels: int = opt(1, "interrogator channels (fibres); gratings are dealt round-robin", at_least(1), at_most(FBG_CHANNELS_MAX, "one fibre per channel"))
     # "linear" by default: the real spar's strain is continuous, and the constant-strain element
     # value is the FE's estimate of it at the element centre; reading the element value itself
     # puts a staircase under the gratings (an 8 % tip bias through the SDT on an 8-element wing,
@@ -279,7 +369,7 @@ class SdtConfig:
     """Strain-displacement transformation."""
 
     method: str = opt("curvature", "reconstruction method: cubic curvature spline with nonlinear integration, its piecewise-linear variant, or Ko's displacement transfer functions", one_of("curvature", "curvature_linear", "ko"))
-    output_stations: int = opt(20, "number of equally spaced output stations root to tip", at_least(2))
+    output_stations: int = opt(20, "number of equally spaced output stations root to tip", at_least(2), at_most(SDT_STATIONS_MAX, "every /sdt/shape message (one per FBG scan) carries 8 float64 per station"))
 
 
 @dataclass(frozen=True)
@@ -287,7 +377,7 @@ class DdsConfig:
     """The dds transport (Cyclone DDS). Discovery stays on loopback unless ``peers`` are named."""
 
     domain_id: int | None = opt(None, "DDS domain (ROS_DOMAIN_ID); null = derived per run so parallel runs do not cross-talk", between(0, 232))
-    peers: tuple[str, ...] = opt((), "addresses of other hosts to discover (unicast); empty = loopback only")
+    peers: tuple[str, ...] = opt((), "addresses of other hosts to discover (unicast); empty = loopback only", at_most_items(PEERS_MAX, "each peer is polled by discovery"))
     interface: str | None = opt(None, "network interface (name or address) to use with peers")
     node_timeout: float = opt(30.0, "s of wall time a node may stay busy on one step (since its last report) before the run fails, naming it", positive)
 
@@ -296,12 +386,12 @@ class DdsConfig:
 class RunConfig:
     """How a run is executed."""
 
-    duration: float = opt(10.0, "s, simulated time", positive)
-    dt: float = opt(0.002, "s, coupled time step", positive)
+    duration: float = opt(10.0, "s, simulated time", positive, at_most(DURATION_MAX, "11.6 simulated days; the run is also bounded to %d steps" % STEPS_MAX))
+    dt: float = opt(0.002, "s, coupled time step", positive, no_less_than(DT_MIN, "bag stamps are integer nanoseconds"))
     seed: int = opt(0, "seed of every random number stream (sensor noise, dropouts)", non_negative)
     transport: str = opt("inproc", "node transport", one_of("inproc", "dds", "ros"))
     realtime_factor: float = opt(0.0, "pace the run at this real-time factor; 0 = as fast as possible", non_negative)
-    blas_threads: int = opt(1, "BLAS/OpenMP threads per solver process (1: small dense solves thrash with more on a shared machine)", at_least(1))
+    blas_threads: int = opt(1, "BLAS/OpenMP threads per solver process (1: small dense solves thrash with more on a shared machine)", at_least(1), at_most(BLAS_THREADS_MAX, "threads per process"))
     dds: DdsConfig = opt(DdsConfig(), "dds transport settings")
 
 
@@ -309,7 +399,7 @@ class RunConfig:
 class Config:
     """A whole rig/campaign config."""
 
-    name: str = req("name of the case")
+    name: str = req("name of the case", safe_name)
     wing: WingConfig = req("the wing")
     aero: AeroConfig | None = opt(None, "aerodynamics; absent = structural-only case")
     tunnel: TunnelConfig | None = opt(None, "tunnel speed")
@@ -391,10 +481,16 @@ def _convert(value: Any, tp: Any, path: str, many: bool = False) -> Any:
     raise TypeError(f"unsupported schema type {tp!r} at {path}")  # a schema bug, not a user error
 
 
+_SHOWN_CHARS = 60  # a message shows at most this much of a string the user gave
+_SHOWN_ITEMS = 10  # and at most this many items of a list
+
+
 def _describe(value: Any) -> str:
     if isinstance(value, bool):
         return str(value).lower()
     if isinstance(value, str):
+        if len(value) > _SHOWN_CHARS:
+            return f"a string of {len(value)} characters starting {value[:_SHOWN_CHARS]!r}"
         return f"the string {value!r}"
     if isinstance(value, Mapping):
         return "a mapping"
@@ -432,6 +528,8 @@ def _build(cls: type, data: Mapping[str, Any], path: str) -> Any:
 
 
 def _shown(value: Any) -> str:
+    if isinstance(value, tuple) and len(value) > _SHOWN_ITEMS:
+        return f"a list of {len(value)} entries"
     if isinstance(value, tuple):
         return "[" + ", ".join(_shown(v) for v in value) + "]"
     return _describe(value)
@@ -477,12 +575,12 @@ def _cross_check(obj: Any, path: str) -> None:
         if len(set(obj.stations)) != len(obj.stations):
             raise ConfigError("stations must not repeat", p("stations"))
     elif isinstance(obj, GustConfig):
+        for i, row in enumerate(obj.samples):  # every kind: rows that are not pairs are a mistake, not data
+            if len(row) != 2:
+                raise ConfigError("expected a [t, w] pair", p(f"samples[{i}]"))
         if obj.kind == "sampled":
             if len(obj.samples) < 2:
                 raise ConfigError("a sampled gust needs at least two [t, w] rows", p("samples"))
-            for i, row in enumerate(obj.samples):
-                if len(row) != 2:
-                    raise ConfigError("expected a [t, w] pair", p(f"samples[{i}]"))
             ts = [row[0] for row in obj.samples]
             if any(b <= a for a, b in zip(ts, ts[1:])):
                 raise ConfigError("sample times must increase strictly", p("samples"))
@@ -491,6 +589,9 @@ def _cross_check(obj: Any, path: str) -> None:
         if obj.run.dt >= obj.run.duration:
             raise ConfigError(f"expected dt smaller than run.duration ({obj.run.duration} s)", "run.dt")
         steps = obj.run.duration / obj.run.dt
+        if steps > STEPS_MAX:  # before rounding: a huge ratio must not overflow
+            raise ConfigError(f"expected at most {STEPS_MAX} steps of run.dt = {obj.run.dt} s, got {steps:.3g} steps",
+                              "run.duration")
         if abs(steps - round(steps)) > 1e-6 * steps:  # a run is a whole number of coupled steps
             raise ConfigError(f"expected a whole number of run.dt = {obj.run.dt} s steps, got {steps:.6g} steps",
                               "run.duration")
@@ -501,6 +602,166 @@ def _cross_check(obj: Any, path: str) -> None:
             raise ConfigError(f"the spar ({spar.width} m wide) does not fit in the chord ({wing.chord} m)", "wing.spar.width")
         if obj.aero is not None and obj.tunnel is None:
             raise ConfigError("an aerodynamic case needs a 'tunnel' section (speed)", "tunnel")
+        _check_estimate(obj)
+
+
+# --------------------------------------------------------------------------------------------
+# What a run needs: memory of the main arrays and the message rate to the bag.
+
+#: Bounds on a run's estimate (:func:`estimate_run`); a config past one is refused.
+MEMORY_BOUND = 4e9  # bytes of main arrays, beside the ~0.25 GB of interpreter and libraries per process
+MESSAGE_RATE_BOUND = 100_000  # messages per simulated second: every one is serialized, written and indexed
+BYTE_RATE_BOUND = 250e6  # bytes per simulated second written to the bag
+
+# Peak resident memory of a 2-step `flexwing run`, less the interpreter's, per dense matrix
+# entry (measured): structural-only 256 elements of 4 DOF, +178 MB = 170 B x 1024^2; UVLM 16 x
+# 128 rings, +768 MB = 183 B x 2048^2. About 22 float64 arrays of n_dof^2, 23 of P^2.
+_BEAM_BYTES_PER_DOF2 = 180
+_UVLM_BYTES_PER_PANEL2 = 180
+_WAKE_BYTES_PER_RING = 100  # the wake grid, its circulations and their per-step copies
+_RECORD_BYTES = 50  # MCAP message record header and chunk index entry, per message
+_HEADER = 24  # CDR encapsulation, std_msgs/Header stamp and frame_id
+
+
+@dataclass(frozen=True)
+class RunEstimate:
+    """Sizes of a run, from its config alone (``flexwing config check`` prints them).
+
+    Attributes:
+        steps: coupled steps (run.duration / run.dt).
+        beam_dof: the structure's degrees of freedom.
+        panels: vortex rings of the lattice (0 without aero).
+        wake_rows: rows of the fixed wake at the lowest tunnel speed (0 without aero).
+        memory: bytes of the main arrays, by part ("beam", "uvlm", "wake").
+        topics: topic -> (messages per simulated second, bytes per message in the bag).
+    """
+
+    steps: int
+    beam_dof: int
+    panels: int
+    wake_rows: int
+    memory: dict[str, float]
+    topics: dict[str, tuple[float, float]]
+    duration: float
+
+    @property
+    def memory_bytes(self) -> float:
+        return sum(self.memory.values())
+
+    @property
+    def messages_per_s(self) -> float:
+        return sum(rate for rate, _ in self.topics.values())
+
+    @property
+    def bytes_per_s(self) -> float:
+        return sum(rate * size for rate, size in self.topics.values())
+
+    def lines(self) -> list[str]:
+        """The estimate as comment lines for ``config check``."""
+        parts = ", ".join(f"{k} {_bytes(v)}" for k, v in self.memory.items() if v)
+        return [
+            f"# estimate: {self.steps} steps; beam {self.beam_dof} DOF, {self.panels} vortex rings, {self.wake_rows} wake rows",
+            f"# estimate: main arrays {_bytes(self.memory_bytes)} ({parts}; bound {_bytes(MEMORY_BOUND)})",
+            f"# estimate: to the bag {self.messages_per_s:,.0f} messages/s and {_bytes(self.bytes_per_s)}/s of simulated time "
+            f"(bounds {MESSAGE_RATE_BOUND:,} and {_bytes(BYTE_RATE_BOUND)}/s); about {_bytes(self.bytes_per_s * self.duration)} for the run",
+        ]
+
+
+def _bytes(n: float) -> str:
+    for unit, size in (("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if n >= size:
+            return f"{n / size:.3g} {unit}"
+    return f"{n:.0f} B"
+
+
+def _wake_rows(cfg: Config) -> tuple[int, int]:
+    """(rows of the fixed wake at the lowest speed, rows its velocity evaluation sees)."""
+    aero, tunnel = cfg.aero, cfg.tunnel
+    if aero is None or tunnel is None:
+        return 0, 0
+    speeds = [tunnel.speed] if tunnel.schedule is None else [r.speed for r in tunnel.schedule]
+    slowest = min(s for s in speeds if s is not None)
+    rows = max(1, math.ceil(aero.wake_length_chords * cfg.wing.chord / (slowest * cfg.run.dt) - 1e-9))
+    if rows > WAKE_ROWS_MAX or aero.wake_merge_ratio <= 0.0:
+        groups = rows
+    else:  # merged groups of max(1, floor(ratio k)) rows (core.aero.solver.merge_starts)
+        groups, k = 0, 0
+        while k < rows:
+            groups += 1
+            k += max(1, int(aero.wake_merge_ratio * k))
+    far = 1 if aero.far_wake == "horseshoe" else 0
+    return rows + far, groups + far
+
+
+def estimate_run(cfg: Config) -> RunEstimate:
+    """Estimate the memory of a run's main arrays and its message rate to the bag."""
+    wing, run = cfg.wing, cfg.run
+    n = wing.elements
+    per_element = max(3 + sum(x is not None for x in (r.EA, r.GA_chord, r.GA_flap)) for r in wing.section)
+    dof = n * per_element
+    memory = {"beam": float(_BEAM_BYTES_PER_DOF2 * dof**2), "uvlm": 0.0, "wake": 0.0}
+    step_rate = 1.0 / run.dt
+    topics: dict[str, tuple[float, float]] = {
+        "/clock": (step_rate, 12),
+        "/wing/state": (step_rate, _HEADER + 84 + 8 * (18 * n + 19 * (n + 1))),
+    }
+    panels = rows = 0
+    if cfg.aero is not None:
+        strips = cfg.aero.spanwise_panels or n
+        panels = cfg.aero.chordwise_panels * strips
+        rows, seen = _wake_rows(cfg)
+        memory["uvlm"] = float(_UVLM_BYTES_PER_PANEL2 * panels**2)
+        memory["wake"] = float(_WAKE_BYTES_PER_RING * rows * (strips + 1))
+        if wing.rigid:  # a held geometry keeps the wake's (3P, rows x strips) influence matrix
+            memory["wake"] += 24.0 * panels * seen * strips
+        topics["/aero/loads"] = (step_rate, _HEADER + 72 + 8 * (6 * (n + 1) + strips))
+        topics["/gust/field"] = (step_rate, _HEADER + 130 + 16 * 13)
+        topics["/gust/servo"] = (step_rate, _HEADER + 26)
+    if cfg.tunnel is not None:
+        changes = 3 + (len(cfg.tunnel.schedule) if cfg.tunnel.schedule else 1)
+        topics["/tunnel/condition"] = (changes / run.duration, _HEADER + 56)
+    sensors = cfg.sensors
+    if sensors is not None and sensors.fbg is not None:
+        fbg = sensors.fbg
+        gratings = len(fbg.stations) * len(fbg.faces)
+        k = cfg.sdt.output_stations if cfg.sdt is not None else SdtConfig().output_stations
+        topics["/sensors/fbg"] = (fbg.rate_hz, _HEADER + 40 + 60 * gratings)
+        topics["/sdt/shape"] = (fbg.rate_hz, _HEADER + 32 + 64 * k)
+        topics["/sdt/tip"] = (fbg.rate_hz, _HEADER + 24)
+    if sensors is not None and sensors.adxl345 is not None:
+        topics["/sensors/adxl345/raw"] = (sensors.adxl345.odr_hz, _HEADER + 27)
+        topics["/sensors/adxl345/imu"] = (sensors.adxl345.odr_hz, _HEADER + 296)
+    topics = {t: (rate, size + _RECORD_BYTES) for t, (rate, size) in topics.items()}
+    steps = round(run.duration / run.dt)
+    return RunEstimate(steps, dof, panels, rows, memory, topics, run.duration)
+
+
+#: The key that sets the rate of each topic (named when a rate bound is passed).
+_RATE_KEY = {"/sensors/fbg": "sensors.fbg.rate_hz", "/sdt/shape": "sensors.fbg.rate_hz", "/sdt/tip": "sensors.fbg.rate_hz",
+             "/sensors/adxl345/raw": "sensors.adxl345.odr_hz", "/sensors/adxl345/imu": "sensors.adxl345.odr_hz"}
+_MEMORY_KEY = {"beam": "wing.elements", "uvlm": "aero.chordwise_panels", "wake": "aero.wake_length_chords"}
+
+
+def _check_estimate(cfg: Config) -> None:
+    """Refuse a run whose estimate passes a bound, naming the key that drives it."""
+    rows, _ = _wake_rows(cfg)
+    if rows > WAKE_ROWS_MAX:
+        raise ConfigError(f"the fixed wake would have {rows} rows (wake_length_chords x chord / (lowest speed x run.dt)), "
+                          f"more than {WAKE_ROWS_MAX}: {_WAKE}", "aero.wake_length_chords")
+    est = estimate_run(cfg)
+    if est.memory_bytes > MEMORY_BOUND:
+        part = max(est.memory, key=lambda k: est.memory[k])
+        parts = ", ".join(f"{k} {_bytes(v)}" for k, v in est.memory.items() if v)
+        raise ConfigError(f"the run's main arrays would need about {_bytes(est.memory_bytes)} ({parts}), "
+                          f"more than the {_bytes(MEMORY_BOUND)} bound", _MEMORY_KEY[part])
+    if est.messages_per_s > MESSAGE_RATE_BOUND:
+        topic = max(est.topics, key=lambda t: est.topics[t][0])
+        raise ConfigError(f"the run would record about {est.messages_per_s:,.0f} messages per simulated second, "
+                          f"more than the {MESSAGE_RATE_BOUND:,} bound", _RATE_KEY.get(topic, "run.dt"))
+    if est.bytes_per_s > BYTE_RATE_BOUND:
+        topic = max(est.topics, key=lambda t: est.topics[t][0] * est.topics[t][1])
+        raise ConfigError(f"the run would record about {_bytes(est.bytes_per_s)} per simulated second ({topic} the most), "
+                          f"more than the {_bytes(BYTE_RATE_BOUND)} bound", _RATE_KEY.get(topic, "run.dt"))
 
 
 def config_from_dict(data: Any, source: str = "config") -> Config:
@@ -516,26 +777,119 @@ def config_from_dict(data: Any, source: str = "config") -> Config:
     return _build(Config, data, "")
 
 
+#: A config file may hold at most this many bytes (a config is a page of YAML; a longer gust
+#: record belongs in a bag or a data file).
+MAX_FILE_BYTES = 10_000_000
+#: A config may expand to at most this many YAML nodes, every alias counted as the nodes it
+#: stands for (anchors and aliases stay usable; an alias bomb is refused while it is parsed).
+MAX_YAML_NODES = 200_000
+_MAX_YAML_DEPTH = 100  # the schema is 5 levels deep; deeper nesting is refused before it recurses
+
+
+class _TooManyNodes(Exception):
+    pass
+
+
+def _yaml_12() -> Any:
+    """A safe, pure-Python YAML 1.2 loader (``1e7`` is a float) that counts expanded nodes."""
+    from ruamel.yaml import YAML
+    from ruamel.yaml.composer import Composer
+    from ruamel.yaml.events import AliasEvent
+
+    class CountingComposer(Composer):  # type: ignore[misc]
+        def compose_document(self) -> Any:
+            self.expanded = 0
+            self.sizes: dict[int, int] = {}
+            self.warn_double_anchors = False  # a redefined anchor is legal YAML; no stray warning
+            return super().compose_document()
+
+        def compose_node(self, parent: Any, index: Any) -> Any:
+            alias = self.parser.check_event(AliasEvent)
+            before = self.expanded
+            node = super().compose_node(parent, index)
+            if alias:
+                self.expanded += self.sizes.get(id(node), 1)
+            else:
+                self.expanded += 1
+                self.sizes[id(node)] = self.expanded - before
+            if self.expanded > MAX_YAML_NODES:
+                raise _TooManyNodes(node.start_mark.line + 1)
+            return node
+
+    loader = YAML(typ="safe", pure=True)
+    loader.version = (1, 2)
+    loader.max_depth = _MAX_YAML_DEPTH
+    loader.Composer = CountingComposer
+    return loader
+
+
+def parse_yaml(text: str, source: str) -> Any:
+    """Parse config text as YAML 1.2 (the YAML of ROS 2 parameter files: ``1e7`` is a number).
+
+    Raises:
+        ConfigError: malformed YAML, or more than :data:`MAX_YAML_NODES` nodes with aliases expanded.
+    """
+    from ruamel.yaml.error import YAMLError
+
+    try:
+        return _yaml_12().load(text)
+    except _TooManyNodes as exc:
+        raise ConfigError(f"{source}: more than {MAX_YAML_NODES:,} YAML nodes (aliases counted expanded) by line {exc.args[0]}; "
+                          "a config is a page of settings") from None
+    except YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc).strip().splitlines()[0]
+        raise ConfigError(f"{source}: malformed YAML{where}: {problem}") from None
+
+
+def read_config_text(path: str | Path) -> str:
+    """The text of a config file: a regular file of at most :data:`MAX_FILE_BYTES`.
+
+    A FIFO, a device (``/dev/zero``) or a directory is refused before it is opened for reading,
+    so nothing blocks or reads without end.
+    """
+    path = Path(path)
+    try:
+        info = os.stat(path)
+    except FileNotFoundError:
+        raise ConfigError(f"config file not found: {path}") from None
+    except (OSError, ValueError) as exc:  # ValueError: a NUL in the path
+        raise ConfigError(f"cannot read config {path}: {exc}") from None
+    if not stat.S_ISREG(info.st_mode):
+        kind = ("a directory" if stat.S_ISDIR(info.st_mode) else "a FIFO" if stat.S_ISFIFO(info.st_mode)
+                else "a device" if stat.S_ISCHR(info.st_mode) or stat.S_ISBLK(info.st_mode)
+                else "a socket" if stat.S_ISSOCK(info.st_mode) else "not a file")
+        raise ConfigError(f"{path}: is {kind}, not a regular file; a config must be a YAML file")
+    if info.st_size > MAX_FILE_BYTES:
+        raise ConfigError(f"{path}: {info.st_size:,} bytes, more than the {_bytes(MAX_FILE_BYTES)} a config may hold")
+    try:
+        # O_NONBLOCK: should the path have become a FIFO since the stat, opening it does not wait
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        with os.fdopen(fd, "rb") as f:
+            if not stat.S_ISREG(os.fstat(f.fileno()).st_mode):
+                raise ConfigError(f"{path}: not a regular file; a config must be a YAML file")
+            raw = f.read(MAX_FILE_BYTES + 1)  # a file growing under us (or /proc) stays bounded
+    except OSError as exc:
+        raise ConfigError(f"cannot read config {path}: {exc}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise ConfigError(f"{path}: more than the {_bytes(MAX_FILE_BYTES)} a config may hold")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"cannot read config {path}: {exc}") from None
+
+
 def load_config(path: str | Path) -> Config:
     """Read and validate a YAML config file.
 
     Raises:
-        ConfigError: unreadable file, malformed YAML, or an invalid value (with its key path).
+        ConfigError: unreadable file (not a regular file, too large), malformed YAML, too many
+            nodes, or an invalid value (with its key path).
     """
     path = Path(path)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise ConfigError(f"config file not found: {path}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"cannot read config {path}: {exc}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ConfigError(f"{path}: malformed YAML{where}: {problem}") from None
+    text = read_config_text(path)
+    data = parse_yaml(text, str(path))
     try:
         return config_from_dict(data, source=str(path))
     except ConfigError as exc:
@@ -551,9 +905,32 @@ def to_dict(obj: Any) -> Any:
     return obj
 
 
+class _Dumper(yaml.SafeDumper):
+    """PyYAML's safe dumper, quoting every string that YAML 1.2 would read as something else
+    (``1e7``, ``0o17``): its output reads back the same under YAML 1.1 and 1.2."""
+
+
+def _represent_str(dumper: yaml.SafeDumper, value: str) -> yaml.ScalarNode:
+    if _12_plain_is_not(value):
+        return dumper.represent_scalar("tag:yaml.org,2002:str", value, style="'")
+    return dumper.represent_str(value)
+
+
+_CORE_12 = re.compile(r"""[-+]?(\.[0-9]+|[0-9][0-9_]*(\.[0-9_]*)?)([eE][-+]?[0-9]+)?|[-+]?\.(inf|Inf|INF)|\.(nan|NaN|NAN)
+    |0o[0-7_]+|0x[0-9a-fA-F_]+|null|Null|NULL|~|true|True|TRUE|false|False|FALSE""", re.VERBOSE)
+
+
+def _12_plain_is_not(value: str) -> bool:
+    """True when ``value`` written plain would be a number, a boolean or null in YAML 1.2."""
+    return _CORE_12.fullmatch(value) is not None
+
+
+_Dumper.add_representer(str, _represent_str)
+
+
 def dump_yaml(cfg: Config) -> str:
-    """The resolved config as YAML, every default filled in."""
-    return yaml.safe_dump(to_dict(cfg), sort_keys=False, default_flow_style=None, width=100)
+    """The resolved config as YAML, every default filled in; it reads back the same config."""
+    return yaml.dump(to_dict(cfg), Dumper=_Dumper, sort_keys=False, default_flow_style=None, width=100)
 
 
 def schema_lines(cls: type = Config, prefix: str = "") -> list[str]:
@@ -565,12 +942,76 @@ def schema_lines(cls: type = Config, prefix: str = "") -> list[str]:
         tp = hints[f.name]
         sub = _dataclass_in(tp)
         default = "required" if f.metadata.get("required") else f"default {to_dict(f.default)!r}"
+        limits = [c.limit for c in f.metadata.get("checks", ()) if getattr(c, "limit", None)]
+        bound = f" [limit: {'; '.join(limits)}]" if limits else ""
         if sub is not None:
-            lines.append(f"{key}: {f.metadata.get('doc', '')}")
+            lines.append(f"{key}: {f.metadata.get('doc', '')}{bound}")
             lines.extend(schema_lines(sub, f"{key}{'[]' if typing.get_origin(_strip_none(tp)) is tuple else ''}."))
         else:
-            lines.append(f"{key} ({default}): {f.metadata.get('doc', '')}")
+            lines.append(f"{key} ({default}): {f.metadata.get('doc', '')}{bound}")
     return lines
+
+
+def run_bound_lines() -> list[str]:
+    """The bounds on a whole run and on the config file, for ``flexwing config schema``."""
+    return [
+        f"config file: a regular file of at most {_bytes(MAX_FILE_BYTES)} and {MAX_YAML_NODES:,} YAML nodes "
+        "(every alias counted as the nodes it stands for)",
+        f"run.duration / run.dt: at most {STEPS_MAX:,} steps",
+        f"fixed wake: at most {WAKE_ROWS_MAX:,} rows (wake_length_chords x chord / (lowest tunnel speed x run.dt))",
+        f"main arrays of a run (estimated by config check): at most {_bytes(MEMORY_BOUND)}",
+        f"messages to the bag (estimated by config check): at most {MESSAGE_RATE_BOUND:,} and "
+        f"{_bytes(BYTE_RATE_BOUND)} per simulated second",
+    ]
+
+
+def json_schema(cls: type = Config) -> dict[str, Any]:
+    """The schema as JSON Schema (draft 2020-12), with every limit as minimum/maximum/maxItems."""
+    hints = _hints(cls)
+    props: dict[str, Any] = {}
+    required = []
+    for f in dataclasses.fields(cls):
+        prop = _json_type(hints[f.name], f.metadata.get("many", False))
+        doc = f.metadata.get("doc", "")
+        limits = [c.limit for c in f.metadata.get("checks", ()) if getattr(c, "limit", None)]
+        prop["description"] = doc + (f" (limit: {'; '.join(limits)})" if limits else "")
+        for check in f.metadata.get("checks", ()):
+            target = _json_value(prop)
+            target.update(getattr(check, "json", {}))
+            if getattr(check, "json_items", None):
+                target.setdefault("items", {}).update(check.json_items)
+        if f.metadata.get("required"):
+            required.append(f.name)
+        elif f.default is not None and not dataclasses.is_dataclass(f.default):
+            prop["default"] = to_dict(f.default)
+        props[f.name] = prop
+    out: dict[str, Any] = {"type": "object", "description": (cls.__doc__ or "").strip().splitlines()[0],
+                           "properties": props, "additionalProperties": False}
+    if required:
+        out["required"] = required
+    if cls is Config:
+        out = {"$schema": "https://json-schema.org/draft/2020-12/schema", "title": "flexwing_ros config", **out}
+    return out
+
+
+def _json_value(prop: dict[str, Any]) -> dict[str, Any]:
+    """The non-null branch of a nullable property (where value keywords go)."""
+    if "anyOf" in prop:
+        return next(p for p in prop["anyOf"] if p.get("type") != "null")
+    return prop
+
+
+def _json_type(tp: Any, many: bool = False) -> dict[str, Any]:
+    origin = typing.get_origin(tp)
+    if origin in (Union, types.UnionType):
+        return {"anyOf": [_json_type(_strip_none(tp), many), {"type": "null"}]}
+    if dataclasses.is_dataclass(tp):
+        return json_schema(tp)  # type: ignore[arg-type]
+    if origin is tuple:
+        item = _json_type(typing.get_args(tp)[0])
+        array = {"type": "array", "items": item}
+        return {"anyOf": [array, item]} if many else array
+    return {"type": {float: "number", int: "integer", bool: "boolean", str: "string"}[tp]}
 
 
 def _strip_none(tp: Any) -> Any:
@@ -622,6 +1063,7 @@ __all__ = [
     "GustConfig",
     "PointMassConfig",
     "RunConfig",
+    "RunEstimate",
     "ScheduleRow",
     "SdtConfig",
     "SectionConfig",
@@ -632,7 +1074,12 @@ __all__ = [
     "WingConfig",
     "config_from_dict",
     "dump_yaml",
+    "estimate_run",
+    "json_schema",
     "load_config",
+    "parse_yaml",
+    "read_config_text",
+    "run_bound_lines",
     "schema_lines",
     "section_at",
     "to_dict",

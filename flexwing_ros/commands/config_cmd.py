@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import json
 
-from flexwing_ros.config import dump_yaml, load_config, schema_lines
+from flexwing_ros.config import dump_yaml, estimate_run, json_schema, load_config, run_bound_lines, schema_lines
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -12,11 +13,13 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     parser = sub.add_parser("config", help="validate configs, show the schema")
     group = parser.add_subparsers(dest="config_command", metavar="ACTION", parser_class=type(parser))
     group.required = True
-    check = group.add_parser("check", help="validate a config and print it resolved (defaults filled in)")
+    check = group.add_parser("check", help="validate a config, estimate its run and print it resolved (defaults filled in)")
     check.add_argument("config", metavar="CONFIG", help="YAML config file")
     check.add_argument("--quiet", "-q", action="store_true", help="only validate; print nothing on success")
     check.set_defaults(func=_check)
-    schema = group.add_parser("schema", help="list every config key with its default and unit")
+    schema = group.add_parser("schema", help="list every config key with its default, unit and limits")
+    schema.add_argument("--format", choices=("text", "json"), default="text",
+                        help="text (one line per key) or a JSON Schema document")
     schema.set_defaults(func=_schema)
 
 
@@ -24,10 +27,16 @@ def _check(args: argparse.Namespace) -> int:
     cfg = load_config(args.config)
     if not args.quiet:
         print(f"# {args.config}: valid ({'structural-only' if cfg.structural_only else 'aeroelastic'} case)")
+        print("\n".join(estimate_run(cfg).lines()))
         print(dump_yaml(cfg), end="")
     return 0
 
 
 def _schema(args: argparse.Namespace) -> int:
-    print("\n".join(schema_lines()))
+    if args.format == "json":
+        print(json.dumps(json_schema(), indent=2))
+    else:
+        print("\n".join(schema_lines()))
+        print("\nbounds on the whole file and run:")
+        print("\n".join(f"  {line}" for line in run_bound_lines()))
     return 0
