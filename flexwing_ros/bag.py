@@ -1,30 +1,34 @@
-"""rosbag2 bags (MCAP storage, CDR, version 9): record, read, inspect, repair.
+"""rosbag2 bags (MCAP storage, CDR, version 9): record, read, inspect, verify, repair.
 
 :class:`BagRecorder` streams messages into a rosbag2 directory (``metadata.yaml`` + one MCAP file
 with every message definition embedded in its schemas and the offered QoS of each topic in the
-channel metadata), through the rosbags writer. It closes an MCAP chunk at least every
-``flush_interval`` seconds of wall time, so memory stays flat however long the run and a process
-that dies leaves a readable MCAP with at most that much data missing; :func:`reindex` then rebuilds
-the summary and ``metadata.yaml`` from what reached the disk.
+channel metadata), through the mcap library's writer. Every chunk carries the CRC-32 of its
+records. A chunk ends when a message's stamp reaches the next multiple of ``chunk_period`` of
+simulated time (or the chunk reaches :data:`CHUNK_BYTES`), and is handed to the operating system
+at once. So the file depends only on the messages and their order, never on wall time; memory
+stays flat however long the run; and a process that dies, even by SIGKILL, leaves a readable
+MCAP missing at most the chunk in progress. :func:`reindex` then rebuilds the summary and
+``metadata.yaml`` from what reached the disk.
 
-:func:`read_messages` iterates a bag (decoded with :data:`flexwing_ros.msgs.TYPESTORE`) and
-:func:`bag_info` summarizes one.
+:func:`read_messages` iterates a bag (decoded with :data:`flexwing_ros.msgs.TYPESTORE`),
+:func:`bag_info` summarizes one and :func:`verify_bag` checks every chunk's CRC.
 """
 
 from __future__ import annotations
 
+import errno
 import logging
 import os
-import time
+import struct
+import zlib
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
-from rosbags.rosbag2 import Reader, Writer
-from rosbags.rosbag2.enums import StoragePlugin
-from rosbags.rosbag2.errors import ReaderError, WriterError
+from rosbags.rosbag2 import Reader
+from rosbags.rosbag2.errors import ReaderError
 
 from flexwing_ros import __version__
 from flexwing_ros.errors import BagError
@@ -34,6 +38,15 @@ log = logging.getLogger(__name__)
 
 BAG_VERSION = 9
 _INFINITE = QosTime(sec=2147483647, nsec=4294967295)
+
+#: Simulated time (s) after which the recorder closes a chunk and writes it out: the most of a
+#: recording that a killed process can lose. One 2 ms step of the default config is about ten
+#: messages and 9 KB; a chunk per 10 ms keeps the per-chunk cost (index records, CRC, one write
+#: call) small per step and the file overhead near 1 %.
+CHUNK_PERIOD = 0.01
+
+#: A chunk is closed earlier when its records reach this size (as rosbag2 and the mcap library do).
+CHUNK_BYTES = 1 << 20
 
 
 def qos_profile(*, reliable: bool = True, transient_local: bool = False, depth: int = 100) -> Qos:
@@ -58,6 +71,173 @@ CUSTOM_DATA_FILE = "flexwing_custom_data.yaml"
 DEFAULT_QOS = qos_profile()
 
 
+def _dump_qos(profiles: list[Qos]) -> str:
+    """Offered QoS as rosbag2 stores it in MCAP channel metadata (a YAML list)."""
+    import yaml
+    from rosbags.rosbag2.metadata import dump_qos_v9
+
+    return yaml.safe_dump(dump_qos_v9(profiles), default_flow_style=False).strip()
+
+
+_RECORD_HEADER = struct.Struct("<BQ")
+_MAGIC = b"\x89MCAP0\r\n"
+_OP_FOOTER, _OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK, _OP_MESSAGE_INDEX = 2, 3, 4, 5, 6, 7
+
+
+def _size(n: int) -> str:
+    return f"{n / 1e6:.1f} MB" if n >= 100_000 else f"{n / 1e3:.1f} kB"
+
+
+_U32 = struct.Struct("<I")
+_MSG_HEAD = struct.Struct("<BQHIQQ")  # opcode, record length; channel, sequence, log and publish time
+_INDEX_ENTRY = struct.Struct("<QQ")  # log time, offset of the message in the chunk's records
+
+
+def _str(text: str) -> bytes:
+    raw = text.encode()
+    return _U32.pack(len(raw)) + raw
+
+
+def _record(op: int, body: bytes) -> bytes:
+    return _RECORD_HEADER.pack(op, len(body)) + body
+
+
+class _McapWriter:
+    """A minimal chunked MCAP writer (uncompressed chunks, each with its CRC-32, full summary).
+
+    The file only ever grows by whole chunks, each followed by its message indexes, written with
+    one ``os.write`` call as :meth:`end_chunk` ends it; what is on the file is therefore always a
+    readable MCAP prefix (:attr:`on_disk` bytes). Schemas and channels are written into the chunk
+    of their first message (so a recording cut short keeps them) and repeated in the summary.
+    Everything written depends only on the calls made, never on the time or the machine.
+    """
+
+    def __init__(self, fd: int, library: str) -> None:
+        self.fd = fd
+        self.on_disk = 0
+        self._out = bytearray(_MAGIC)
+        self._out += _record(1, _str("ros2") + _str(library))
+        self._schemas: list[bytes] = []
+        self._channels: list[bytes] = []
+        self._chunk = bytearray()  # records of the chunk in progress
+        self._index: dict[int, bytearray] = {}  # channel -> its index entries in the chunk
+        self._chunk_start = 0
+        self._chunk_end = 0
+        self._chunk_indexes: list[bytes] = []
+        self._counts: dict[int, int] = {}
+        self._start = 0
+        self._end = 0
+        self.messages = 0
+        self.pending = 0  # messages in the chunk in progress
+        self.push()
+
+    def add_schema(self, name: str, encoding: str, data: bytes) -> int:
+        sid = len(self._schemas) + 1
+        rec = _record(_OP_SCHEMA, struct.pack("<H", sid) + _str(name) + _str(encoding) + _U32.pack(len(data)) + data)
+        self._schemas.append(rec)
+        self._chunk += rec
+        return sid
+
+    def add_channel(self, topic: str, schema_id: int, encoding: str, metadata: dict[str, str]) -> int:
+        cid = len(self._channels) + 1
+        meta = b"".join(_str(k) + _str(v) for k, v in sorted(metadata.items()))
+        rec = _record(_OP_CHANNEL, struct.pack("<HH", cid, schema_id) + _str(topic) + _str(encoding)
+                      + _U32.pack(len(meta)) + meta)
+        self._channels.append(rec)
+        self._counts[cid] = 0
+        self._chunk += rec
+        return cid
+
+    def add_message(self, cid: int, stamp: int, data: bytes | memoryview) -> None:
+        chunk = self._chunk
+        if not self.pending:
+            self._chunk_start = self._chunk_end = stamp
+        elif stamp < self._chunk_start:
+            self._chunk_start = stamp
+        elif stamp > self._chunk_end:
+            self._chunk_end = stamp
+        index = self._index.get(cid)
+        if index is None:
+            index = self._index[cid] = bytearray()
+        index += _INDEX_ENTRY.pack(stamp, len(chunk))
+        chunk += _MSG_HEAD.pack(_OP_MESSAGE, 22 + len(data), cid, 0, stamp, stamp)
+        chunk += data
+        self._counts[cid] += 1
+        self.pending += 1
+
+    @property
+    def chunk_size(self) -> int:
+        return len(self._chunk)
+
+    def end_chunk(self) -> None:
+        """Append the chunk in progress and its indexes to the output (nothing if it holds no message)."""
+        if not self.pending:
+            return
+        records = bytes(self._chunk)
+        body = (struct.pack("<QQQI", self._chunk_start, self._chunk_end, len(records), zlib.crc32(records))
+                + _str("") + struct.pack("<Q", len(records)) + records)
+        chunk_offset = self.on_disk + len(self._out)
+        self._out += _record(_OP_CHUNK, body)
+        indexes_offset = self.on_disk + len(self._out)
+        offsets = bytearray()
+        for cid in sorted(self._index):
+            offsets += struct.pack("<HQ", cid, self.on_disk + len(self._out))
+            entries = self._index[cid]
+            self._out += _record(_OP_MESSAGE_INDEX, struct.pack("<H", cid) + _U32.pack(len(entries)) + entries)
+        self._chunk_indexes.append(_record(8, struct.pack("<QQQQ", self._chunk_start, self._chunk_end, chunk_offset,
+                                                           indexes_offset - chunk_offset)
+                                           + _U32.pack(len(offsets)) + offsets
+                                           + struct.pack("<Q", self.on_disk + len(self._out) - indexes_offset)
+                                           + _str("") + struct.pack("<QQ", len(records), len(records))))
+        if self.messages == 0:
+            self._start, self._end = self._chunk_start, self._chunk_end
+        else:
+            self._start, self._end = min(self._start, self._chunk_start), max(self._end, self._chunk_end)
+        self.messages += self.pending
+        self.pending = 0
+        self._chunk = bytearray()
+        self._index = {}
+
+    def push(self) -> None:
+        """Write the output to the file (raises OSError; the file may then end in a torn record)."""
+        view = memoryview(self._out)
+        done = 0
+        try:
+            while done < len(view):
+                done += os.write(self.fd, view[done:])
+        finally:
+            view.release()
+            self.on_disk += done
+            del self._out[:done]
+
+    def finish(self) -> None:
+        """Append the data end, the summary (schemas, channels, chunk indexes, statistics,
+        offsets), the footer with the summary CRC and the closing magic."""
+        self.end_chunk()
+        self._out += _record(15, _U32.pack(0))  # data end (no data-section CRC: each chunk has its own)
+        summary_start = self.on_disk + len(self._out)
+        summary = bytearray()
+        groups = []
+        stats = (struct.pack("<QHIIIIQQ", self.messages, len(self._schemas), len(self._channels), 0, 0,
+                             len(self._chunk_indexes), self._start, self._end)
+                 + _U32.pack(10 * len(self._counts))
+                 + b"".join(struct.pack("<HQ", cid, n) for cid, n in sorted(self._counts.items())))
+        for op, recs in ((_OP_SCHEMA, self._schemas), (_OP_CHANNEL, self._channels), (8, self._chunk_indexes),
+                         (11, [_record(11, stats)])):
+            if recs:
+                groups.append((op, summary_start + len(summary), sum(len(r) for r in recs)))
+                for r in recs:
+                    summary += r
+        offsets_start = summary_start + len(summary)
+        for op, start, length in groups:
+            summary += _record(14, struct.pack("<BQQ", op, start, length))
+        crc = zlib.crc32(struct.pack("<BQQQ", _OP_FOOTER, 20, summary_start, offsets_start), zlib.crc32(summary))
+        self._out += summary
+        self._out += _record(_OP_FOOTER, struct.pack("<QQI", summary_start, offsets_start, crc))
+        self._out += _MAGIC
+        self.push()
+
+
 class BagRecorder:
     """Stream messages into a new rosbag2 (MCAP) directory.
 
@@ -66,41 +246,69 @@ class BagRecorder:
 
     Args:
         path: the bag directory to create (must not exist).
-        flush_interval: wall seconds between forced chunk flushes (bounds data lost on a crash).
+        chunk_period: simulated seconds a chunk spans at most (default :data:`CHUNK_PERIOD`): a
+            chunk is closed and written to the file before the first message stamped at or after
+            the next multiple of it, so a killed recording loses at most the chunk in progress.
         custom_data: string key/values stored in ``metadata.yaml`` (config name, seed, ...).
+
+    Attributes:
+        message_count: messages given to :meth:`write`.
+        messages_written, bytes_written, last_time_ns: messages and bytes in whole chunks on
+            disk, and the latest stamp among those messages (what a crash now would keep).
+        error: the :class:`BagError` a failed write raised (the recorder is closed then).
     """
 
     def __init__(
         self,
         path: str | Path,
         *,
-        flush_interval: float = 0.5,
+        chunk_period: float | None = None,
         custom_data: dict[str, str] | None = None,
     ) -> None:
+        if chunk_period is None:
+            chunk_period = CHUNK_PERIOD
         self.path = Path(path)
         if self.path.exists():
             raise BagError(f"{self.path} exists already; choose another --out or remove it")
+        if not chunk_period > 0:
+            raise BagError(f"chunk_period must be > 0 s, got {chunk_period}")
+        self.custom_data = {"flexwing_version": __version__, **{str(k): str(v) for k, v in (custom_data or {}).items()}}
+        self.chunk_period_ns = max(1, round(chunk_period * 1e9))
+        self._connections: dict[str, int] = {}
+        self._types: dict[str, str] = {}
+        self._qos: dict[str, Qos] = {}
+        self._schemas: dict[str, int] = {}
+        self._counts: dict[str, int] = {}
+        self.message_count = 0
+        self.messages_written = 0
+        self.bytes_written = 0
+        self.last_time_ns: int | None = None
+        self.error: BagError | None = None
+        self.closed = False
+        self._start_ns: int | None = None
+        self._end_ns = 0
+        self._pending = 0
+        self._pending_last: int | None = None
+        self._boundary = 0
+        self._fd = -1
+        import yaml
+
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._writer = Writer(self.path, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP)
-            self._writer.set_custom_data("flexwing_version", __version__)
-            for key, value in (custom_data or {}).items():
-                self._writer.set_custom_data(key, str(value))
-            self._writer.open()
-            # rosbags writes custom_data into metadata.yaml only at close; keep a copy from the
+            self.path.mkdir()
+            # rosbag2 writes custom_data into metadata.yaml only at close; keep a copy from the
             # start so that `flexwing bag reindex` can restore it after a crash
-            import yaml
-
-            sidecar = {"flexwing_version": __version__, **{k: str(v) for k, v in (custom_data or {}).items()}}
-            (self.path / CUSTOM_DATA_FILE).write_text(yaml.safe_dump(sidecar, sort_keys=True))
-        except (OSError, WriterError) as exc:
-            raise BagError(f"cannot create bag {self.path}: {exc}") from None
-        self._connections: dict[str, Any] = {}
-        self._types: dict[str, str] = {}
-        self.flush_interval = flush_interval
-        self._last_flush = time.monotonic()
-        self.message_count = 0
-        self.closed = False
+            (self.path / CUSTOM_DATA_FILE).write_text(yaml.safe_dump(self.custom_data, sort_keys=True))
+            self._fd = os.open(self.mcap_path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+        except OSError as exc:
+            if self._fd >= 0:
+                os.close(self._fd)
+            raise BagError(f"cannot create bag {self.path}: {exc.strerror or exc}") from None
+        try:
+            self._writer = _McapWriter(self._fd, f"flexwing_ros-{__version__}")
+        except OSError as exc:
+            os.close(self._fd)
+            raise BagError(f"cannot create bag {self.path}: {exc.strerror or exc}") from None
 
     @property
     def mcap_path(self) -> Path:
@@ -115,56 +323,185 @@ class BagRecorder:
             return
         if typename not in TYPESTORE.types:
             raise BagError(f"unknown message type {typename} for topic {topic}")
-        self._connections[topic] = self._writer.add_connection(
-            topic, typename, typestore=TYPESTORE, offered_qos_profiles=[qos or DEFAULT_QOS]
+        self._check_open()
+        if typename not in self._schemas:
+            msgdef, _ = TYPESTORE.generate_msgdef(typename, ros_version=2)
+            encoding = "ros2idl" if msgdef.startswith("=" * 80 + "\nIDL: ") else "ros2msg"
+            self._schemas[typename] = self._writer.add_schema(typename, encoding, msgdef.encode())
+        qos = qos or DEFAULT_QOS
+        self._connections[topic] = self._writer.add_channel(
+            topic, self._schemas[typename], "cdr", {"offered_qos_profiles": _dump_qos([qos])}
         )
         self._types[topic] = typename
+        self._qos[topic] = qos
+        self._counts[topic] = 0
 
     def write(self, topic: str, typename: str, timestamp_ns: int, data: bytes | memoryview) -> None:
         """Record one CDR-serialized message received at ``timestamp_ns`` (simulated time)."""
-        if self.closed:
-            raise BagError(f"bag {self.path} is closed")
+        self._check_open()
         if topic not in self._connections:
             self.add_topic(topic, typename)
-        self._writer.write(self._connections[topic], int(timestamp_ns), data)
+        stamp = int(timestamp_ns)
+        if not isinstance(data, bytes):
+            data = bytes(data)
+        if self._pending and stamp >= self._boundary:
+            self._end_chunk()
+        if not self._pending:
+            self._boundary = (stamp // self.chunk_period_ns + 1) * self.chunk_period_ns
+        self._writer.add_message(self._connections[topic], stamp, data)
         self.message_count += 1
-        now = time.monotonic()
-        if now - self._last_flush >= self.flush_interval:
-            self.flush()
-            self._last_flush = now
+        self._counts[topic] += 1
+        self._pending += 1
+        self._pending_last = stamp if self._pending_last is None else max(stamp, self._pending_last)
+        self._start_ns = stamp if self._start_ns is None else min(stamp, self._start_ns)
+        self._end_ns = max(stamp, self._end_ns)
+        if self._writer.chunk_size >= CHUNK_BYTES:
+            self._end_chunk()
 
     def write_msg(self, topic: str, typename: str, timestamp_ns: int, msg: Any) -> None:
         """Serialize ``msg`` to CDR and record it."""
         self.write(topic, typename, timestamp_ns, TYPESTORE.serialize_cdr(msg, typename))
 
     def flush(self) -> None:
-        """Close the pending MCAP chunk and push it to the disk."""
-        storage = getattr(self._writer, "storage", None)
-        # rosbags' MCAP storage keeps one pending chunk in memory; closing it early bounds both
-        # memory and what a crash can lose. Guarded: other rosbags versions may lay it out differently.
-        chunk = getattr(storage, "chunk", None)
-        if chunk is not None and hasattr(storage, "close_chunk") and chunk.bio.tell():
-            storage.close_chunk()
-        bio = getattr(storage, "bio", None)
-        if bio is not None:
-            bio.flush()
-            os.fsync(bio.fileno())
+        """Close the chunk in progress and write it to the file."""
+        self._check_open()
+        self._end_chunk()
+
+    def _check_open(self) -> None:
+        if self.error is not None:
+            raise self.error
+        if self.closed:
+            raise BagError(f"bag {self.path} is closed")
+
+    def _end_chunk(self) -> None:
+        if self._pending:
+            self._writer.end_chunk()
+            self._push()
+
+    def _push(self) -> None:
+        """Write what the mcap writer has produced; on failure keep the file a clean prefix."""
+        try:
+            self._writer.push()
+        except OSError as exc:
+            self._fail(exc)
+        self.bytes_written = self._writer.on_disk
+        self.messages_written += self._pending
+        if self._pending_last is not None:
+            self.last_time_ns = self._pending_last if self.last_time_ns is None else max(self.last_time_ns, self._pending_last)
+        self._pending = 0
+        self._pending_last = None
+
+    def _fail(self, exc: OSError) -> None:
+        """A write failed (full disk, file too large): cut the torn tail, close, raise a BagError."""
+        good = self.bytes_written  # the end of the last whole push
+        try:
+            os.ftruncate(self._fd, good)  # frees space: possible on a full disk
+        except OSError:
+            pass
+        os.close(self._fd)
+        self.closed = True
+        reason = {errno.ENOSPC: "the disk is full", errno.EFBIG: "the file size limit is reached",
+                  errno.EDQUOT: "the disk quota is reached"}.get(exc.errno or 0, exc.strerror or str(exc))
+        upto = f" up to sim time {self.last_time_ns * 1e-9:.3f} s" if self.last_time_ns is not None else ""
+        err = BagError(
+            f"cannot write bag {self.path}: {reason}; {self.messages_written} of {self.message_count} messages "
+            f"({_size(good)}){upto} are in it, recover them with `flexwing bag reindex {self.path}` "
+            f"on a disk with room"
+        )
+        err.messages_written = self.messages_written  # type: ignore[attr-defined]
+        err.bytes_written = good  # type: ignore[attr-defined]
+        err.last_time_ns = self.last_time_ns  # type: ignore[attr-defined]
+        err.path = str(self.path)  # type: ignore[attr-defined]
+        self.error = err
+        raise err
 
     def close(self) -> None:
-        """Write the MCAP summary and ``metadata.yaml``. Safe to call twice."""
+        """Write the MCAP summary and ``metadata.yaml``. Safe to call twice.
+
+        After a failed write (:attr:`error` set) it does nothing: the failure was raised already,
+        and the file holds every whole chunk, ready for :func:`reindex`.
+        """
         if self.closed:
             return
-        self.closed = True
+        self._end_chunk()  # the last messages first, on their own: they survive a full disk at the summary
         try:
-            self._writer.close()
-        except (OSError, WriterError) as exc:
-            raise BagError(f"cannot close bag {self.path}: {exc}") from None
+            self._writer.finish()
+            os.fsync(self._fd)
+        except OSError as exc:
+            self._fail(exc)
+        self.bytes_written = self._writer.on_disk
+        os.close(self._fd)
+        self.closed = True
+        from rosbags.rosbag2.metadata import dump_qos_v9
+
+        topics = [(topic, self._types[topic], dump_qos_v9([self._qos[topic]]), self._counts[topic])
+                  for topic in self._connections]
+        start = self._start_ns or 0
+        duration = self._end_ns - start if self.message_count else 0
+        try:
+            _write_metadata_file(self.path, self.mcap_path.name, topics, start, duration, self.custom_data, "rosbags")
+        except OSError as exc:
+            raise BagError(f"cannot write {self.path / 'metadata.yaml'}: {exc.strerror or exc}; the MCAP is "
+                           f"complete, `flexwing bag reindex {self.path}` rebuilds it on a disk with room") from None
 
     def __enter__(self) -> BagRecorder:
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def _write_metadata_file(bag: Path, mcap_name: str, topics: list[tuple[str, str, Any, int]], start: int,
+                         duration: int, custom: dict[str, str], distro: str) -> None:
+    """Write ``metadata.yaml`` as rosbag2 does (through a temporary file, removed on failure).
+
+    ``topics`` holds (name, type, offered QoS as rosbag2's YAML list, message count).
+    """
+    import yaml
+
+    count = sum(t[3] for t in topics)
+    info = {
+        "rosbag2_bagfile_information": {
+            "version": BAG_VERSION,
+            "storage_identifier": "mcap",
+            "relative_file_paths": [mcap_name],
+            "duration": {"nanoseconds": duration},
+            "starting_time": {"nanoseconds_since_epoch": start},
+            "message_count": count,
+            "topics_with_message_count": [
+                {
+                    "topic_metadata": {
+                        "name": name,
+                        "type": typename,
+                        "serialization_format": "cdr",
+                        "offered_qos_profiles": qos,
+                        "type_description_hash": TYPESTORE.hash_rihs01(typename) if typename in TYPESTORE.types else "",
+                    },
+                    "message_count": n,
+                }
+                for name, typename, qos, n in topics
+            ],
+            "compression_format": "",
+            "compression_mode": "",
+            "files": [
+                {
+                    "path": mcap_name,
+                    "starting_time": {"nanoseconds_since_epoch": start},
+                    "duration": {"nanoseconds": duration},
+                    "message_count": count,
+                }
+            ],
+            "custom_data": custom or None,
+            "ros_distro": distro,
+        }
+    }
+    tmp = bag / "metadata.yaml.tmp"
+    try:
+        tmp.write_text(yaml.safe_dump(info, sort_keys=False))
+        tmp.replace(bag / "metadata.yaml")
+    except OSError:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 # ---------------------------------------------------------------------------------------------
@@ -181,8 +518,18 @@ class BagMessage:
     data: bytes
 
     def decode(self) -> Any:
-        """The message as a typestore dataclass."""
-        return TYPESTORE.deserialize_cdr(self.data, self.typename)
+        """The message as a typestore dataclass.
+
+        Raises:
+            BagError: the bytes are not a valid CDR message of the topic's type (a damaged bag).
+        """
+        try:
+            return TYPESTORE.deserialize_cdr(self.data, self.typename)
+        except Exception as exc:  # noqa: BLE001 - rosbags raises SerdeError, struct, index, unicode errors
+            raise BagError(
+                f"the message on {self.topic} at sim time {self.timestamp_ns * 1e-9:.6f} s is not a valid "
+                f"{self.typename} ({type(exc).__name__}: {exc}); the bag is damaged"
+            ) from None
 
 
 def _open_reader(path: str | Path) -> Reader:
@@ -204,7 +551,12 @@ def _open_reader(path: str | Path) -> Reader:
 
 
 def read_messages(path: str | Path, topics: Iterable[str] | None = None) -> Iterator[BagMessage]:
-    """Iterate the messages of a bag in timestamp order, optionally only ``topics``."""
+    """Iterate the messages of a bag in timestamp order, optionally only ``topics``.
+
+    Raises:
+        BagError: the bag cannot be opened, or a chunk read fails its CRC (the message names the
+            chunk's topics and time range).
+    """
     reader = _open_reader(path)
     try:
         wanted = set(topics) if topics is not None else None
@@ -212,6 +564,7 @@ def read_messages(path: str | Path, topics: Iterable[str] | None = None) -> Iter
         for conn, timestamp, data in reader.messages(connections=conns):
             yield BagMessage(conn.topic, conn.msgtype, timestamp, bytes(data))
     except ReaderError as exc:
+        _raise_if_corrupt(Path(path))
         raise BagError(f"cannot read bag {path}: {exc}") from None
     finally:
         reader.close()
@@ -319,6 +672,253 @@ def format_bag_info(info: BagInfo) -> str:
 
 
 # ---------------------------------------------------------------------------------------------
+# Integrity: a scan of the MCAP records, chunk by chunk.
+
+
+
+@dataclass
+class ChunkCheck:
+    """One chunk as :func:`scan_mcap` found it."""
+
+    offset: int
+    start_ns: int
+    end_ns: int
+    messages: int
+    channel_ids: list[int]
+    #: True: CRC matches; False: damaged (see ``problem``); None: written without a CRC.
+    crc_ok: bool | None
+    problem: str = ""
+
+
+@dataclass
+class McapScan:
+    """What a sequential read of an MCAP file found."""
+
+    path: Path
+    schemas: dict[int, Any] = field(default_factory=dict)
+    channels: dict[int, Any] = field(default_factory=dict)
+    chunks: list[ChunkCheck] = field(default_factory=list)
+    counts: dict[int, int] = field(default_factory=dict)
+    start_ns: int | None = None
+    end_ns: int = 0
+    complete: bool = False  # the footer was reached
+    torn: str = ""  # why the scan stopped before the footer ("" when it did not)
+    end_offset: int = 0  # where the intact records end
+
+    @property
+    def damaged(self) -> list[ChunkCheck]:
+        return [c for c in self.chunks if c.crc_ok is False]
+
+    @property
+    def unchecked(self) -> int:
+        return sum(1 for c in self.chunks if c.crc_ok is None)
+
+    @property
+    def message_count(self) -> int:
+        return sum(self.counts.values())
+
+    def topics_of(self, chunk: ChunkCheck) -> str:
+        names = sorted({self.channels[c].topic if c in self.channels else f"channel {c}" for c in chunk.channel_ids})
+        return ", ".join(names) if names else "unknown topics"
+
+    def describe(self, chunk: ChunkCheck) -> str:
+        return (f"the chunk at byte {chunk.offset} ({chunk.messages or 'unknown number of'} messages on "
+                f"{self.topics_of(chunk)}, sim time {chunk.start_ns * 1e-9:.3f}-{chunk.end_ns * 1e-9:.3f} s) "
+                f"{chunk.problem}")
+
+
+def _chunk_records(body: bytes) -> tuple[Any, bytes, str]:
+    """(the Chunk record, its decompressed records, a problem or "") of a chunk record's body."""
+    from io import BytesIO
+
+    from mcap.data_stream import ReadDataStream
+    from mcap.records import Chunk
+
+    chunk = Chunk.read(ReadDataStream(BytesIO(body)))
+    try:
+        if chunk.compression == "":
+            data = chunk.data
+        elif chunk.compression == "zstd":
+            import zstandard
+
+            data = zstandard.decompress(chunk.data, chunk.uncompressed_size)
+        elif chunk.compression == "lz4":
+            import lz4.frame
+
+            data = lz4.frame.decompress(chunk.data)
+        else:
+            return chunk, b"", f"uses the unsupported compression {chunk.compression!r}"
+    except Exception as exc:  # noqa: BLE001 - any decompressor failure means damaged data
+        return chunk, b"", f"does not decompress ({exc})"
+    if len(data) != chunk.uncompressed_size:
+        return chunk, b"", f"holds {len(data)} bytes where its header says {chunk.uncompressed_size}"
+    if chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
+        return chunk, b"", "fails its CRC check (the data was altered after it was written)"
+    return chunk, data, ""
+
+
+def _inner_records(data: bytes) -> Iterator[tuple[int, memoryview]]:
+    view = memoryview(data)
+    pos = 0
+    while pos < len(view):
+        if pos + 9 > len(view):
+            raise ValueError("a record is cut short")
+        op, length = _RECORD_HEADER.unpack_from(view, pos)
+        if pos + 9 + length > len(view):
+            raise ValueError("a record overruns its chunk")
+        yield op, view[pos + 9:pos + 9 + length]
+        pos += 9 + length
+
+
+def scan_mcap(mcap_path: Path, on_message: Any = None) -> McapScan:
+    """Read an MCAP file record by record, checking every chunk's CRC.
+
+    Stops quietly at a torn tail (a record cut short, as a killed recording leaves), recording why
+    in ``torn``. ``on_message(channel_id, log_time, publish_time, sequence, data)`` is called for
+    every message of an intact chunk, in file order.
+    """
+    from io import BytesIO
+
+    from mcap.data_stream import ReadDataStream
+    from mcap.records import Channel, Message, MessageIndex, Schema
+
+    scan = McapScan(mcap_path)
+
+    def take(op: int, body: memoryview, chunk: ChunkCheck | None) -> None:
+        if op == _OP_SCHEMA:
+            rec = Schema.read(ReadDataStream(BytesIO(body)))
+            scan.schemas[rec.id] = rec
+        elif op == _OP_CHANNEL:
+            rec = Channel.read(ReadDataStream(BytesIO(body)))
+            scan.channels[rec.id] = rec
+        elif op == _OP_MESSAGE:
+            cid, seq, log_time, pub_time = struct.unpack_from("<HIQQ", body, 0)
+            scan.counts[cid] = scan.counts.get(cid, 0) + 1
+            scan.start_ns = log_time if scan.start_ns is None else min(scan.start_ns, log_time)
+            scan.end_ns = max(scan.end_ns, log_time)
+            if chunk is not None:
+                chunk.messages += 1
+                if cid not in chunk.channel_ids:
+                    chunk.channel_ids.append(cid)
+            if on_message is not None:
+                on_message(cid, log_time, pub_time, seq, bytes(body[22:]))
+
+    with mcap_path.open("rb") as f:
+        if f.read(8) != _MAGIC:
+            raise BagError(f"{mcap_path} is not an MCAP file (no MCAP magic at its start)")
+        pos = 8
+        last_chunk: ChunkCheck | None = None
+        while True:
+            head = f.read(9)
+            if len(head) < 9:
+                scan.torn = "the file ends without the MCAP footer" if not head else "the last record is cut short"
+                break
+            op, length = _RECORD_HEADER.unpack(head)
+            if length > (1 << 40):
+                scan.torn = f"a record at byte {pos} has an impossible length"
+                break
+            body = f.read(length)
+            if len(body) < length:
+                scan.torn = "the last record is cut short"
+                break
+            if op == _OP_CHUNK:
+                try:
+                    rec, data, problem = _chunk_records(body)
+                except Exception:  # noqa: BLE001 - a chunk header that does not parse
+                    scan.torn = f"the chunk at byte {pos} has a damaged header"
+                    break
+                check = ChunkCheck(pos, rec.message_start_time, rec.message_end_time, 0, [],
+                                   None if not rec.uncompressed_crc else not problem, problem)
+                if problem:
+                    check.crc_ok = False
+                scan.chunks.append(check)
+                last_chunk = check
+                if not problem:
+                    try:
+                        inner = list(_inner_records(data))
+                    except ValueError as exc:
+                        check.crc_ok, check.problem = False, f"is malformed ({exc})"
+                        inner = []
+                    for iop, ibody in inner:
+                        try:
+                            take(iop, ibody, check)
+                        except Exception as exc:  # noqa: BLE001 - a malformed record inside the chunk
+                            check.crc_ok, check.problem = False, f"holds a malformed record ({exc})"
+                            break
+            elif op == _OP_MESSAGE_INDEX and last_chunk is not None:
+                # names the channels (and counts the messages) of a damaged chunk, whose own
+                # records cannot be trusted
+                try:
+                    index = MessageIndex.read(ReadDataStream(BytesIO(body)))
+                except Exception:  # noqa: BLE001
+                    index = None
+                if index is not None and index.channel_id not in last_chunk.channel_ids:
+                    last_chunk.channel_ids.append(index.channel_id)
+                if index is not None and last_chunk.crc_ok is False:
+                    last_chunk.messages += len(index.records)
+            elif op in (_OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE):
+                try:
+                    take(op, memoryview(body), None)
+                except Exception:  # noqa: BLE001
+                    scan.torn = f"the record at byte {pos} is malformed"
+                    break
+            elif op == _OP_FOOTER:
+                scan.complete = True
+                pos += 9 + length
+                break
+            if op not in (_OP_CHUNK, _OP_MESSAGE_INDEX):
+                last_chunk = None
+            pos += 9 + length
+        scan.end_offset = pos
+    return scan
+
+
+@dataclass
+class VerifyReport:
+    """What :func:`verify_bag` checked."""
+
+    mcap_path: str
+    chunks: int
+    messages: int
+    unchecked_chunks: int
+
+
+def verify_bag(path: str | Path) -> VerifyReport:
+    """Check the CRC of every chunk of a bag's MCAP.
+
+    Raises:
+        BagError: a chunk is damaged (the message names its topics and sim-time range), or the
+            file ends early (a recording that died: ``flexwing bag reindex`` repairs it).
+    """
+    bag = Path(path)
+    if not bag.exists():
+        raise BagError(f"bag not found: {bag}")
+    mcap_path = _find_mcap(bag)
+    scan = scan_mcap(mcap_path)
+    _raise_damaged(bag, scan)
+    if not scan.complete:
+        raise BagError(f"{mcap_path} is incomplete ({scan.torn}; did the recording die?); "
+                       f"repair it with: flexwing bag reindex {bag}")
+    return VerifyReport(str(mcap_path), len(scan.chunks), scan.message_count, scan.unchecked)
+
+
+def _raise_damaged(bag: Path, scan: McapScan) -> None:
+    bad = scan.damaged
+    if bad:
+        more = f" (and {len(bad) - 1} more damaged chunks)" if len(bad) > 1 else ""
+        raise BagError(f"bag {bag} is corrupt: {scan.describe(bad[0])}{more}")
+
+
+def _raise_if_corrupt(bag: Path) -> None:
+    """After a read failed: raise the precise BagError if a chunk is damaged."""
+    try:
+        scan = scan_mcap(_find_mcap(bag))
+    except BagError:
+        return
+    _raise_damaged(bag, scan)
+
+
+# ---------------------------------------------------------------------------------------------
 # Repair.
 
 
@@ -344,74 +944,88 @@ def _find_mcap(path: Path) -> Path:
     return files[0]
 
 
-def _scan_mcap(mcap_path: Path) -> tuple[dict[int, Any], dict[int, Any], list[Any], bool, dict[str, str]]:
-    """Read every intact record of an MCAP file, stopping quietly at a damaged tail."""
-    from mcap.exceptions import McapError
-    from mcap.records import Channel, Footer, Message, Metadata, Schema
-    from mcap.stream_reader import StreamReader
-
-    schemas: dict[int, Any] = {}
-    channels: dict[int, Any] = {}
-    messages: list[Any] = []
-    custom: dict[str, str] = {}
-    complete = False
-    with mcap_path.open("rb") as stream:
-        try:
-            for record in StreamReader(stream, skip_magic=False, emit_chunks=False, validate_crcs=True).records:
-                if isinstance(record, Schema):
-                    schemas[record.id] = record
-                elif isinstance(record, Channel):
-                    channels[record.id] = record
-                elif isinstance(record, Message):
-                    messages.append(record)
-                elif isinstance(record, Metadata) and record.name == "rosbag2":
-                    custom = dict(record.metadata)
-                elif isinstance(record, Footer):
-                    complete = True
-        except (McapError, ValueError, EOFError, OSError, IndexError, KeyError) as exc:
-            # mcap raises plain exceptions for a record cut short (struct/EOF) or a bad CRC.
-            log.info("MCAP %s ends in a damaged record: %s", mcap_path, exc)
-        except Exception as exc:  # noqa: BLE001 - any decode error of a torn tail ends the scan
-            log.info("MCAP %s ends in an unreadable record: %s", mcap_path, exc)
-    return schemas, channels, messages, not complete, custom
-
-
 def reindex(path: str | Path) -> ReindexReport:
     """Rebuild a bag's MCAP summary (when damaged) and its ``metadata.yaml`` from what was written.
 
     A recording that died leaves an MCAP without summary or footer, possibly ending in a torn
-    record, and no ``metadata.yaml``. Every intact message is kept; the file is rewritten with a
-    full summary and the metadata rebuilt from the channels' embedded QoS and message counts.
+    record, and no ``metadata.yaml``. Every message of an intact chunk is kept; the file is
+    rewritten (into a temporary file that replaces the original only once complete) with a full
+    summary, and the metadata rebuilt from the channels' embedded QoS and message counts.
+
+    Raises:
+        BagError: nothing to recover; a chunk inside the file is damaged (reindex recovers torn
+            tails, it does not guess at altered data); or the disk has no room for the copy (the
+            bag is left as it was).
     """
-    from mcap.writer import CompressionType
-    from mcap.writer import Writer as McapWriter
+    import yaml
 
     bag = Path(path)
     mcap_path = _find_mcap(bag)
-    schemas, channels, messages, truncated, _custom = _scan_mcap(mcap_path)
-    if not channels:
+    scan = scan_mcap(mcap_path)
+    if not scan.channels:
         raise BagError(f"{mcap_path} holds no readable channel; nothing to recover")
+    _raise_damaged(bag, scan)
+    truncated = not scan.complete
     rewrote = False
     if truncated:
-        tmp = mcap_path.with_suffix(".mcap.reindex")
-        with tmp.open("wb") as out:
-            writer = McapWriter(out, compression=CompressionType.NONE)
-            writer.start(profile="ros2", library=f"flexwing_ros-{__version__} reindex")
-            schema_ids = {sid: writer.register_schema(s.name, s.encoding, s.data) for sid, s in schemas.items()}
-            channel_ids = {
-                cid: writer.register_channel(c.topic, c.message_encoding, schema_ids.get(c.schema_id, 0), c.metadata)
-                for cid, c in channels.items()
-            }
-            for m in sorted(messages, key=lambda m: m.log_time):
-                if m.channel_id in channel_ids:
-                    writer.add_message(channel_ids[m.channel_id], m.log_time, m.data, m.publish_time, m.sequence)
-            writer.finish()
-            out.flush()
-            os.fsync(out.fileno())
-        tmp.replace(mcap_path)
+        _rewrite(bag, mcap_path, scan)
         rewrote = True
-    _write_metadata(bag, mcap_path, schemas, channels, messages)
-    return ReindexReport(str(mcap_path), len(messages), len(channels), truncated, rewrote)
+    topics = []
+    for cid, ch in sorted(scan.channels.items()):
+        schema = scan.schemas.get(ch.schema_id)
+        qos = yaml.safe_load(ch.metadata.get("offered_qos_profiles", "[]")) or []
+        topics.append((ch.topic, schema.name if schema else "", qos, scan.counts.get(cid, 0)))
+    start = scan.start_ns or 0
+    duration = scan.end_ns - start + 1 if scan.message_count else 0
+    custom = {**_sidecar(bag), "reindexed_by": f"flexwing_ros {__version__}"}
+    try:
+        _write_metadata_file(bag, mcap_path.name, topics, start, duration, custom, "rosbags")
+    except OSError as exc:
+        raise BagError(f"cannot write {bag / 'metadata.yaml'}: {exc.strerror or exc}; run "
+                       f"`flexwing bag reindex {bag}` again on a disk with room") from None
+    return ReindexReport(str(mcap_path), scan.message_count, len(scan.channels), truncated, rewrote)
+
+
+def _rewrite(bag: Path, mcap_path: Path, scan: McapScan) -> None:
+    """Copy the intact messages into a fresh MCAP with a summary, replacing the original."""
+    tmp = mcap_path.with_name(mcap_path.name + ".reindex")
+    try:
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+    except FileExistsError:
+        raise BagError(f"{tmp} exists (another reindex running?); remove it and try again") from None
+    except OSError as exc:
+        raise BagError(f"cannot reindex {bag}: {exc.strerror or exc}") from None
+    try:
+        try:
+            writer = _McapWriter(fd, f"flexwing_ros-{__version__} reindex")
+            schema_ids = {sid: writer.add_schema(sc.name, sc.encoding, sc.data) for sid, sc in sorted(scan.schemas.items())}
+            channel_ids = {
+                cid: writer.add_channel(c.topic, schema_ids.get(c.schema_id, 0), c.message_encoding, dict(c.metadata))
+                for cid, c in sorted(scan.channels.items())
+            }
+
+            def copy(cid: int, log_time: int, pub_time: int, seq: int, data: bytes) -> None:
+                if cid in channel_ids:
+                    writer.add_message(channel_ids[cid], log_time, data)
+                    if writer.chunk_size >= CHUNK_BYTES:
+                        writer.end_chunk()
+                        writer.push()
+
+            again = scan_mcap(mcap_path, on_message=copy)
+            if again.message_count != scan.message_count:
+                raise BagError(f"{mcap_path} changed while it was being reindexed; try again")
+            writer.finish()
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise BagError(f"cannot reindex {bag}: {exc.strerror or exc} writing the repaired copy (it needs about "
+                       f"{_size(mcap_path.stat().st_size)} free beside the bag); the bag is unchanged") from None
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    tmp.replace(mcap_path)
 
 
 def _sidecar(bag: Path) -> dict[str, str]:
@@ -425,72 +1039,22 @@ def _sidecar(bag: Path) -> dict[str, str]:
     return {str(k): str(v) for k, v in data.items()} if isinstance(data, dict) else {}
 
 
-def _write_metadata(bag: Path, mcap_path: Path, schemas: dict[int, Any], channels: dict[int, Any], messages: list[Any]) -> None:
-    import yaml
-
-    counts: dict[int, int] = {cid: 0 for cid in channels}
-    for m in messages:
-        if m.channel_id in counts:
-            counts[m.channel_id] += 1
-    start = min((m.log_time for m in messages), default=0)
-    end = max((m.log_time for m in messages), default=0)
-    duration = end - start + 1 if messages else 0
-    topics = []
-    for cid, ch in sorted(channels.items()):
-        schema = schemas.get(ch.schema_id)
-        msgtype = schema.name if schema else ""
-        digest = TYPESTORE.hash_rihs01(msgtype) if msgtype in TYPESTORE.types else ""
-        topics.append(
-            {
-                "topic_metadata": {
-                    "name": ch.topic,
-                    "type": msgtype,
-                    "serialization_format": ch.message_encoding,
-                    "offered_qos_profiles": yaml.safe_load(ch.metadata.get("offered_qos_profiles", "[]")) or [],
-                    "type_description_hash": digest,
-                },
-                "message_count": counts[cid],
-            }
-        )
-    info = {
-        "rosbag2_bagfile_information": {
-            "version": BAG_VERSION,
-            "storage_identifier": "mcap",
-            "relative_file_paths": [mcap_path.name],
-            "duration": {"nanoseconds": duration},
-            "starting_time": {"nanoseconds_since_epoch": start},
-            "message_count": len(messages),
-            "topics_with_message_count": topics,
-            "compression_format": "",
-            "compression_mode": "",
-            "files": [
-                {
-                    "path": mcap_path.name,
-                    "starting_time": {"nanoseconds_since_epoch": start},
-                    "duration": {"nanoseconds": duration},
-                    "message_count": len(messages),
-                }
-            ],
-            "custom_data": {**_sidecar(bag), "reindexed_by": f"flexwing_ros {__version__}"},
-            "ros_distro": "rosbags",
-        }
-    }
-    tmp = bag / "metadata.yaml.tmp"
-    tmp.write_text(yaml.safe_dump(info, sort_keys=False))
-    tmp.replace(bag / "metadata.yaml")
-
-
 __all__ = [
+    "CHUNK_BYTES",
+    "CHUNK_PERIOD",
     "DEFAULT_QOS",
     "BagInfo",
     "BagMessage",
     "BagRecorder",
     "ReindexReport",
     "TopicInfo",
+    "VerifyReport",
     "bag_info",
     "format_bag_info",
     "qos_profile",
     "read_messages",
     "read_topic",
     "reindex",
+    "scan_mcap",
+    "verify_bag",
 ]

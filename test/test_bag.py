@@ -119,7 +119,7 @@ _WRITER = textwrap.dedent(
     import sys, time
     from flexwing_ros import msgs
     from flexwing_ros.bag import BagRecorder
-    bag = BagRecorder(sys.argv[1], flush_interval=0.05, custom_data={"config": "killed-run", "seed": "5"})
+    bag = BagRecorder(sys.argv[1], custom_data={"config": "killed-run", "seed": "5"})
     i = 0
     while True:
         t = i * 0.002
@@ -140,7 +140,7 @@ def test_reindex_recovers_a_killed_recording(tmp_path, run_cli, line_reader):
     proc = subprocess.Popen([sys.executable, "-c", _WRITER, str(bag)], stdout=subprocess.PIPE, text=True)
     try:
         assert line_reader(proc, 120).strip() == "ready"
-        time.sleep(0.3)  # several flush intervals after 2000 steps
+        time.sleep(0.3)  # hundreds of steps, so many chunk periods, after step 2000
     finally:
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(timeout=10)
@@ -173,7 +173,7 @@ def test_recording_memory_stays_flat(tmp_path):
     import tracemalloc
 
     payload = np.linspace(0.0, 1.0, 120)
-    with BagRecorder(tmp_path / "long", flush_interval=10.0) as bag:
+    with BagRecorder(tmp_path / "long", chunk_period=100.0) as bag:
         tracemalloc.start()
         for i in range(10_000):
             st = msgs.make(STATE, header=msgs.header(i * 0.002), step=i, strains=payload)
@@ -182,5 +182,5 @@ def test_recording_memory_stays_flat(tmp_path):
         tracemalloc.stop()
     size = (tmp_path / "long" / "long.mcap").stat().st_size
     assert size > 10e6
-    # one pending 1 MiB chunk (rosbags closes chunks at 1 MiB) plus its index and per-message garbage
+    # one pending 1 MiB chunk (CHUNK_BYTES; the 100 s chunk period never ends one here) plus its index and per-message garbage
     assert peak < 6e6, f"peak traced memory {peak / 1e6:.1f} MB while writing {size / 1e6:.0f} MB"
