@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from flexwing_ros.core.beam import BeamSections, PointMass, StrainBeam, modal_analysis
+from flexwing_ros.core.beam import BeamSections, PointMass, StrainBeam, modal_analysis, modal_damping_matrix
 
 L, EI, M_LEN = 0.9, 2.07, 0.41  # steel-ruler-like: m, N m^2, kg/m
 GJ, IP = 3.2, 4.0e-4  # N m^2, kg m (torsional inertia per length)
@@ -108,10 +108,42 @@ def test_mode_labels_and_chordwise_modes() -> None:
     f_flap = res.frequencies_hz[res.kinds.index("flap")]
     f_chord = res.frequencies_hz[res.kinds.index("chord")]
     # Same mass, EI ratio 400: frequencies in the ratio sqrt(400) = 20 (same discretization error);
-    # 1e-6 is the accuracy of the generalized eigensolver for the low modes of a pencil whose
-    # eigenvalues span ~1e8 (eps times that spread).
-    assert f_chord / f_flap == pytest.approx(20.0, rel=1e-6)
+    # the low modes are exact to a few eps (measured 4e-16 relative), 1e-12 allows the 400 between
+    # the two eigenvalues.
+    assert f_chord / f_flap == pytest.approx(20.0, rel=1e-12)
     assert np.all(np.diff(res.frequencies_hz) >= 0)
     # Mode shapes are mass-normalized.
     M = b.mass_matrix(np.zeros(b.n_dof))
     np.testing.assert_allclose(res.shapes @ M @ res.shapes.T, np.eye(12), atol=1e-9)
+
+
+def test_first_flap_frequency_keeps_second_order_on_fine_beams() -> None:
+    """With the 62 g tip mass, N = 64, 128, 256: the error still falls by 4 per doubling.
+
+    At N = 256 the discretization error is 2.4e-6. A solver whose low eigenvalues carry a
+    relative error of eps times the pencil's eigenvalue spread (3e13 here) hides it: the ratio
+    then wanders or changes sign, and it does so differently on each BLAS kernel.
+    """
+    exact = eb_frequencies(1, 0.062)[0]
+    e = {n: model_frequencies(beam(n, 0.062), "flap", 1)[0] / exact - 1 for n in (64, 128, 256)}
+    ratio = np.array([e[64] / e[128], e[128] / e[256]])
+    # Second order: 4 per doubling; +-0.5 leaves room for the O(h^4) remainder (measured 4.00)
+    # but not for solver noise of even a tenth of the N = 256 error.
+    assert np.all(np.abs(ratio - 4.0) < 0.5), (ratio, e)
+    assert all(v > 0 for v in e.values()), e  # consistent mass: the discrete model is stiffer
+
+
+def test_modal_damping_ratios_on_a_fine_beam() -> None:
+    """N = 256: Phi^T C Phi = diag(2 zeta omega) for the low modes, uniform and per-mode ratios."""
+    b = beam(256, 0.062)
+    res = modal_analysis(b, n_modes=10)
+    w = 2 * np.pi * res.frequencies_hz
+    for ratio, zeta in ((0.02, np.full(10, 0.02)), ([0.01, 0.02, 0.03], np.r_[0.01, 0.02, 0.03, np.zeros(7)])):
+        C = modal_damping_matrix(b, ratio)
+        D = res.shapes @ C @ res.shapes.T
+        scale = 2 * 0.02 * np.sqrt(np.outer(w, w))  # the damping of a 2 % mode pair
+        # Rounding only (3e-15 measured): the bound is eps times the squared frequency spread of
+        # the ten modes (1.1e4) and the length of the sums; a solver that factorizes the mass
+        # matrix is off by 1e-4 here.
+        np.testing.assert_allclose(np.diag(D) / (2 * w), zeta, rtol=0, atol=1e-10 * 0.02)
+        np.testing.assert_array_less(np.abs(D - np.diag(np.diag(D))) / scale, 1e-10)

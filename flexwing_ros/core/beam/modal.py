@@ -97,7 +97,8 @@ def modal_analysis(
     """Natural frequencies and modes of the beam linearized about q0 under ``loads``.
 
     Solves ``K_t phi = omega^2 M phi`` (symmetric part of K_t: non-conservative follower loads
-    make it non-symmetric; their modes are then the symmetric approximation).
+    make it non-symmetric; their modes are then the symmetric approximation). A mode that the
+    preload makes unstable (omega^2 < 0, e.g. a beam compressed past buckling) is reported at 0 Hz.
     """
     lin = linearize(beam, q0, loads)
     n = beam.n_dof
@@ -105,9 +106,9 @@ def modal_analysis(
     if m < 1:
         raise ValueError("`n_modes` must be >= 1")
     Kt = 0.5 * (lin.stiffness + lin.stiffness.T)
-    w2, phi = scipy.linalg.eigh(Kt, lin.mass, subset_by_index=[0, m - 1])
+    w2, phi = _lowest_modes(Kt, lin.mass, beam.dof_scale, m)
     freqs = np.sqrt(np.maximum(w2, 0.0)) / (2 * np.pi)
-    shapes = phi.T  # eigh normalizes phi^T M phi = I
+    shapes = phi.T  # phi^T M phi = I
     # Strain-energy content per family, with the constant K (the elastic energy of the mode).
     e = shapes * (beam.stiffness @ shapes.T).T
     fam = _FAMILY[beam.dof_strain]
@@ -125,20 +126,79 @@ def modal_damping_matrix(
 ) -> FloatArray:
     """Damping matrix giving the modal damping ratio(s) ``ratio`` at q0 (default undeformed).
 
-    ``C = M Phi diag(2 zeta_j omega_j) Phi^T M`` with mass-normalized modes Phi, so that
-    ``Phi^T C Phi = diag(2 zeta omega)``; modes past ``n_modes`` (default all) are undamped.
+    ``C = M Phi diag(2 zeta_j omega_j) Phi^T M`` with mass-normalized modes Phi of (K, M(q0)), so
+    that ``Phi^T C Phi = diag(2 zeta omega)``; modes past ``n_modes`` (default all) are undamped.
     """
     n = beam.n_dof
     q0 = np.zeros(n) if q0 is None else np.asarray(q0, float)
-    M = beam.mass_matrix(q0)
-    w2, phi = scipy.linalg.eigh(beam.stiffness, M)
-    omega = np.sqrt(np.maximum(w2, 0.0))
     m = n if n_modes is None else min(int(n_modes), n)
     zeta = np.broadcast_to(np.asarray(ratio, float), (m,)) if np.ndim(ratio) == 0 else np.asarray(ratio, float)[:m]
     if np.any(zeta < 0):
         raise ValueError("damping ratios must be >= 0")
-    P = M @ phi[:, : zeta.size]
-    return (P * (2.0 * zeta * omega[: zeta.size])) @ P.T
+    if zeta.size == 0:
+        return np.zeros((n, n))
+    # With K = L L^T (scaled) and L^-1 M L^-T = V diag(mu) V^T, the mass-normalized modes are
+    # Phi = L^-T V mu^-1/2 and omega = mu^-1/2, so M Phi = L V mu^1/2 and
+    # C = L V diag(2 zeta mu^1/2) V^T L^T: no 1/mu, no factor of the ill-conditioned M.
+    d = beam.dof_scale
+    L, _ = _factor_shifted(d[:, None] * beam.stiffness * d, None)
+    A = _congruence(L, d[:, None] * beam.mass_matrix(q0) * d)
+    mu, V = scipy.linalg.eigh(A, subset_by_index=[n - zeta.size, n - 1])
+    mu, V = mu[::-1], V[:, ::-1]  # descending mu: ascending frequency
+    P = L @ V
+    Cs = (P * (2.0 * zeta * np.sqrt(np.maximum(mu, 0.0)))) @ P.T
+    return (Cs / d[:, None]) / d
+
+
+def _factor_shifted(Ks: FloatArray, Ms: FloatArray | None) -> tuple[FloatArray, float]:
+    """Lower Cholesky factor of ``Ks + sigma Ms`` and the shift sigma (0 when Ks is positive definite).
+
+    An indefinite tangent stiffness (a preload past buckling) is shifted by twice its most negative
+    eigenvalue of the pencil (Ks, Ms), estimated from the direct solver (absolute error ~ eps times
+    the largest eigenvalue, ample for a shift), and by 4 times more until the factor exists.
+    """
+    try:
+        return scipy.linalg.cholesky(Ks, lower=True), 0.0
+    except np.linalg.LinAlgError:
+        if Ms is None:
+            raise
+    w = scipy.linalg.eigh(Ks, Ms, eigvals_only=True)
+    sigma = 2.0 * max(-w[0], 16 * Ks.shape[0] * np.finfo(float).eps * np.abs(w).max())
+    for _ in range(40):
+        try:
+            return scipy.linalg.cholesky(Ks + sigma * Ms, lower=True), sigma
+        except np.linalg.LinAlgError:
+            sigma *= 4.0
+    raise np.linalg.LinAlgError("the tangent stiffness could not be shifted to positive definite")
+
+
+def _congruence(L: FloatArray, Ms: FloatArray) -> FloatArray:
+    """``L^-1 Ms L^-T`` for a lower-triangular L, symmetrized."""
+    X = scipy.linalg.solve_triangular(L, Ms, lower=True)
+    A = scipy.linalg.solve_triangular(L, X.T, lower=True)
+    return 0.5 * (A + A.T)
+
+
+def _lowest_modes(Kt: FloatArray, M: FloatArray, d: FloatArray, m: int) -> tuple[FloatArray, FloatArray]:
+    """The m lowest eigenpairs of ``Kt phi = lambda M phi``: lambda ascending, phi (n, m) with phi^T M phi = I.
+
+    In strain coordinates M is badly conditioned (condition 4e9 at 128 elements) and Kt is not
+    (unit diagonal after the DOF scaling d). Solving with a factor of M, the low eigenvalues would
+    carry a relative error of eps * lambda_max / lambda_min. Instead the reversed pencil
+    ``M phi = mu Kt phi`` is solved through the Cholesky factor Kt = L L^T: its largest eigenvalues
+    mu = 1 / lambda, those of the symmetric L^-1 M L^-T, are then accurate to eps relative. The
+    eigenvalues reported are the Rayleigh quotients of the modes in (Kt, M) themselves, which also
+    holds when Kt is indefinite and the factor is of the shifted Kt + sigma M.
+    """
+    n = Kt.shape[0]
+    Ks, Ms = d[:, None] * Kt * d, d[:, None] * M * d
+    L, _ = _factor_shifted(Ks, Ms)
+    _, V = scipy.linalg.eigh(_congruence(L, Ms), subset_by_index=[n - m, n - 1])
+    phi = scipy.linalg.solve_triangular(L, V[:, ::-1], lower=True, trans="T")
+    mass = np.einsum("im,im->m", phi, Ms @ phi)
+    lam = np.einsum("im,im->m", phi, Ks @ phi) / mass
+    order = np.argsort(lam, kind="stable")
+    return lam[order], d[:, None] * (phi[:, order] / np.sqrt(mass[order]))
 
 
 def rayleigh_damping_matrix(
