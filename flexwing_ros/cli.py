@@ -16,7 +16,7 @@ import signal
 import sys
 from collections.abc import Sequence
 
-from flexwing_ros import __version__
+from flexwing_ros import __version__, stopping
 from flexwing_ros.errors import FlexwingError
 
 #: Modules that contribute subcommands, in the order they appear in ``flexwing --help``.
@@ -48,13 +48,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit status."""
+    """Run the command line; returns the exit status (128 + the signal's number after SIGINT or
+    SIGTERM: 130, 143, as shells report a process those signals killed)."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    # SIGINT stops a run cleanly (bag closed, nodes stopped), as it stops a ROS 2 node, even where
-    # a non-interactive shell started us in the background with SIGINT ignored (`flexwing run &`
-    # then `kill -INT`, the way ros2 bag record is stopped from scripts).
-    signal.signal(signal.SIGINT, signal.default_int_handler)
+    # SIGINT and SIGTERM stop a run cleanly (bag closed, nodes stopped, summary printed), as they
+    # stop a ROS 2 node; SIGTERM is what `timeout`, systemd and `docker stop` send.
+    previous = stopping.install()
     logging.basicConfig(
         level=logging.DEBUG if args.verbose else logging.WARNING,
         format="%(levelname)s %(name)s: %(message)s",
@@ -62,13 +62,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except FlexwingError as exc:
+        stopped = stopping.exit_status()
+        if stopped is not None:  # the command stopped on the signal (the message says so): no error
+            print(f"flexwing: {exc}", file=sys.stderr)
+            return stopped
         print(f"flexwing: error: {exc}", file=sys.stderr)
         return exc.exit_code
-    except KeyboardInterrupt:
-        print("flexwing: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        print(f"flexwing: interrupted ({getattr(exc, 'signame', 'SIGINT')})", file=sys.stderr)
+        return stopping.exit_status() or 128 + signal.SIGINT
     except BrokenPipeError:
         return 0
+    finally:
+        stopping.restore(previous)  # in-process callers (tests, scripts) get their handlers back
 
 
 if __name__ == "__main__":

@@ -21,6 +21,7 @@ from flexwing_ros.bag import BagRecorder
 from flexwing_ros.blas import blas_threads
 from flexwing_ros.config import Config, config_from_dict, dump_yaml, to_dict
 from flexwing_ros.errors import FlexwingError, TransportError, UsageError
+from flexwing_ros.stopping import shield
 
 log = logging.getLogger(__name__)
 
@@ -129,7 +130,7 @@ def with_duration(cfg: Config, duration: float) -> Config:
 class RunSummary:
     """What ``flexwing run`` reports (its --json keys: bag, sim_time, wall_time, realtime_factor, steps)."""
 
-    bag: str
+    bag: str | None  # None when the run failed before anything was recorded (no bag is left)
     sim_time: float
     wall_time: float
     realtime_factor: float
@@ -184,14 +185,16 @@ def run_tunnel(
               CONFIG_KEY: dump_yaml(cfg)}
     bag = BagRecorder(out, custom_data=custom)
     counts: dict[str, int] = {}
+    kept = True
 
     def record(topic: str, typename: str, stamp_ns: int, data: bytes) -> None:
-        if topic not in counts:
-            # the bag offers each topic with its publishers' QoS, which is what `ros2 bag play` uses
-            bag.add_topic(topic, typename, offered_qos(topic))
-            counts[topic] = 0
-        bag.write(topic, typename, stamp_ns, data)
-        counts[topic] += 1
+        with shield:  # SIGINT/SIGTERM wait until the message is whole in the bag
+            if topic not in counts:
+                # the bag offers each topic with its publishers' QoS, which is what `ros2 bag play` uses
+                bag.add_topic(topic, typename, offered_qos(topic))
+                counts[topic] = 0
+            bag.write(topic, typename, stamp_ns, data)
+            counts[topic] += 1
 
     wall0 = time.perf_counter()
     error: FlexwingError | None = None
@@ -202,12 +205,16 @@ def run_tunnel(
                                dds_settings=dds_settings)
     except FlexwingError as exc:
         error = exc
-    except KeyboardInterrupt:
-        error = TransportError("interrupted (SIGINT)")
+    except KeyboardInterrupt as exc:  # SIGINT, or SIGTERM through the CLI's handler
+        error = TransportError(f"interrupted ({getattr(exc, 'signame', 'SIGINT')})")
     finally:
-        bag.close()
+        try:
+            bag.close()
+        except FlexwingError as exc:  # e.g. a full disk at the summary: still report the run, and
+            error = exc  # say what the bag holds and how to recover it, whatever stopped the run
         if error is not None and not counts:
             shutil.rmtree(bag.path, ignore_errors=True)  # nothing was recorded: leave no empty bag behind
+            kept = False
     total = time.perf_counter() - wall0
     # the real-time factor is that of the running graph (from the first node's start), without
     # the set-up (process start, the initial static aeroelastic equilibrium)
@@ -215,7 +222,7 @@ def run_tunnel(
     steps = max(0, counts.get("/wing/state", 0) - 1)
     sim = steps * cfg.run.dt
     summary = RunSummary(
-        bag=str(out), sim_time=sim, wall_time=wall, realtime_factor=sim / wall if wall > 0 else 0.0,
+        bag=str(out) if kept else None, sim_time=sim, wall_time=wall, realtime_factor=sim / wall if wall > 0 else 0.0,
         setup_time=max(0.0, total - wall),
         steps=steps, transport=transport, messages=sum(counts.values()), topics=dict(sorted(counts.items())),
         stopped_by=result.reason if result is not None else "error", error=str(error) if error else None,

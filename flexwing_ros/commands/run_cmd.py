@@ -56,6 +56,38 @@ class _ProgressLine:
             sys.stderr.write("\n")
 
 
+def _check_out(out: Path, what: str) -> None:
+    """A bag directory that cannot be created is a one-line user error before anything runs (a
+    name too long, a path through a file); one that exists is refused by the bag itself."""
+    import errno
+    import os
+
+    try:
+        os.lstat(out)
+    except FileNotFoundError:
+        return
+    except OSError as exc:
+        hint = {errno.ENAMETOOLONG: "the name is too long", errno.ENOTDIR: "a part of the path is a file, not a directory"}
+        raise UsageError(f"{what} {out}: {hint.get(exc.errno or 0, exc.strerror or str(exc))}") from None
+
+
+def _stopped_line(partial: object, exc: FlexwingError, out: Path) -> str:
+    """The summary of a run that did not finish: how far it went and what the bag holds."""
+    head = f"stopped after {partial.steps} steps ({partial.sim_time:.3f} s)"  # type: ignore[attr-defined]
+    if partial.bag is None:  # type: ignore[attr-defined]
+        return f"{head}; nothing was recorded, so no bag is left at {out}"
+    written = getattr(exc, "messages_written", None)
+    if written is not None:  # the bag writer failed (a full disk): what is on disk, and how to recover it
+        size = getattr(exc, "bytes_written", None)
+        last = getattr(exc, "last_time_ns", None)
+        extra = ", ".join(x for x in (f"{size / 1e6:.1f} MB" if size is not None else "",
+                                      f"up to sim time {last * 1e-9:.3f} s" if last is not None else "") if x)
+        return (f"{head}; the bag {partial.bag} holds {written} of the {partial.messages} messages "  # type: ignore[attr-defined]
+                f"recorded{f' ({extra})' if extra else ''} and is not indexed: `flexwing bag reindex "
+                f"{partial.bag}` on a disk with room recovers them")  # type: ignore[attr-defined]
+    return f"{head}; the bag {partial.bag} is closed and holds {partial.messages} messages"  # type: ignore[attr-defined]
+
+
 def _run(args: argparse.Namespace) -> int:
     from flexwing_ros.graph import run_tunnel
 
@@ -65,6 +97,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.duration is not None:
         cfg = with_duration(cfg, args.duration)
     out = args.out or _default_out(cfg.name)
+    _check_out(out, "--out" if args.out else "the bag directory")
     duration = cfg.run.duration
     line = _ProgressLine(duration, not args.quiet)
     transport = args.transport or cfg.run.transport
@@ -78,9 +111,11 @@ def _run(args: argparse.Namespace) -> int:
         line.close()
         partial = getattr(exc, "summary", None)
         if partial is not None:
-            print(f"stopped after {partial.steps} steps ({partial.sim_time:.3f} s); the bag {partial.bag} "
-                  f"is closed and holds {partial.messages} messages", file=sys.stderr)
-            write_json(args.json, partial.as_json())
+            print(_stopped_line(partial, exc, out), file=sys.stderr)
+            try:
+                write_json(args.json, partial.as_json())
+            except FlexwingError as json_exc:  # e.g. the same full disk: say so, keep the run's error
+                print(f"flexwing: error: {json_exc}", file=sys.stderr)
         raise
     line.close()
     print(f"done: {summary.steps} steps, {summary.sim_time:.3f} s simulated in {summary.wall_time:.2f} s wall "

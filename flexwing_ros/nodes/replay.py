@@ -34,6 +34,12 @@ class ReplayNode(Node):
         self.wall0 = 0.0
         self.timer = None
 
+    def recorded_time_ns(self) -> int:
+        """Where the replay is, in the bag's time from its start (what its errors report)."""
+        if not self.queue:
+            return 0
+        return self.queue[min(self.index, len(self.queue) - 1)].timestamp_ns - self.t0_ns
+
     def start(self) -> None:
         if self.rate <= 0.0:
             self._publish_until(None)

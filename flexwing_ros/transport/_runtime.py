@@ -35,6 +35,19 @@ def run_hook(fn: Callable[..., Any], *args: Any) -> Any:
         raise HookFailure(exc) from exc
 
 
+def node_time_ns(node: Node) -> int:
+    """The sim time a node's failure or state is reported at: its clock's, unless the node says
+    where it is in recorded time (``recorded_time_ns()``: the replay node, which runs on wall
+    time, gives the time of its message from the start of the bag, not an epoch)."""
+    recorded = getattr(node, "recorded_time_ns", None)
+    return int(recorded()) if callable(recorded) else node.get_clock().now().nanoseconds
+
+
+def signal_name(exc: BaseException) -> str:
+    """The signal a KeyboardInterrupt stands for: SIGINT, or the one the CLI's handler names."""
+    return str(getattr(exc, "signame", "SIGINT"))
+
+
 def failure_message(node: str, sim_ns: int, exc: BaseException) -> str:
     return f"node '{node}' failed at sim time {sim_ns * 1e-9:.6f} s: {type(exc).__name__}: {exc}"
 
@@ -54,13 +67,13 @@ class Current:
 def call(node: Node, current: Current, fn: Callable[..., Any], *args: Any) -> None:
     """Run one callback of ``node``; any exception becomes a NodeFailure naming node and sim time."""
     current.node = node.get_name()
-    current.sim_ns = node.get_clock().now().nanoseconds
+    current.sim_ns = node_time_ns(node)
     try:
         fn(*args)
     except (NodeFailure, HookFailure):
         raise
     except Exception as exc:
-        raise NodeFailure(node.get_name(), node.get_clock().now().nanoseconds, exc) from exc
+        raise NodeFailure(node.get_name(), node_time_ns(node), exc) from exc
     # Left set when a BaseException (SIGINT) escapes, so the graph can name the node.
     current.node = None
 

@@ -425,7 +425,7 @@ class DdsContext:
         """Tell the launcher this process is idle, with its counts and its node's clock."""
         assert self.slot is not None
         conn.send(("idle", dict(self.pub_counts), dict(self.recv_counts), self._timers_pending(),
-                   self.end_reached, self.slot.node.get_clock().now().nanoseconds))
+                   self.end_reached, rt.node_time_ns(self.slot.node)))
 
     def _timers_pending(self) -> bool:
         assert self.slot is not None
@@ -440,8 +440,11 @@ def _child_main(factory: NodeFactory, index: int, settings: DdsSettings,
                 parameters: dict[str, dict[str, Any]], end_ns: int | None,
                 conn: mpc.Connection) -> None:
     """Entry point of a node process."""
-    # The launcher owns SIGINT: it stops every child in order and reports the sim time.
+    # The launcher owns SIGINT and SIGTERM (a terminal's ^C and `timeout` signal the whole
+    # process group): it stops every child in order and reports the sim time. A child whose
+    # launcher is gone notices its closed pipe and exits.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     limit_blas_threads(settings.blas_threads)
     ctx: DdsContext | None = None
     try:
@@ -683,10 +686,10 @@ def run_dds(node_factories: Sequence[NodeFactory], *, settings: DdsSettings | No
             transport="dds", reason=reason, sim_time=sim_ns * 1e-9, wall_time=wall,
             published=published, delivered=delivered, nodes=tuple(c.name for c in children),
         )
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         _stop(children, settings)
         sim_ns = max([sim_ns] + [c.status[5] for c in children if c.status])
-        raise TransportError(f"interrupted (SIGINT) at sim time {sim_ns * 1e-9:.6f} s") from None
+        raise TransportError(f"interrupted ({rt.signal_name(exc)}) at sim time {sim_ns * 1e-9:.6f} s") from None
     finally:
         _stop(children, settings)
         if part is not None:
@@ -873,10 +876,7 @@ def _stop(children: list[_Child], settings: DdsSettings) -> None:
             pass  # it exited: its end of the pipe is closed
         child.proc.join(max(0.0, deadline - time.monotonic()))
     for child in live:
-        if child.proc.is_alive():
-            child.proc.terminate()
-            child.proc.join(1.0)
-        if child.proc.is_alive():
+        if child.proc.is_alive():  # it ignores SIGTERM (the launcher owns it): kill it
             child.proc.kill()
             child.proc.join(1.0)
         child.conn.close()

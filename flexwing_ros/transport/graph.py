@@ -57,8 +57,8 @@ def run_graph(
             predicate = until
         else:
             duration = float(until)
-            if not duration >= 0.0:
-                raise ValueError(f"`until` must be a duration >= 0 s or a predicate, got {until!r}")
+            if not 0.0 <= duration < 9.2e9:  # stamps are int64 ns
+                raise ValueError(f"`until` must be a duration in [0, 9.2e9) s or a predicate, got {until!r}")
             end_ns = round(duration * 1e9)
     if timeout is not None and not timeout > 0:
         raise ValueError(f"`timeout` must be > 0 s, got {timeout!r}")

@@ -171,10 +171,10 @@ class InprocGraph:
             raise rt.graph_error(exc) from exc.exc
         except rt.HookFailure as exc:
             raise exc.exc from None
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as exc:
             who = f"in node '{current.node}' " if current.node else ""
             raise TransportError(
-                f"interrupted (SIGINT) {who}at sim time {self.sim_ns * 1e-9:.6f} s"
+                f"interrupted ({rt.signal_name(exc)}) {who}at sim time {self.sim_ns * 1e-9:.6f} s"
             ) from None
         finally:
             for slot in self.slots:
