@@ -722,9 +722,12 @@ class McapScan:
         return ", ".join(names) if names else "unknown topics"
 
     def describe(self, chunk: ChunkCheck) -> str:
-        return (f"the chunk at byte {chunk.offset} ({chunk.messages or 'unknown number of'} messages on "
-                f"{self.topics_of(chunk)}, sim time {chunk.start_ns * 1e-9:.3f}-{chunk.end_ns * 1e-9:.3f} s) "
-                f"{chunk.problem}")
+        return (f"the chunk of sim time {_span(chunk)} (at byte {chunk.offset}; "
+                f"{chunk.messages or 'an unknown number of'} messages on {self.topics_of(chunk)}) {chunk.problem}")
+
+
+def _span(chunk: ChunkCheck) -> str:
+    return f"{chunk.start_ns * 1e-9:.3f}-{chunk.end_ns * 1e-9:.3f} s"
 
 
 def _chunk_records(body: bytes) -> tuple[Any, bytes, str]:
@@ -904,9 +907,12 @@ def verify_bag(path: str | Path) -> VerifyReport:
 
 def _raise_damaged(bag: Path, scan: McapScan) -> None:
     bad = scan.damaged
+    if len(bad) == 1:
+        raise BagError(f"bag {bag} is corrupt: {scan.describe(bad[0])}")
     if bad:
-        more = f" (and {len(bad) - 1} more damaged chunks)" if len(bad) > 1 else ""
-        raise BagError(f"bag {bag} is corrupt: {scan.describe(bad[0])}{more}")
+        spans = ", ".join(_span(c) for c in bad[:10]) + (", ..." if len(bad) > 10 else "")
+        raise BagError(f"bag {bag} is corrupt: {len(bad)} of {len(scan.chunks)} chunks are damaged (sim time {spans}); "
+                       f"the first: {scan.describe(bad[0])}")
 
 
 def _raise_if_corrupt(bag: Path) -> None:

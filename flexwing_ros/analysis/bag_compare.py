@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from flexwing_ros.bag import read_messages
+from flexwing_ros.bag import read_messages, verify_bag
 from flexwing_ros.core.rig.compare import RunMetrics, compare_run
 from flexwing_ros.errors import BagError
 from flexwing_ros.msgs import time_to_ns
@@ -33,17 +33,26 @@ class ComparisonData:
 
 
 def load_comparison(bag: str | Path) -> ComparisonData:
-    """Read a bag's /wing/state and /sdt/shape and evaluate the truth at the SDT stations."""
+    """Read a bag's /wing/state and /sdt/shape and evaluate the truth at the SDT stations.
+
+    Raises:
+        BagError: the bag is missing data, a chunk fails its CRC or a message does not decode
+            (never numbers from damaged data).
+    """
     from flexwing_ros.analysis.tunnel import structural_model
     from flexwing_ros.graph import bag_config
     from flexwing_ros.nodes.convert import beam_state_of
 
     cfg = bag_config(bag)
+    verify_bag(bag)  # every chunk's CRC first: a damaged chunk is an error naming its topics and times
     beam = structural_model(cfg).beam
     states: dict[int, Any] = {}
     shapes: dict[int, Any] = {}
     for m in read_messages(bag, ["/wing/state", "/sdt/shape"]):
-        msg = m.decode()
+        try:
+            msg = m.decode()
+        except BagError as exc:
+            raise BagError(f"{bag}: {exc}") from None
         stamp = time_to_ns(msg.header.stamp)
         (states if m.topic == "/wing/state" else shapes)[stamp] = msg
     if not shapes:

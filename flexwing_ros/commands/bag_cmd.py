@@ -1,4 +1,4 @@
-"""``flexwing bag info BAG`` and ``flexwing bag reindex BAG``."""
+"""``flexwing bag info BAG [--verify]`` and ``flexwing bag reindex BAG``."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import argparse
 import dataclasses
 from pathlib import Path
 
-from flexwing_ros.bag import bag_info, format_bag_info, reindex
+from flexwing_ros.bag import bag_info, format_bag_info, reindex, verify_bag
 from flexwing_ros.commands.common import write_json
 
 
@@ -18,6 +18,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     info = group.add_parser("info", help="topics, types, counts, duration and rates of a bag")
     info.add_argument("bag", metavar="BAG", type=Path, help="bag directory")
     info.add_argument("--json", metavar="FILE", type=Path, help="also write the summary as JSON")
+    info.add_argument("--verify", action="store_true",
+                      help="also check every chunk's CRC (exit 2 naming the topics and time range of a damaged one)")
     info.set_defaults(func=_info)
     fix = group.add_parser("reindex", help="rebuild metadata.yaml and a damaged MCAP summary after a crash")
     fix.add_argument("bag", metavar="BAG", type=Path, help="bag directory")
@@ -26,8 +28,18 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
 def _info(args: argparse.Namespace) -> int:
     info = bag_info(args.bag)
+    data = dataclasses.asdict(info)
+    if args.verify:
+        check = verify_bag(args.bag)  # raises BagError (exit 2) on a damaged chunk
     print(format_bag_info(info))
-    write_json(args.json, dataclasses.asdict(info))
+    if args.verify:
+        if check.unchecked_chunks:
+            print(f"Integrity:    {check.unchecked_chunks} of {check.chunks} chunks carry no CRC (recorded without "
+                  f"checksums) and cannot be verified; the others match")
+        else:
+            print(f"Integrity:    {check.chunks} chunks, {check.messages} messages: every CRC matches")
+        data["verify"] = dataclasses.asdict(check)
+    write_json(args.json, data)
     return 0
 
 
