@@ -309,7 +309,7 @@ def test_cli_run_with_a_name_outside_bags_is_refused_before_any_bag(tmp_path, ru
     path = _write(tmp_path, _default_text_with("name: meng2021-gust-14ms-2hz", "name: ../../X"))
     code, out, err = run_cli("run", path, "--duration", "0.004", "--quiet")
     assert code == 2 and err.count("\n") == 1 and "name: expected letters" in err
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.yaml"] and not (tmp_path.parent.parent / "X").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.yaml"] and not list(tmp_path.parent.glob("X-*"))  # bags/../../X-<time>
 
 
 def test_cli_run_with_a_huge_duration_is_one_line_exit_2_and_no_bag(tmp_path, run_cli, monkeypatch):
