@@ -1,6 +1,7 @@
 """Real-time factor of the tunnel node graph, and where its time goes (printed, never asserted).
 
     .venv/bin/python benchmarks/bench_graph.py [--config config/meng2021.yaml] [--duration 1.0] [--dds]
+        [--chunk-period S]
     .venv/bin/python benchmarks/bench_graph.py --busy 2 [--duration 1.0]
 
 ``--busy N`` runs the graph beside N busy loops (a shared machine), each case in a fresh process:
@@ -125,6 +126,30 @@ def busy(config: str, duration: float, loops: int) -> None:
           f"blas-2 / forced-1: {results['blas-2']['ms_per_step'] / forced:.2f}")
 
 
+def bag_writer(src: Path, steps: int, dt: float, tmp: Path) -> None:
+    """The bag recorder alone: the run's messages recorded again, per chunk period (wall time of
+    the write calls, the chunk ends and their write calls; opening and the summary excluded)."""
+    from flexwing_ros import bag as bagmod
+
+    messages = [(m.topic, m.typename, m.timestamp_ns, m.data) for m in bagmod.read_messages(src)]
+    print(f"\nbag writer ({len(messages)} messages of the inproc run, best of 3):")
+    periods = [("one step", dt), ("default", bagmod.CHUNK_PERIOD), ("1 MiB only", 1e6)]
+    for label, period in periods:
+        best = float("inf")
+        for rep in range(3):
+            rec = bagmod.BagRecorder(tmp / f"bag-{period:g}-{rep}", chunk_period=period)
+            t0 = time.perf_counter()
+            for topic, typename, stamp, data in messages:
+                rec.write(topic, typename, stamp, data)
+            rec.flush()
+            best = min(best, time.perf_counter() - t0)
+            rec.close()
+        size = rec.mcap_path.stat().st_size
+        chunks = bagmod.verify_bag(rec.path).chunks
+        print(f"  chunk period {period:g} s ({label:10s}) {1e6 * best / steps:7.1f} us/step  "
+              f"{chunks:5d} chunks  {size / 1e6:6.2f} MB")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--config", default="config/meng2021.yaml")
@@ -132,7 +157,13 @@ def main() -> None:
     ap.add_argument("--dds", action="store_true", help="also run on dds")
     ap.add_argument("--busy", type=int, metavar="N", help="run beside N busy loops, per BLAS-thread setting")
     ap.add_argument("--case-threads", type=int, help=argparse.SUPPRESS)  # child mode of --busy
+    ap.add_argument("--chunk-period", type=float, metavar="S",
+                    help="record with this bag chunk period (simulated s; default flexwing_ros.bag.CHUNK_PERIOD)")
     args = ap.parse_args()
+    if args.chunk_period is not None:
+        from flexwing_ros import bag as bagmod
+
+        bagmod.CHUNK_PERIOD = args.chunk_period
     if args.case_threads is not None:
         _one_case(args.config, args.duration, args.case_threads or None)
         return
@@ -158,6 +189,8 @@ def main() -> None:
             print(f"  {name:18s} {1e3 * sec / s.steps:8.3f} ms/step  {100 * sec / s.wall_time:5.1f} %")
         rest = s.wall_time - total
         print(f"  {'executor+bag+msgs':18s} {1e3 * rest / s.steps:8.3f} ms/step  {100 * rest / s.wall_time:5.1f} %")
+        print("  (the bag writer runs inside each publishing callback: see the next figures)")
+        bag_writer(tmp / "inproc", s.steps, cfg.run.dt, tmp)
         if args.dds:
             d = run_tunnel(cfg, tmp / "dds", duration=args.duration, transport="dds")
             print(f"\ndds: {d.steps} steps in {d.wall_time:.2f} s -> {1e3 * d.wall_time / d.steps:.2f} ms/step, "
