@@ -387,7 +387,8 @@ class BagRecorder:
         self.bytes_written = self._writer.on_disk
         self.messages_written += self._pending
         if self._pending_last is not None:
-            self.last_time_ns = self._pending_last if self.last_time_ns is None else max(self.last_time_ns, self._pending_last)
+            last = self._pending_last
+            self.last_time_ns = last if self.last_time_ns is None else max(self.last_time_ns, last)
         self._pending = 0
         self._pending_last = None
 
@@ -675,7 +676,6 @@ def format_bag_info(info: BagInfo) -> str:
 # Integrity: a scan of the MCAP records, chunk by chunk.
 
 
-
 @dataclass
 class ChunkCheck:
     """One chunk as :func:`scan_mcap` found it."""
@@ -741,10 +741,13 @@ def _chunk_records(body: bytes) -> tuple[Any, bytes, str]:
     try:
         if chunk.compression == "":
             data = chunk.data
-        elif chunk.compression == "zstd":
-            import zstandard
+        elif chunk.compression == "zstd":  # rosbag2's own writer may compress chunks
+            try:
+                from compression import zstd  # type: ignore[import-not-found]  # Python >= 3.14
+            except ImportError:
+                from backports import zstd  # installed with rosbags
 
-            data = zstandard.decompress(chunk.data, chunk.uncompressed_size)
+            data = zstd.decompress(chunk.data)
         elif chunk.compression == "lz4":
             import lz4.frame
 
@@ -783,7 +786,7 @@ def scan_mcap(mcap_path: Path, on_message: Any = None) -> McapScan:
     from io import BytesIO
 
     from mcap.data_stream import ReadDataStream
-    from mcap.records import Channel, Message, MessageIndex, Schema
+    from mcap.records import Channel, MessageIndex, Schema
 
     scan = McapScan(mcap_path)
 
@@ -873,6 +876,8 @@ def scan_mcap(mcap_path: Path, on_message: Any = None) -> McapScan:
                 last_chunk = None
             pos += 9 + length
         scan.end_offset = pos
+    if scan.torn:
+        log.info("MCAP %s ends early: %s", mcap_path, scan.torn)
     return scan
 
 
@@ -1004,7 +1009,8 @@ def _rewrite(bag: Path, mcap_path: Path, scan: McapScan) -> None:
     try:
         try:
             writer = _McapWriter(fd, f"flexwing_ros-{__version__} reindex")
-            schema_ids = {sid: writer.add_schema(sc.name, sc.encoding, sc.data) for sid, sc in sorted(scan.schemas.items())}
+            schema_ids = {sid: writer.add_schema(sc.name, sc.encoding, sc.data)
+                          for sid, sc in sorted(scan.schemas.items())}
             channel_ids = {
                 cid: writer.add_channel(c.topic, schema_ids.get(c.schema_id, 0), c.message_encoding, dict(c.metadata))
                 for cid, c in sorted(scan.channels.items())
