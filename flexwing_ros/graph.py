@@ -179,7 +179,7 @@ def run_tunnel(
 
         d = cfg.run.dds
         dds_settings = DdsSettings(domain_id=d.domain_id, peers=tuple(d.peers), interface=d.interface,
-                                   blas_threads=cfg.run.blas_threads)
+                                   node_timeout=d.node_timeout, blas_threads=cfg.run.blas_threads)
     factories = node_factories(cfg) + list(extra_factories or [])
     custom = {"config": cfg.name, "seed": str(cfg.run.seed), "transport": transport, "dt": repr(cfg.run.dt),
               CONFIG_KEY: dump_yaml(cfg)}

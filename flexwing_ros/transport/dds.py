@@ -92,6 +92,10 @@ class DdsSettings:
         poll: s, the launcher's watch period (bounds how late a dead node is noticed).
         stall_timeout: s that every node may sit idle with the message counts disagreeing
             before the run fails with a report of what disagrees (instead of waiting for ever).
+        node_timeout: s of wall time a node may work without a word to the launcher (one
+            callback that long, or a process stopped by SIGSTOP or a debugger) before the run
+            fails naming it (``run.dds.node_timeout``). A node at work between callbacks says
+            so at least every ``min(1, node_timeout / 4)`` s, so only a single callback counts.
         external_readers: ``(topic, count)`` pairs: readers outside the graph (a ROS 2 tool,
             a probe) that every writer of ``topic`` must match before the graph starts.
         trace_file: write Cyclone's config and discovery trace here (debugging, and the test
@@ -106,6 +110,7 @@ class DdsSettings:
     stop_timeout: float = 5.0
     poll: float = 0.05
     stall_timeout: float = 30.0
+    node_timeout: float = 30.0
     external_readers: tuple[tuple[str, int], ...] = ()
     trace_file: str | None = None
     blas_threads: int = 1
@@ -143,7 +148,13 @@ def cyclonedds_xml(settings: DdsSettings) -> str:
     return (
         '<CycloneDDS><Domain Id="any">'
         f"<General><Interfaces>{iface_xml}</Interfaces><AllowMulticast>false</AllowMulticast></General>"
-        "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
+        # A participant that says nothing for its lease is forgotten, and the samples its readers
+        # had not acknowledged are dropped for them: a node stopped (SIGSTOP, a debugger) longer
+        # than Cyclone's 10 s default would resume to a graph that never settles. The lease
+        # outlasts node_timeout, after which the launcher fails the run anyway; a dead node
+        # process is noticed through its process, not its lease.
+        f"<Discovery><LeaseDuration>{max(10.0, 2 * settings.node_timeout):g} s</LeaseDuration>"
+        "<ParticipantIndex>auto</ParticipantIndex>"
         "<MaxAutoParticipantIndex>60</MaxAutoParticipantIndex>"
         f"<Peers>{peers}</Peers></Discovery>"
         # Fast DDS (vendor 1.15, rclpy's default RMW) sends XTypes type objects Cyclone rejects
@@ -382,6 +393,8 @@ class DdsContext:
         # node idles only briefly between messages, and a report per message would cost the
         # graph a pickle and a pipe write per hop.
         dirty = True
+        heartbeat = min(1.0, self.settings.node_timeout / 4)  # s between "still working" notes
+        said = time.monotonic()  # when the launcher last heard from this process
         while True:
             deadline = slot.next_wall_deadline()
             wait_ns = REPORT_AFTER_NS if dirty else 20_000_000
@@ -398,10 +411,13 @@ class DdsContext:
                         batch.append((info.source_timestamp, topic != CLOCK_TOPIC, topic, typename, data))
             worked = bool(batch)
             timer_due = deadline is not None and time.time_ns() >= deadline
-            if (worked or timer_due) and not dirty:
+            if (worked or timer_due) and (not dirty or time.monotonic() - said > heartbeat):
                 # Leaving a reported idle: say so first, so that a callback running longer than
-                # the launcher's stall timeout is not mistaken for a stalled graph.
+                # the launcher's stall timeout is not mistaken for a stalled graph. Working on
+                # without an idle moment: say so now and then, so the launcher's node_timeout
+                # measures one callback, not a run of them.
                 conn.send(("busy",))
+                said = time.monotonic()
             if batch:
                 # Within one wake-up, deliver in publication sim-time order, /clock first on ties.
                 batch.sort(key=lambda item: item[:2])
@@ -415,6 +431,7 @@ class DdsContext:
                 dirty = True
             elif dirty:
                 self._report(conn)
+                said = time.monotonic()
                 dirty = False
             if conn.poll():
                 if conn.recv()[0] == "stop":
@@ -450,6 +467,7 @@ def _child_main(factory: NodeFactory, index: int, settings: DdsSettings,
     try:
         ctx = DdsContext(settings, parameters, end_ns)
         node = factory(ctx)
+        _name_process(node.get_name())
         conn.send(("hello", node.get_name(), ctx.endpoints()))
         message = conn.recv()
         if message[0] != "expect":
@@ -481,6 +499,20 @@ def _child_main(factory: NodeFactory, index: int, settings: DdsSettings,
                 pass
 
 
+#: Prefix of a node process's name (``ps -o comm``, /proc/PID/comm), e.g. ``fw-aero``.
+PROCESS_PREFIX = "fw-"
+
+
+def _name_process(node_name: str) -> None:
+    """Name this process after its node (Linux keeps 15 characters), so that `ps`, `top` and
+    `kill` find it: every node process otherwise shows as the forkserver's python."""
+    try:
+        with open("/proc/self/comm", "w") as comm:
+            comm.write((PROCESS_PREFIX + node_name)[:15])
+    except OSError:
+        pass  # not Linux: the name is a convenience
+
+
 def _send_quietly(conn: mpc.Connection, item: Any) -> None:
     try:
         conn.send(item)
@@ -503,6 +535,8 @@ class _Child:
     # last ("idle", pub_counts, recv_counts, timers_pending, end_reached, clock_ns)
     status: tuple[Any, ...] | None = None
     busy: bool = False  # working since its last idle report (a ("busy",) came after it)
+    heard: float = dataclasses.field(default_factory=time.monotonic)  # last report (monotonic s)
+    owed_since: float | None = None  # since when it has had work to do (see _check_answering)
 
     def reader_qos(self) -> dict[str, QoSProfile]:
         """The QoS of each of the child's readers, by topic (from its hello)."""
@@ -512,6 +546,7 @@ class _Child:
 
     def take(self, message: tuple[Any, ...]) -> None:
         """Keep a report from the child's pipe (not an error)."""
+        self.heard = time.monotonic()
         if message[0] == "busy":
             self.busy = True
         elif message[0] == "idle":
@@ -579,6 +614,7 @@ def run_dds(node_factories: Sequence[NodeFactory], *, settings: DdsSettings | No
         wall0 = time.perf_counter()
         for child in children:
             child.conn.send(("start",))
+            child.heard = time.monotonic()  # node_timeout counts from here
 
         mask = _take_mask()
         own_refs = [(t, r._ref, types[t], r) for t, r in own.items()]
@@ -663,6 +699,7 @@ def run_dds(node_factories: Sequence[NodeFactory], *, settings: DdsSettings | No
                         f"{died_ns * 1e-9:.6f} s"
                     )
             meter.update(sim_ns)
+            _check_answering(children, qos_of, settings, sim_ns)
             if reason is None:
                 idle_for = watch.idle_for(children, own_counts)
                 # after OVERWRITE_SETTLE s of calm, a shortfall a best-effort or keep-last pair
@@ -775,6 +812,49 @@ def _published(children: list[_Child]) -> dict[str, int]:
     return published
 
 
+def _may_drop(writer: QoSProfile | None, reader: QoSProfile | None) -> bool:
+    """Whether a pair may lose samples for good: best effort, or a keep-last history. Such a
+    shortfall is accepted only once calm (``_quiescent(overwrites=True)``): before that the
+    sample may merely be in flight, and stopping then would cut the end of the run."""
+    pair = [q for q in (writer, reader) if q is not None]
+    return any(q.reliability is Reliability.BEST_EFFORT or q.history is History.KEEP_LAST for q in pair)
+
+
+def _owes_work(child: _Child, published: dict[str, int], qos_of: dict[str, QoSProfile]) -> bool:
+    """Whether the child has work it has not reported done: it said it was busy, it has not
+    reported since it started, or a topic it reads has samples (that cannot be dropped) beyond
+    the count it last reported."""
+    if child.busy or child.status is None:
+        return True
+    reader_qos = child.reader_qos()
+    return any(published.get(topic, 0) > n and not _may_drop(qos_of.get(topic), reader_qos.get(topic))
+               for topic, n in child.status[2].items())
+
+
+def _check_answering(children: list[_Child], qos_of: dict[str, QoSProfile], settings: DdsSettings,
+                     sim_ns: int, now: float | None = None) -> None:
+    """Fail the run when a node has had work for longer than ``node_timeout`` without a word:
+    one callback that long, or a process that was stopped (SIGSTOP) or hangs. The time counts
+    from its last report, or from when the work reached it if that is later."""
+    now = time.monotonic() if now is None else now
+    published = _published(children)
+    for child in children:
+        if not _owes_work(child, published, qos_of):
+            child.owed_since = None
+            continue
+        if child.owed_since is None:
+            child.owed_since = now
+        # busy (or not yet idle since the start): its last word said so; otherwise the work
+        # reached it after its last word, when the launcher learnt of it
+        since = child.heard if child.busy or child.status is None else max(child.heard, child.owed_since)
+        silent = now - since
+        if silent > settings.node_timeout:
+            raise TransportError(
+                f"node '{child.name}' has not answered for {silent:.1f} s at sim time {sim_ns * 1e-9:.6f} s "
+                f"(run.dds.node_timeout is {settings.node_timeout:g} s): it is stuck in one callback or its "
+                f"process (pid {child.proc.pid}) is stopped; the run is abandoned")
+
+
 def _quiescent(children: list[_Child], own_counts: dict[str, int],
                qos_of: dict[str, QoSProfile], overwrites: bool = False) -> bool:
     """Every child idle without wall timers, and every published sample taken by every reader.
@@ -786,12 +866,7 @@ def _quiescent(children: list[_Child], own_counts: dict[str, int],
         return False
     published = _published(children)
 
-    def may_drop(writer: QoSProfile | None, reader: QoSProfile | None) -> bool:
-        """Whether a pair may lose samples for good: best effort, or a keep-last history. Such
-        a shortfall is accepted only once calm (``overwrites``): before that the sample may
-        merely be in flight, and stopping then would cut the end of the run."""
-        pair = [q for q in (writer, reader) if q is not None]
-        return any(q.reliability is Reliability.BEST_EFFORT or q.history is History.KEEP_LAST for q in pair)
+    may_drop = _may_drop
 
     def settled(got: int, sent: int, drops: bool) -> bool:
         return got == sent or (overwrites and drops and got < sent)

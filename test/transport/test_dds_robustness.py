@@ -1,0 +1,223 @@
+"""The dds launcher against a node that stops answering (SIGSTOP, a callback that never ends)
+and against a second graph on its domain."""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+import time
+from pathlib import Path
+
+import pytest
+
+from flexwing_ros.errors import TransportError
+from flexwing_ros.transport.graph import run_graph
+from flexwing_ros.transport.toy import TOY_GRAPH, toy_parameters
+
+HERE = Path(__file__).resolve().parent
+
+
+def node_pids() -> dict[str, int]:
+    """Node name -> pid of this process's running dds node processes (each names itself fw-<node>)."""
+    pids = {}
+    for proc in multiprocessing.active_children():
+        try:
+            comm = Path(f"/proc/{proc.pid}/comm").read_text().strip()
+        except OSError:
+            continue
+        if comm.startswith("fw-"):
+            pids[comm[3:]] = proc.pid
+    return pids
+
+
+class StopNodeOnce:
+    """A progress callback that sends SIGSTOP to one node process once the graph is running,
+    and SIGCONT after `resume_after` s (or never); it remembers the sim time it stopped at."""
+
+    def __init__(self, node: str, resume_after: float | None = None) -> None:
+        self.node, self.resume_after = node, resume_after
+        self.pid: int | None = None
+        self.stopped_at: float | None = None
+        self.sim: float | None = None
+
+    def __call__(self, sim: float, wall: float) -> None:
+        if self.pid is None and sim > 0:
+            self.pid = node_pids()[self.node]
+            os.kill(self.pid, signal.SIGSTOP)
+            self.stopped_at, self.sim = time.monotonic(), sim
+        elif self.resume_after is not None and self.stopped_at is not None \
+                and time.monotonic() - self.stopped_at > self.resume_after:
+            os.kill(self.pid, signal.SIGCONT)
+            self.resume_after = None
+
+    def release(self) -> None:
+        if self.pid is not None:
+            try:
+                os.kill(self.pid, signal.SIGCONT)
+            except ProcessLookupError:
+                pass
+
+
+@pytest.mark.slow
+def test_a_stopped_node_fails_the_run_naming_it_after_node_timeout() -> None:
+    from flexwing_ros.transport.dds import DdsSettings
+
+    stopper = StopNodeOnce("solver")
+    t0 = time.monotonic()
+    try:
+        with pytest.raises(TransportError, match=r"node 'solver' has not answered for 2\.\d s at sim time \d+\.\d{6} s "
+                                                 r"\(run\.dds\.node_timeout is 2 s\)") as caught:
+            run_graph(TOY_GRAPH, "dds", parameters=toy_parameters(steps=10**7), progress=stopper,
+                      dds_settings=DdsSettings(node_timeout=2.0), timeout=120)
+    finally:
+        stopper.release()
+    assert "\n" not in str(caught.value)
+    # the bound is wall time since the node's last word, not since the run started: it fires
+    # 2 s (plus a watch period and the others' stop) after the SIGSTOP, wherever the run was
+    assert stopper.stopped_at is not None and time.monotonic() - stopper.stopped_at < 2.0 + 10.0
+    assert time.monotonic() - t0 > 2.0
+    assert not Path(f"/proc/{stopper.pid}").exists() or "zombie" in Path(f"/proc/{stopper.pid}/status").read_text()
+
+
+@pytest.mark.slow
+def test_a_node_stopped_then_continued_lets_the_graph_finish() -> None:
+    """SIGSTOP for longer than DDS's participant lease (10 s by default, after which the other
+    participants forget a silent one), then SIGCONT: the graph resumes and ends with every
+    message, the same as inproc."""
+    from flexwing_ros.transport.dds import DdsSettings
+
+    rows: list = []
+    stopper = StopNodeOnce("solver", resume_after=12.0)
+    params = toy_parameters(steps=400, seed=5)
+    try:
+        result = run_graph(TOY_GRAPH, "dds", parameters=params, progress=stopper, recorder=lambda *r: rows.append(r),
+                           dds_settings=DdsSettings(node_timeout=60.0), timeout=120)
+    finally:
+        stopper.release()
+    assert stopper.pid is not None and result.reason == "quiescent"
+    assert result.wall_time > 12.0
+    ref: list = []
+    run_graph(TOY_GRAPH, "inproc", parameters=params, recorder=lambda *r: ref.append(r))
+    by_topic = lambda rs: {t: [(s, d) for tt, _, s, d in rs if tt == t] for t in {r[0] for r in rs}}  # noqa: E731
+    assert by_topic(rows) == by_topic(ref)
+
+
+def _child(name: str, published: dict, received: dict, busy: bool = False, heard: float = 0.0):
+    from flexwing_ros.transport.dds import _Child
+
+    class Proc:
+        pid = 4242
+
+    return _Child(0, Proc(), None, name=name, status=("idle", published, received, False, False, 0),
+                  busy=busy, heard=heard)
+
+
+def test_node_timeout_counts_from_the_last_word_or_from_when_work_arrived() -> None:
+    from flexwing_ros.transport.api import LOCKSTEP, QoSProfile
+    from flexwing_ros.transport.dds import DdsSettings, _check_answering
+
+    settings = DdsSettings(node_timeout=30.0)
+    qos = {"/clock": LOCKSTEP, "/toy/state": LOCKSTEP, "/toy/last": QoSProfile(depth=1)}
+    clock = _child("clock", {"/clock": 5}, {"/toy/state": 5}, heard=0.0)
+    solver = _child("solver", {"/toy/state": 5, "/toy/last": 9}, {"/clock": 5}, heard=0.0)
+    # both idle, counts met: silence is not a hang, however long
+    _check_answering([clock, solver], qos, settings, 0, now=1000.0)
+    # a busy node silent for 31 s fails the run, naming it and the sim time
+    solver.busy, solver.heard = True, 1000.0
+    _check_answering([clock, solver], qos, settings, 0, now=1029.0)
+    with pytest.raises(TransportError, match=r"node 'solver' has not answered for 31\.0 s at sim time 0\.050000 s"):
+        _check_answering([clock, solver], qos, settings, 50_000_000, now=1031.0)
+    # an idle node that has since been sent work (a lock-step sample beyond its reported count)
+    # owes it from when the launcher learnt of it, not from its last report long ago
+    solver.busy, solver.heard = False, 0.0
+    sink = _child("sink", {}, {"/toy/state": 5}, heard=0.0)
+    clock.status = ("idle", {"/clock": 5}, {"/toy/state": 5}, False, False, 0)
+    solver.status = ("idle", {"/toy/state": 6, "/toy/last": 9}, {"/clock": 5}, False, False, 0)
+    _check_answering([clock, solver, sink], qos, settings, 0, now=2000.0)  # sink and clock owe /toy/state 6
+    _check_answering([clock, solver, sink], qos, settings, 0, now=2029.0)
+    sink.heard = 2029.5  # the sink answers; the clock does not
+    with pytest.raises(TransportError, match="node 'clock' has not answered for 31.0 s"):
+        _check_answering([clock, solver, sink], qos, settings, 0, now=2031.0)
+    # a keep-last shortfall may be a drop: it is not owed work
+    late = _child("late", {}, {"/toy/last": 3}, heard=0.0)
+    late.endpoints = {"subscribes": [("/toy/last", "t", QoSProfile(depth=1))]}
+    _check_answering([late, _child("solver", {"/toy/last": 9}, {}, heard=1e9)], qos, settings, 0, now=1e9)
+
+
+def descendants_named(root: int) -> dict[str, int]:
+    """Node name -> pid among the descendants of `root` (a /proc scan: dds node processes name
+    themselves fw-<node>; they are children of the forkserver, itself a child of the launcher)."""
+    parent, comm = {}, {}
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / "stat").read_text()
+        except OSError:
+            continue
+        name_end = stat.rindex(")")
+        parent[int(entry.name)] = int(stat[name_end + 2:].split()[1])
+        comm[int(entry.name)] = stat[stat.index("(") + 1:name_end]
+    found = {}
+    for pid in parent:
+        p = pid
+        while p in parent and p != root and p > 1:
+            p = parent[p]
+        if p == root and comm[pid].startswith("fw-"):
+            found[comm[pid][3:]] = pid
+    return found
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("node", ["aero", "sdt"])
+def test_flexwing_run_fails_in_one_line_when_a_node_process_is_stopped(tmp_path, line_reader, node):
+    """SIGSTOP on the aero node (in the lock step: the graph waits for it) or on the SDT (a sink:
+    the graph goes on without it): beyond run.dds.node_timeout the run fails naming the node
+    and the sim time, exit 1 (the graph failed, not the user's input), the bag closed."""
+    import json
+    import select
+    import subprocess
+    import sys
+
+    from flexwing_ros.bag import bag_info
+
+    small = HERE.parent / "nodes" / "small.yaml"
+    cfg = tmp_path / "hang.yaml"
+    cfg.write_text(small.read_text().replace("run: {duration: 0.04, dt: 0.002, seed: 3}",
+                                             "run: {duration: 30.0, dt: 0.002, seed: 3, dds: {node_timeout: 2}}"))
+    out = tmp_path / "bag"
+    proc = subprocess.Popen([str(Path(sys.executable).parent / "flexwing"), "run", str(cfg), "--transport", "dds",
+                             "--out", str(out), "--json", str(tmp_path / "s.json")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    stopped = None
+    try:
+        assert line_reader(proc, 60).startswith("running ")
+        deadline = time.monotonic() + 120
+        while True:  # the progress line (every 5 s off a terminal) shows simulated time: running
+            ready, _, _ = select.select([proc.stderr], [], [], max(0.0, deadline - time.monotonic()))
+            assert ready and proc.poll() is None, "no progress within 120 s"
+            line = proc.stderr.readline()
+            if line.startswith("sim ") and float(line.split()[1]) > 0:
+                break
+        pids = descendants_named(proc.pid)
+        stopped = pids[node]
+        os.kill(stopped, signal.SIGSTOP)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if stopped is not None:
+            try:
+                os.kill(stopped, signal.SIGCONT)
+            except ProcessLookupError:
+                pass
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 1, err
+    lines = err.strip().splitlines()
+    assert "Traceback" not in err
+    assert lines[-1].startswith(f"flexwing: error: node '{node}' has not answered for 2.") and "at sim time" in lines[-1]
+    assert lines[-2].startswith("stopped after ") and "is closed and holds" in lines[-2]
+    assert bag_info(out).message_count == json.loads((tmp_path / "s.json").read_text())["messages"] > 0
+    for pid in pids.values():  # every node process is gone
+        assert not Path(f"/proc/{pid}").exists() or "zombie" in Path(f"/proc/{pid}/status").read_text(), pid
