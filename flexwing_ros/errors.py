@@ -74,10 +74,18 @@ class TransportError(FlexwingError):
     exit_code = 1
 
 
+class DomainInUseError(TransportError):
+    """The DDS domain is taken (another graph runs on it, or another process publishes the
+    graph's topics there): the run is refused before it publishes anything; choose another."""
+
+    exit_code = 2
+
+
 __all__ = [
     "BagError",
     "ConfigError",
     "ConvergenceError",
+    "DomainInUseError",
     "FlexwingError",
     "TransportError",
     "UsageError",
