@@ -35,15 +35,22 @@ def check_eigenpairs(beam: StrainBeam, q0: np.ndarray | None, loads: BeamLoads |
     Kt, M = 0.5 * (lin.stiffness + lin.stiffness.T), lin.mass
     res = modal_analysis(beam, q0, loads, n_modes=m)
     phi = res.shapes.T
+    d = beam.dof_scale
+    Ks, Ms, y = d[:, None] * Kt * d, d[:, None] * M * d, phi / d[:, None]
+    # Rounding of a product with Ks in the scaled DOF y = q / d (unit-diagonal K), per mode.
+    floor = 100 * len(d) * np.finfo(float).eps * np.linalg.norm(Ks, 2) * np.linalg.norm(y, axis=0)
     lam = np.einsum("im,im->m", phi, Kt @ phi)  # Rayleigh quotients (phi^T M phi = 1)
-    np.testing.assert_allclose(res.frequencies_hz, np.sqrt(np.maximum(lam, 0.0)) / (2 * np.pi), rtol=1e-10)
+    # omega^2 is the Rayleigh quotient to rounding; relative 1e-10, or the rounding floor of a
+    # mode whose tangent stiffness nearly vanishes (at a buckling load).
+    w2 = (2 * np.pi * res.frequencies_hz) ** 2
+    assert np.all(np.abs(w2 - np.maximum(lam, 0.0)) <= 1e-10 * np.abs(lam) + floor * np.linalg.norm(y, axis=0))
     # Mass-normalized and M-orthogonal to rounding (eps times the retained frequency spread).
     np.testing.assert_allclose(phi.T @ M @ phi, np.eye(m), atol=1e-10)
-    # Residual in the scaled DOF (unit-diagonal K), relative to its two terms: rounding level.
-    d = beam.dof_scale
-    r = d[:, None] * (Kt @ phi - (M @ phi) * lam)
-    size = np.linalg.norm(d[:, None] * (Kt @ phi), axis=0) + np.abs(lam) * np.linalg.norm(d[:, None] * (M @ phi), axis=0)
-    assert np.all(np.linalg.norm(r, axis=0) < 1e-10 * size), np.linalg.norm(r, axis=0) / size
+    # Residual relative to its two terms: rounding level. For a mode whose tangent stiffness nearly
+    # vanishes the terms are themselves tiny, and the floor is the rounding of Ks y.
+    r = np.linalg.norm(Ks @ y - (Ms @ y) * lam, axis=0)
+    size = np.linalg.norm(Ks @ y, axis=0) + np.abs(lam) * np.linalg.norm(Ms @ y, axis=0)
+    assert np.all(r < 1e-10 * size + floor), (r, size, floor)
     assert np.all(np.diff(res.frequencies_hz) >= 0)
     return lam
 
@@ -73,6 +80,19 @@ def test_first_flap_eigenvalue_passes_smoothly_through_buckling() -> None:
     # the curvature of lambda(g)); 1e-2 fails at any jump or kink across the shifted branch.
     steps = np.diff(lam)
     assert np.ptp(steps) < 0.01 * np.abs(steps).mean(), steps
+
+
+@pytest.mark.parametrize("n", [10, 64])
+def test_modes_at_the_critical_load(n: int) -> None:
+    """At buckling (omega_1^2 ~ 0, a singular tangent stiffness) the other modes stay exact."""
+    beam = ruler(n)
+    g = [54.0, 55.0]
+    lam = [check_eigenpairs(beam, None, standing(x), 6)[0] for x in g]
+    for _ in range(2):  # secant steps onto the critical load
+        g.append(g[-1] - lam[-1] * (g[-1] - g[-2]) / (lam[-1] - lam[-2]))
+        lam.append(check_eigenpairs(beam, None, standing(g[-1]), 6)[0])
+    lam2 = check_eigenpairs(beam, None, standing(g[-1]), 6)[1]
+    assert abs(lam[-1]) < 1e-6 * lam2, (g, lam)  # this close: M-orthogonality alone is then eps / 1e-6
 
 
 def test_modes_of_a_general_beam_about_a_loaded_equilibrium() -> None:

@@ -141,7 +141,7 @@ def modal_damping_matrix(
     # Phi = L^-T V mu^-1/2 and omega = mu^-1/2, so M Phi = L V mu^1/2 and
     # C = L V diag(2 zeta mu^1/2) V^T L^T: no 1/mu, no factor of the ill-conditioned M.
     d = beam.dof_scale
-    L, _ = _factor_shifted(d[:, None] * beam.stiffness * d, None)
+    L = scipy.linalg.cholesky(d[:, None] * beam.stiffness * d, lower=True)  # K is positive definite
     A = _congruence(L, d[:, None] * beam.mass_matrix(q0) * d)
     mu, V = scipy.linalg.eigh(A, subset_by_index=[n - zeta.size, n - 1])
     mu, V = mu[::-1], V[:, ::-1]  # descending mu: ascending frequency
@@ -150,18 +150,20 @@ def modal_damping_matrix(
     return (Cs / d[:, None]) / d
 
 
-def _factor_shifted(Ks: FloatArray, Ms: FloatArray | None) -> tuple[FloatArray, float]:
+def _factor_shifted(Ks: FloatArray, Ms: FloatArray) -> tuple[FloatArray, float]:
     """Lower Cholesky factor of ``Ks + sigma Ms`` and the shift sigma (0 when Ks is positive definite).
 
-    An indefinite tangent stiffness (a preload past buckling) is shifted by twice its most negative
-    eigenvalue of the pencil (Ks, Ms), estimated from the direct solver (absolute error ~ eps times
-    the largest eigenvalue, ample for a shift), and by 4 times more until the factor exists.
+    An indefinite tangent stiffness (a preload past buckling) is shifted by twice the most negative
+    eigenvalue of the pencil (Ks, Ms), estimated with the direct solver, or by twice that estimate's
+    error bound (eps n times the largest eigenvalue) if larger: Ks + sigma Ms then keeps a margin of
+    about sigma / 2, so the shifted reversed pencil stays well separated. The shift need not be
+    precise: the modes are accurate while sigma is small against their gaps over eps. Should the
+    estimate still fall short, the shift grows by 4 until the factor exists.
     """
     try:
         return scipy.linalg.cholesky(Ks, lower=True), 0.0
     except np.linalg.LinAlgError:
-        if Ms is None:
-            raise
+        pass
     w = scipy.linalg.eigh(Ks, Ms, eigvals_only=True)
     sigma = 2.0 * max(-w[0], 16 * Ks.shape[0] * np.finfo(float).eps * np.abs(w).max())
     for _ in range(40):
@@ -189,16 +191,35 @@ def _lowest_modes(Kt: FloatArray, M: FloatArray, d: FloatArray, m: int) -> tuple
     mu = 1 / lambda, those of the symmetric L^-1 M L^-T, are then accurate to eps relative. The
     eigenvalues reported are the Rayleigh quotients of the modes in (Kt, M) themselves, which also
     holds when Kt is indefinite and the factor is of the shifted Kt + sigma M.
+
+    Near a buckling load lambda_0 + sigma is close to 0 and the other modes would lose
+    orthogonality (by eps (lambda_j + sigma) / (lambda_0 + sigma)); the shift is then moved to
+    half the first gap below lambda_0 and the modes solved again.
     """
     n = Kt.shape[0]
     Ks, Ms = d[:, None] * Kt * d, d[:, None] * M * d
-    L, _ = _factor_shifted(Ks, Ms)
-    _, V = scipy.linalg.eigh(_congruence(L, Ms), subset_by_index=[n - m, n - 1])
+    k = min(max(m, 2), n)  # one more mode than asked for when m = 1: the first gap
+    L, sigma = _factor_shifted(Ks, Ms)
+    lam, phi = _reversed_pencil(L, Ks, Ms, k)
+    if k >= 2 and lam[0] + sigma < 1e-3 * (lam[1] - lam[0]):
+        sigma = 0.5 * (lam[1] - lam[0]) - lam[0]
+        try:
+            lam, phi = _reversed_pencil(scipy.linalg.cholesky(Ks + sigma * Ms, lower=True), Ks, Ms, k)
+        except np.linalg.LinAlgError:
+            pass  # keep the first solution (a degenerate lowest pair at 0)
+    return lam[:m], d[:, None] * phi[:, :m]
+
+
+def _reversed_pencil(L: FloatArray, Ks: FloatArray, Ms: FloatArray, k: int) -> tuple[FloatArray, FloatArray]:
+    """The k modes of the largest eigenvalues of L^-1 Ms L^-T: Rayleigh quotients in (Ks, Ms), ascending, and
+    the Ms-normalized modes (scaled DOF)."""
+    n = Ks.shape[0]
+    _, V = scipy.linalg.eigh(_congruence(L, Ms), subset_by_index=[n - k, n - 1])
     phi = scipy.linalg.solve_triangular(L, V[:, ::-1], lower=True, trans="T")
     mass = np.einsum("im,im->m", phi, Ms @ phi)
     lam = np.einsum("im,im->m", phi, Ks @ phi) / mass
     order = np.argsort(lam, kind="stable")
-    return lam[order], d[:, None] * (phi[:, order] / np.sqrt(mass[order]))
+    return lam[order], phi[:, order] / np.sqrt(mass[order])
 
 
 def rayleigh_damping_matrix(
