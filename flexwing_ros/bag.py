@@ -293,21 +293,23 @@ class BagRecorder:
         self._fd = -1
         import yaml
 
+        created = False
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self.path.mkdir()
+            created = True
             # rosbag2 writes custom_data into metadata.yaml only at close; keep a copy from the
             # start so that `flexwing bag reindex` can restore it after a crash
             (self.path / CUSTOM_DATA_FILE).write_text(yaml.safe_dump(self.custom_data, sort_keys=True))
             self._fd = os.open(self.mcap_path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+            self._writer = _McapWriter(self._fd, f"flexwing_ros-{__version__}")
         except OSError as exc:
             if self._fd >= 0:
                 os.close(self._fd)
-            raise BagError(f"cannot create bag {self.path}: {exc.strerror or exc}") from None
-        try:
-            self._writer = _McapWriter(self._fd, f"flexwing_ros-{__version__}")
-        except OSError as exc:
-            os.close(self._fd)
+            if created:  # nothing half-made left behind (a full disk at the very start)
+                import shutil
+
+                shutil.rmtree(self.path, ignore_errors=True)
             raise BagError(f"cannot create bag {self.path}: {exc.strerror or exc}") from None
 
     @property

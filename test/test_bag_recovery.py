@@ -11,6 +11,8 @@ import sys
 import textwrap
 from pathlib import Path
 
+import pytest
+
 from flexwing_ros.bag import read_messages, read_topic
 
 SMALL = Path(__file__).resolve().parent / "nodes" / "small.yaml"
@@ -53,7 +55,8 @@ def test_sigkill_loses_at_most_the_chunk_in_progress(tmp_path, run_cli, line_rea
     finally:
         os.kill(proc.pid, signal.SIGKILL)
         rest, _ = proc.communicate(timeout=30)
-    reported += [int(x) for x in rest.split()]  # clocks taken before the kill, still in the pipe
+    # clocks taken before the kill, still in the pipe (whole lines only)
+    reported += [int(x) for x in rest.splitlines(keepends=True) if x.endswith("\n")]
     last = reported[-1]
     code, text, err = run_cli("bag", "reindex", out)
     assert code == 0, err
@@ -164,3 +167,19 @@ def test_reindex_on_a_full_disk_leaves_the_bag_unchanged(tmp_path, run_cli):
 
     per_chunk = round(getattr(bag_module, "CHUNK_PERIOD", 0.01) / 0.002)
     assert len(read_topic(bag, "/wing/state")) == 1500 - per_chunk
+
+
+def test_a_bag_that_cannot_be_created_leaves_nothing(tmp_path, monkeypatch):
+    """No room even for the MCAP header: a one-line BagError, and no half-made bag directory."""
+    import errno
+
+    from flexwing_ros import bag as bag_module
+    from flexwing_ros.errors import BagError
+
+    def no_space(fd, data):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(bag_module.os, "write", no_space)
+    with pytest.raises(BagError, match="cannot create bag .*: No space left on device"):
+        bag_module.BagRecorder(tmp_path / "none")
+    assert not (tmp_path / "none").exists()
