@@ -944,6 +944,8 @@ class ReindexReport:
     topics: int
     truncated: bool
     rewrote_mcap: bool
+    #: damaged chunks at the torn end of a recording that died, left out of the repaired copy
+    dropped_chunks: list[str] = field(default_factory=list)
 
 
 def _find_mcap(path: Path) -> Path:
@@ -977,6 +979,14 @@ def reindex(path: str | Path) -> ReindexReport:
     scan = scan_mcap(mcap_path)
     if not scan.channels:
         raise BagError(f"{mcap_path} holds no readable channel; nothing to recover")
+    dropped: list[str] = []
+    if not scan.complete and scan.damaged:
+        # a recording that died (power loss) can end in a chunk whose bytes never all reached the
+        # disk: damaged chunks with no intact one after them are its torn end, not altered data
+        first_bad = scan.chunks.index(scan.damaged[0])
+        if all(c.crc_ok is False for c in scan.chunks[first_bad:]):
+            dropped = [scan.describe(c) for c in scan.chunks[first_bad:]]
+            scan.chunks = scan.chunks[:first_bad]
     _raise_damaged(bag, scan)
     truncated = not scan.complete
     rewrote = False
@@ -996,7 +1006,7 @@ def reindex(path: str | Path) -> ReindexReport:
     except OSError as exc:
         raise BagError(f"cannot write {bag / 'metadata.yaml'}: {exc.strerror or exc}; run "
                        f"`flexwing bag reindex {bag}` again on a disk with room") from None
-    return ReindexReport(str(mcap_path), scan.message_count, len(scan.channels), truncated, rewrote)
+    return ReindexReport(str(mcap_path), scan.message_count, len(scan.channels), truncated, rewrote, dropped)
 
 
 def _rewrite(bag: Path, mcap_path: Path, scan: McapScan) -> None:

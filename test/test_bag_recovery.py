@@ -183,3 +183,37 @@ def test_a_bag_that_cannot_be_created_leaves_nothing(tmp_path, monkeypatch):
     with pytest.raises(BagError, match="cannot create bag .*: No space left on device"):
         bag_module.BagRecorder(tmp_path / "none")
     assert not (tmp_path / "none").exists()
+
+
+def _zero_chunk_records(mcap: Path, which: int) -> None:
+    """Overwrite the records of chunk ``which`` with zeros (what a power loss can leave)."""
+    from flexwing_ros.bag import scan_mcap
+
+    chunk = scan_mcap(mcap).chunks[which]
+    raw = bytearray(mcap.read_bytes())
+    start = chunk.offset + 9 + 8 + 8 + 8 + 4 + 4 + 8  # past the record header and the chunk fields
+    raw[start:start + 200] = bytes(200)
+    mcap.write_bytes(bytes(raw))
+
+
+def test_reindex_drops_a_damaged_last_chunk_of_a_dead_recording(tmp_path, run_cli):
+    bag = tmp_path / "torn"
+    subprocess.run([sys.executable, "-c", _TORN, str(bag)], timeout=120, cwd=ROOT)
+    _zero_chunk_records(bag / "torn.mcap", -1)
+    code, text, err = run_cli("bag", "reindex", bag)
+    assert code == 0, err
+    assert "left out the torn end of the recording: the chunk of sim time 2.980-2.988 s" in text
+    states = read_topic(bag, "/wing/state")
+    assert [s.step for s in states] == list(range(1490))  # steps 1490-1494 were in the zeroed chunk
+
+
+def test_reindex_refuses_a_damaged_chunk_inside_a_bag(tmp_path, run_cli):
+    """Altered data inside a bag is not a torn end: reindex refuses and changes nothing."""
+    bag = tmp_path / "torn"
+    subprocess.run([sys.executable, "-c", _TORN, str(bag)], timeout=120, cwd=ROOT)
+    mcap = bag / "torn.mcap"
+    _zero_chunk_records(mcap, 10)
+    before = mcap.read_bytes()
+    code, text, err = run_cli("bag", "reindex", bag)
+    assert code == 2 and "corrupt" in err and "sim time 0.100-0.108 s" in err and "/wing/state" in err
+    assert mcap.read_bytes() == before and not (bag / "metadata.yaml").exists()

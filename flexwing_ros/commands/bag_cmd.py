@@ -50,4 +50,6 @@ def _reindex(args: argparse.Namespace) -> int:
         f"reindexed {args.bag}: {report.messages} messages on {report.topics} topics "
         f"({'truncated recording' if report.truncated else 'complete recording'}; {what}); wrote metadata.yaml"
     )
+    for lost in report.dropped_chunks:
+        print(f"  left out the torn end of the recording: {lost}")
     return 0
