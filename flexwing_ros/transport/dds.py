@@ -24,11 +24,18 @@ The launcher (:func:`run_dds`) runs in the calling process:
    noticed within ``poll`` seconds, 0.05 s by default, well inside the 2 s the issue asks) and
    stops the graph when it is quiescent (every child idle and every published sample taken
    by every reader), when the stop predicate fires, on a node failure or on SIGINT;
-5. it fails the run, rather than wait for ever, on a sample from a writer outside the graph
-   (another graph on the domain) and on a stall (every child idle, nothing changing for
-   ``stall_timeout`` s, counts disagreeing). Pairs whose QoS may drop samples (best effort,
-   keep-last history) may fall short after 1 s of calm. A callback that never
-   returns is not a stall (the child said it was busy): ``timeout`` bounds that.
+5. it fails the run, rather than wait for ever, on a stall (every child idle, nothing changing
+   for ``stall_timeout`` s, counts disagreeing; pairs whose QoS may drop samples, best effort or
+   keep-last history, may fall short after 1 s of calm) and on a node that has work and says
+   nothing for ``node_timeout`` s (one callback that long, a stopped process). A callback
+   shorter than that is not a stall: the child said it was busy.
+
+One graph per domain. Before any node may publish, the launcher listens on the domain for
+``DISCOVERY_WINDOW`` s (while the nodes build): another flexwing graph there (its participants
+carry a claim in their USER_DATA, the older claim wins) or another process publishing a topic
+this graph publishes refuses the run (:class:`~flexwing_ros.errors.DomainInUseError`, exit 2)
+with a domain to choose instead. A running graph never stops for a newcomer: samples from
+writers outside it are dropped by its nodes and its recorder (logged once per writer).
 """
 
 from __future__ import annotations
@@ -83,8 +90,8 @@ class DdsSettings:
 
     Attributes:
         domain_id: DDS domain (= ROS_DOMAIN_ID); None derives one from $FLEXWING_DDS_DOMAIN or
-            the launcher's pid, so parallel runs rarely share one (if they do, the run stops
-            with "another process publishes ...").
+            the launcher's pid, so parallel runs rarely share one (if they do, the one started
+            later is refused before it publishes, see the module docstring).
         peers: addresses of other hosts to discover; empty keeps everything on loopback.
         interface: network interface (name or address) to use when ``peers`` are given.
         start_timeout: s, for every child to build its node and match its readers.
@@ -111,6 +118,8 @@ class DdsSettings:
     poll: float = 0.05
     stall_timeout: float = 30.0
     node_timeout: float = 30.0
+    #: set by the launcher: its graph's claim, carried in every participant's USER_DATA
+    graph_token: str | None = None
     external_readers: tuple[tuple[str, int], ...] = ()
     trace_file: str | None = None
     blas_threads: int = 1
@@ -199,12 +208,16 @@ def unpad_payload(data: bytes) -> bytes:
 class Participant:
     """A Cyclone participant on the configured domain, with topic and endpoint helpers."""
 
-    def __init__(self, settings: DdsSettings) -> None:
+    def __init__(self, settings: DdsSettings, role: str = "node") -> None:
         from cyclonedds.domain import Domain, DomainParticipant
+        from cyclonedds.qos import Policy, Qos
 
         self.domain_id = settings.resolved_domain()
         self._domain = Domain(self.domain_id, cyclonedds_xml(settings))
-        self.dp = DomainParticipant(self.domain_id)
+        qos = None
+        if settings.graph_token:  # which graph this participant belongs to (see _claim_domain)
+            qos = Qos(Policy.Userdata(f"{CLAIM_PREFIX}{role} {settings.graph_token}".encode()))
+        self.dp = DomainParticipant(self.domain_id, qos=qos)
         self._topics: dict[str, Any] = {}
 
     def topic(self, topic: str, typename: str) -> Any:
@@ -225,6 +238,45 @@ class Participant:
         from cyclonedds.sub import DataReader
 
         return DataReader(self.dp, self.topic(topic, typename), dds_qos(qos))
+
+
+#: USER_DATA of a flexwing participant: ``flexwing-graph <token>`` (the launcher) or
+#: ``flexwing-node <token>``; the token is ``<start ns>:<pid>:<random>`` and orders claims.
+CLAIM_PREFIX = "flexwing-"
+#: s the launcher listens on the domain (from its participant's creation, while the nodes
+#: build) before it lets any node publish: discovery on loopback takes well under 0.1 s.
+DISCOVERY_WINDOW = 1.0
+
+
+class _WriterFilter:
+    """Tells this graph's samples from those of writers outside it, by the writer's GUID (one C
+    call per writer, then a dict look-up per sample). Only topics the graph publishes are
+    checked: a topic only read by the graph is an input from outside (a ROS 2 node's)."""
+
+    def __init__(self, ours: set[str], topics: set[str], log_foreign: bool) -> None:
+        self.ours, self.topics, self.log_foreign = ours, topics, log_foreign
+        self.known: dict[int, str | None] = {}  # publication handle -> GUID if foreign
+
+    def foreign(self, topic: str, reader: Any, handle: int) -> bool:
+        try:
+            return self.known[handle] is not None
+        except KeyError:
+            pass
+        key: str | None = None
+        if topic in self.topics:
+            try:
+                guid = str(reader.get_matched_publication_data(handle).key)
+            except Exception as exc:  # noqa: BLE001 - e.g. the writer is already gone
+                # cannot tell: take it as ours, once (no C call per sample), and say so
+                if self.log_foreign:
+                    _log.warning("cannot identify the writer of a %s sample (%s); not checked", topic, exc)
+            else:
+                key = None if guid in self.ours else guid
+        self.known[handle] = key
+        if key is not None and self.log_foreign:
+            _log.warning("another process publishes %s on this graph's DDS domain (writer %s): its samples "
+                         "are ignored; give it a domain of its own", topic, key)
+        return key is not None
 
 
 def _take_all(ref: int, mask: int, topic: str, batch: int = 256) -> list:
@@ -279,6 +331,7 @@ class DdsContext:
         self.started = False
         self.end_reached = False
         self.current = rt.Current()
+        self.filter: _WriterFilter | None = None  # set at start: drops other graphs' samples
 
     # --- Context protocol ---
     def parameters_for(self, node_name: str) -> dict[str, Any]:
@@ -384,7 +437,8 @@ class DdsContext:
             cond = ReadCondition(reader, mask)
             waitset.attach(cond)
             conditions.append(cond)
-        readers = [(topic, reader._ref, typename) for topic, (reader, typename) in self.readers.items()]
+        readers = [(topic, reader._ref, typename, reader) for topic, (reader, typename) in self.readers.items()]
+        filt = self.filter
         recv = self.recv_counts
         self.started = True
         rt.call(slot.node, current, slot.node.start)
@@ -402,12 +456,12 @@ class DdsContext:
                 wait_ns = max(0, min(wait_ns, deadline - time.time_ns()))
             waitset.wait(wait_ns)
             batch = []
-            for topic, ref, typename in readers:
+            for topic, ref, typename, reader in readers:
                 got = ddspy_take(ref, mask, 64)
                 if isinstance(got, int):
                     raise TransportError(f"DDS take on {topic} failed with code {got}")
                 for data, info in got:
-                    if info.valid_data:
+                    if info.valid_data and not (filt and filt.foreign(topic, reader, info.publication_handle)):
                         batch.append((info.source_timestamp, topic != CLOCK_TOPIC, topic, typename, data))
             worked = bool(batch)
             timer_due = deadline is not None and time.time_ns() >= deadline
@@ -474,8 +528,10 @@ def _child_main(factory: NodeFactory, index: int, settings: DdsSettings,
             return
         ctx.wait_matched(message[1], 0.8 * settings.start_timeout)
         conn.send(("ready",))
-        if conn.recv()[0] != "start":
+        message = conn.recv()
+        if message[0] != "start":
             return
+        ctx.filter = _WriterFilter(message[1], message[2], log_foreign=False)  # the launcher logs them
         ctx.spin(conn)
     except rt.NodeFailure as exc:
         _send_quietly(conn, ("error", str(exc)))
@@ -560,7 +616,8 @@ def run_dds(node_factories: Sequence[NodeFactory], *, settings: DdsSettings | No
     """Run every node in its own process on Cyclone DDS (see ``run_graph``)."""
     settings = settings or DdsSettings()
     # Resolve once here: a pid-derived id must be the launcher's, not each child's.
-    settings = dataclasses.replace(settings, domain_id=settings.resolved_domain())
+    token = f"{time.time_ns()}:{os.getpid()}:{os.urandom(4).hex()}"
+    settings = dataclasses.replace(settings, domain_id=settings.resolved_domain(), graph_token=token)
     parameters = parameters or {}
     spawn = _process_context(node_factories)
     children: list[_Child] = []
@@ -568,6 +625,10 @@ def run_dds(node_factories: Sequence[NodeFactory], *, settings: DdsSettings | No
     sim_ns = 0
     wall0 = time.perf_counter()
     try:
+        # First on the domain: the launcher's participant and its discovery readers, so that the
+        # window in which it looks for another graph overlaps the nodes' building.
+        part = Participant(settings, role="graph")
+        claim = _DomainWatch(part)
         for index, factory in enumerate(node_factories):
             parent_end, child_end = spawn.Pipe()
             proc = spawn.Process(
@@ -597,11 +658,13 @@ def run_dds(node_factories: Sequence[NodeFactory], *, settings: DdsSettings | No
                 rt.check_topic_type(types, topic, typename, child.name)
                 qos_of.setdefault(topic, qos)
 
+        # Another graph on the domain, or another process publishing what this one publishes:
+        # refused now, while no node has published anything.
+        claim.check(settings, token, set(qos_of))
         # The launcher's own readers record every published topic (with the writer's QoS, so a
         # best-effort writer still matches) and count deliveries for the quiescence test. Their
         # history is keep-all whatever the writer's: a keep-last reader drops the samples it had
         # not taken yet (two /tunnel/condition updates inside one poll), and the bag must not.
-        part = Participant(settings)
         own = {t: part.reader(t, types[t], dataclasses.replace(qos_of[t], history=History.KEEP_ALL))
                for t in qos_of}
         external = dict(settings.external_readers)
@@ -611,35 +674,16 @@ def run_dds(node_factories: Sequence[NodeFactory], *, settings: DdsSettings | No
             child.conn.send(("expect", expected))
         _gather(children, "ready", settings)
         _log.debug("ready after %.3f s", time.perf_counter() - wall0)
+        ours = {g for c in children for g in c.endpoints["writer_guids"]}
         wall0 = time.perf_counter()
         for child in children:
-            child.conn.send(("start",))
+            child.conn.send(("start", ours, set(qos_of)))
             child.heard = time.monotonic()  # node_timeout counts from here
 
         mask = _take_mask()
         own_refs = [(t, r._ref, types[t], r) for t, r in own.items()]
-        ours = {g for c in children for g in c.endpoints["writer_guids"]}
-        foreign: dict[int, str | None] = {}  # publication handle -> GUID if not this graph's writer
+        writers = _WriterFilter(ours, set(qos_of), log_foreign=True)
 
-        def check_writer(topic: str, reader: Any, handle: int) -> None:
-            """A sample from a writer outside this graph means two graphs share the domain:
-            each would take the other's /clock and states, so stop before the data is mixed."""
-            if handle not in foreign:
-                try:
-                    key = str(reader.get_matched_publication_data(handle).key)
-                except Exception as exc:  # noqa: BLE001 - e.g. the writer is already gone
-                    # cannot tell: take it as ours, once (no C call per sample), and say so
-                    _log.warning("cannot identify the writer of a %s sample (%s); not checked", topic, exc)
-                    foreign[handle] = None
-                else:
-                    foreign[handle] = None if key in ours else key
-            key = foreign[handle]
-            if key is not None:
-                raise TransportError(
-                    f"another process publishes {topic} on DDS domain {settings.domain_id} "
-                    f"(writer {key}): two graphs on one domain take each other's messages; "
-                    "give this run a domain of its own (run.dds.domain_id in the config, or "
-                    f"${DOMAIN_ENV})")
         own_counts = {t: 0 for t in own}
         meter = ProgressMeter(progress, wall0)
         reason = None
@@ -652,9 +696,8 @@ def run_dds(node_factories: Sequence[NodeFactory], *, settings: DdsSettings | No
             for topic, ref, typename, reader in own_refs:
                 got = _take_all(ref, mask, topic)
                 for data, info in got:
-                    if not info.valid_data:
-                        continue
-                    check_writer(topic, reader, info.publication_handle)
+                    if not info.valid_data or writers.foreign(topic, reader, info.publication_handle):
+                        continue  # another graph's sample: never recorded, never counted
                     own_counts[topic] += 1
                     payload = unpad_payload(data)
                     stamp = info.source_timestamp
@@ -737,6 +780,74 @@ _FORKSERVER_STARTED = False
 #: s of calm after which a best-effort or keep-last shortfall is taken as dropped: far longer
 #: than a sample spends in flight on loopback (well under 10 ms even on a loaded host).
 OVERWRITE_SETTLE = 1.0
+
+
+class _DomainWatch:
+    """What the launcher hears on its domain: other participants (with their USER_DATA claims)
+    and their writers, from the moment its participant exists."""
+
+    def __init__(self, part: Participant) -> None:
+        from cyclonedds.builtin import BuiltinDataReader, BuiltinTopicDcpsParticipant, BuiltinTopicDcpsPublication
+
+        self.since = time.monotonic()
+        self.participants = BuiltinDataReader(part.dp, BuiltinTopicDcpsParticipant)
+        self.publications = BuiltinDataReader(part.dp, BuiltinTopicDcpsPublication)
+
+    def _alive(self, reader: Any) -> list:
+        from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState
+
+        cond = ReadCondition(reader, SampleState.Any | ViewState.Any | InstanceState.Alive)
+        return list(reader.read(N=100_000, condition=cond))
+
+    def check(self, settings: DdsSettings, token: str, topics: set[str]) -> None:
+        """Refuse the run (DomainInUseError) when an older flexwing graph is on the domain, or
+        another process publishes a topic of ``topics`` there; a newer graph refuses itself."""
+        from cyclonedds.qos import Policy
+
+        from flexwing_ros.errors import DomainInUseError
+        from flexwing_ros.transport.dds_types import dds_topic_name
+
+        wait = DISCOVERY_WINDOW - (time.monotonic() - self.since)
+        if wait > 0:
+            time.sleep(wait)
+        mine = _claim_order(token)
+        graph_of: dict[str, str] = {}  # participant key -> its graph's token (flexwing ones)
+        for sample in self._alive(self.participants):
+            data = sample.qos[Policy.Userdata].data if Policy.Userdata in sample.qos else b""
+            text = bytes(data).decode("utf-8", "replace")
+            if text.startswith(CLAIM_PREFIX) and " " in text:
+                graph_of[str(sample.key)] = text.split(" ", 1)[1]
+        domain = settings.domain_id
+        choose = (f"give this run a domain of its own: run.dds.domain_id in the config or ${DOMAIN_ENV}, "
+                  f"e.g. {_another_domain(domain)}")
+        older = sorted({t for t in graph_of.values() if t != token and _claim_order(t) < mine}, key=_claim_order)
+        if older:
+            pid = older[0].split(":")[1] if older[0].count(":") >= 2 else "?"
+            raise DomainInUseError(f"DDS domain {domain} is in use by another flexwing graph (launcher pid {pid}); "
+                                   f"this run published nothing there and stops: {choose}")
+        names = {dds_topic_name(t): t for t in topics}
+        for pub in self._alive(self.publications):
+            topic = names.get(pub.topic_name)
+            if topic is None:
+                continue
+            owner = graph_of.get(str(pub.participant_key))
+            if owner is not None and (owner == token or _claim_order(owner) > mine):
+                continue  # ours, or a newer graph's (which refuses itself)
+            raise DomainInUseError(f"another process publishes {topic} on DDS domain {domain} (writer {pub.key}): "
+                                   f"two graphs on one domain take each other's messages; this run published "
+                                   f"nothing there and stops: {choose}")
+
+
+def _claim_order(token: str) -> tuple[int, str]:
+    """Older claims first: by the launcher's start time, then the token."""
+    head = token.split(":", 1)[0]
+    return (int(head) if head.isdigit() else 0, token)
+
+
+def _another_domain(domain: int | None) -> int:
+    """A domain to suggest instead of ``domain`` (the pid-derived default's rule, 1..200)."""
+    other = 1 + os.getpid() % 200
+    return other if other != domain else 1 + (other % 200)
 
 
 def _process_context(node_factories: Sequence[NodeFactory]) -> Any:

@@ -122,17 +122,18 @@ def test_stop_predicate_on_dds() -> None:
 @pytest.mark.slow
 def test_a_second_graph_on_the_same_domain_is_refused(line_reader) -> None:
     """Two graphs on one domain would take each other's /clock and states, and the launcher's
-    counts would never settle (the run would wait for ever): the first foreign sample stops it.
-    The other graph is played by a bare /clock writer that never stops, so there is no race
-    over which launcher notices first."""
+    counts would never settle: a run that finds another process publishing its topics on the
+    domain is refused (exit status 2) before it publishes. The other graph is played by a bare
+    /clock writer that never stops (test_dds_robustness covers a real second graph)."""
     env = dict(os.environ, PYTHONPATH=str(HERE.parents[1]))  # $FLEXWING_DDS_DOMAIN: this test's
     other = subprocess.Popen([sys.executable, str(HERE / "foreign_writer.py")], stdout=subprocess.PIPE,
                              text=True, env=env)
     try:
         assert line_reader(other, 60).strip() == "WRITING"
         with pytest.raises(TransportError, match=r"another process publishes /clock on DDS domain "
-                                                 + os.environ["FLEXWING_DDS_DOMAIN"] + r" \(writer "):
+                                                 + os.environ["FLEXWING_DDS_DOMAIN"] + r" \(writer ") as caught:
             run_graph(TOY_GRAPH, "dds", parameters=toy_parameters(steps=10**6), timeout=60)
+        assert caught.value.exit_code == 2 and "this run published nothing there" in str(caught.value)
     finally:
         other.kill()
         other.communicate()

@@ -31,25 +31,33 @@ def node_pids() -> dict[str, int]:
     return pids
 
 
-class StopNodeOnce:
-    """A progress callback that sends SIGSTOP to one node process once the graph is running,
-    and SIGCONT after `resume_after` s (or never); it remembers the sim time it stopped at."""
+class PauseNode:
+    """A recorder that keeps every message and, at the first one stamped at or after `at_ns`,
+    sends SIGSTOP to one node process (then runs `during()`, with the graph held, and sends
+    SIGCONT after `resume_after` s from a timer, or never). Deterministic: it fires on the
+    graph's own messages, whatever the machine's speed."""
 
-    def __init__(self, node: str, resume_after: float | None = None) -> None:
-        self.node, self.resume_after = node, resume_after
+    def __init__(self, node: str, at_ns: int = 100_000_000, resume_after: float | None = None,
+                 during=None) -> None:
+        self.node, self.at_ns, self.resume_after, self.during = node, at_ns, resume_after, during
+        self.rows: list = []
         self.pid: int | None = None
         self.stopped_at: float | None = None
-        self.sim: float | None = None
+        self._timer = None
 
-    def __call__(self, sim: float, wall: float) -> None:
-        if self.pid is None and sim > 0:
+    def __call__(self, topic, typename, stamp, data) -> None:
+        self.rows.append((topic, typename, stamp, data))
+        if self.pid is None and stamp >= self.at_ns:
             self.pid = node_pids()[self.node]
             os.kill(self.pid, signal.SIGSTOP)
-            self.stopped_at, self.sim = time.monotonic(), sim
-        elif self.resume_after is not None and self.stopped_at is not None \
-                and time.monotonic() - self.stopped_at > self.resume_after:
-            os.kill(self.pid, signal.SIGCONT)
-            self.resume_after = None
+            self.stopped_at = time.monotonic()
+            if self.resume_after is not None:
+                import threading
+
+                self._timer = threading.Timer(self.resume_after, self.release)
+                self._timer.start()
+            if self.during is not None:
+                self.during()
 
     def release(self) -> None:
         if self.pid is not None:
@@ -58,20 +66,29 @@ class StopNodeOnce:
             except ProcessLookupError:
                 pass
 
+    def close(self) -> None:
+        if self._timer is not None:
+            self._timer.cancel()
+        self.release()
+
+
+def by_topic(rows: list) -> dict:
+    return {t: [(s, d) for tt, _, s, d in rows if tt == t] for t in {r[0] for r in rows}}
+
 
 @pytest.mark.slow
 def test_a_stopped_node_fails_the_run_naming_it_after_node_timeout() -> None:
     from flexwing_ros.transport.dds import DdsSettings
 
-    stopper = StopNodeOnce("solver")
+    stopper = PauseNode("solver")
     t0 = time.monotonic()
     try:
         with pytest.raises(TransportError, match=r"node 'solver' has not answered for 2\.\d s at sim time \d+\.\d{6} s "
                                                  r"\(run\.dds\.node_timeout is 2 s\)") as caught:
-            run_graph(TOY_GRAPH, "dds", parameters=toy_parameters(steps=10**7), progress=stopper,
+            run_graph(TOY_GRAPH, "dds", parameters=toy_parameters(steps=10**7), recorder=stopper,
                       dds_settings=DdsSettings(node_timeout=2.0), timeout=120)
     finally:
-        stopper.release()
+        stopper.close()
     assert "\n" not in str(caught.value)
     # the bound is wall time since the node's last word, not since the run started: it fires
     # 2 s (plus a watch period and the others' stop) after the SIGSTOP, wherever the run was
@@ -87,20 +104,18 @@ def test_a_node_stopped_then_continued_lets_the_graph_finish() -> None:
     message, the same as inproc."""
     from flexwing_ros.transport.dds import DdsSettings
 
-    rows: list = []
-    stopper = StopNodeOnce("solver", resume_after=12.0)
+    stopper = PauseNode("solver", resume_after=12.0)
     params = toy_parameters(steps=400, seed=5)
     try:
-        result = run_graph(TOY_GRAPH, "dds", parameters=params, progress=stopper, recorder=lambda *r: rows.append(r),
+        result = run_graph(TOY_GRAPH, "dds", parameters=params, recorder=stopper,
                            dds_settings=DdsSettings(node_timeout=60.0), timeout=120)
     finally:
-        stopper.release()
+        stopper.close()
     assert stopper.pid is not None and result.reason == "quiescent"
     assert result.wall_time > 12.0
     ref: list = []
     run_graph(TOY_GRAPH, "inproc", parameters=params, recorder=lambda *r: ref.append(r))
-    by_topic = lambda rs: {t: [(s, d) for tt, _, s, d in rs if tt == t] for t in {r[0] for r in rs}}  # noqa: E731
-    assert by_topic(rows) == by_topic(ref)
+    assert by_topic(stopper.rows) == by_topic(ref)
 
 
 def _child(name: str, published: dict, received: dict, busy: bool = False, heard: float = 0.0):
@@ -221,3 +236,70 @@ def test_flexwing_run_fails_in_one_line_when_a_node_process_is_stopped(tmp_path,
     assert bag_info(out).message_count == json.loads((tmp_path / "s.json").read_text())["messages"] > 0
     for pid in pids.values():  # every node process is gone
         assert not Path(f"/proc/{pid}").exists() or "zombie" in Path(f"/proc/{pid}/status").read_text(), pid
+
+
+@pytest.mark.slow
+def test_a_second_graph_is_refused_before_it_publishes_and_the_running_one_goes_on(line_reader, caplog):
+    """Graph A runs (held by a SIGSTOP on its solver so that the newcomer surely meets it). Graph B
+    starts on the same domain: refused in one line, exit 2, told to choose another domain, and
+    nothing it could publish reaches A (A logs no foreign writer). Then a bare writer publishes
+    /clock into A's domain: A ignores its samples (logged once) and ends with the same payloads
+    as inproc."""
+    import logging
+    import subprocess
+    import sys
+
+    from flexwing_ros.transport.dds import DdsSettings
+
+    env = dict(os.environ, PYTHONPATH=str(HERE.parents[1]))  # $FLEXWING_DDS_DOMAIN: this test's
+    domain = os.environ["FLEXWING_DDS_DOMAIN"]
+    seen: dict = {}
+    others: list = []
+
+    def newcomer_then_foreign_writer() -> None:
+        b = subprocess.run([sys.executable, str(HERE / "second_graph.py")], capture_output=True, text=True,
+                           env=env, timeout=120)
+        seen["b"] = b
+        seen["foreign_before_writer"] = [r.getMessage() for r in caplog.records if "another process" in r.getMessage()]
+        w = subprocess.Popen([sys.executable, str(HERE / "foreign_writer.py")], stdout=subprocess.PIPE, text=True,
+                             env=env)
+        others.append(w)
+        assert line_reader(w, 60).strip() == "WRITING"
+        time.sleep(0.5)  # its 20 ms /clock samples reach A's readers while A is held
+
+    pause = PauseNode("solver", resume_after=None, during=newcomer_then_foreign_writer)
+    params = toy_parameters(steps=300, seed=9)
+    caplog.set_level(logging.WARNING, logger="flexwing_ros.transport.dds")
+
+    def during_then_resume() -> None:
+        try:
+            newcomer_then_foreign_writer()
+        finally:
+            pause.release()
+
+    pause.during = during_then_resume
+    try:
+        result = run_graph(TOY_GRAPH, "dds", parameters=params, recorder=pause,
+                           dds_settings=DdsSettings(node_timeout=120.0), timeout=240)
+    finally:
+        pause.close()
+        for w in others:
+            w.kill()
+            w.communicate()
+    b = seen["b"]
+    assert b.returncode == 2, b.stderr
+    assert "RAN" not in b.stdout and "Traceback" not in b.stderr
+    line = b.stderr.strip()
+    assert "\n" not in line
+    assert line.startswith(f"flexwing: error: DDS domain {domain} is in use by another flexwing graph (launcher pid {os.getpid()})")
+    assert "this run published nothing there" in line and "run.dds.domain_id in the config or $FLEXWING_DDS_DOMAIN, e.g. " in line
+    suggested = int(line.rsplit("e.g. ", 1)[1])
+    assert suggested != int(domain) and 0 <= suggested <= 232
+    assert seen["foreign_before_writer"] == []  # the newcomer's nodes never published
+    warned = [r.getMessage() for r in caplog.records if "another process publishes" in r.getMessage()]
+    assert len(warned) == 1 and warned[0].startswith("another process publishes /clock on this graph's DDS domain")
+    assert result.reason == "quiescent"
+    ref: list = []
+    reference = run_graph(TOY_GRAPH, "inproc", parameters=params, recorder=lambda *r: ref.append(r))
+    assert result.published == reference.published
+    assert by_topic(pause.rows) == by_topic(ref)
