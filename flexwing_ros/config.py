@@ -163,7 +163,7 @@ FBG_STATIONS_MAX = 1000
 FBG_RATE_MAX = 20_000.0
 FBG_CHANNELS_MAX = 64
 SDT_STATIONS_MAX = 1000
-GUST_SAMPLES_MAX = 50_000
+GUST_SAMPLES_MAX = 20_000
 SCHEDULE_ROWS_MAX = 10_000
 SECTION_ROWS_MAX = 1000
 POINT_MASSES_MAX = 1000
@@ -782,65 +782,149 @@ def config_from_dict(data: Any, source: str = "config") -> Config:
 MAX_FILE_BYTES = 10_000_000
 #: A config may expand to at most this many YAML nodes, every alias counted as the nodes it
 #: stands for (anchors and aliases stay usable; an alias bomb is refused while it is parsed).
-MAX_YAML_NODES = 200_000
-_MAX_YAML_DEPTH = 100  # the schema is 5 levels deep; deeper nesting is refused before it recurses
+MAX_YAML_NODES = 100_000
 
 
 class _TooManyNodes(Exception):
     pass
 
 
-def _yaml_12() -> Any:
-    """A safe, pure-Python YAML 1.2 loader (``1e7`` is a float) that counts expanded nodes."""
-    from ruamel.yaml import YAML
-    from ruamel.yaml.composer import Composer
-    from ruamel.yaml.events import AliasEvent
+class _TooDeep(Exception):
+    pass
 
-    class CountingComposer(Composer):  # type: ignore[misc]
-        def compose_document(self) -> Any:
-            self.expanded = 0
-            self.sizes: dict[int, int] = {}
-            self.warn_double_anchors = False  # a redefined anchor is legal YAML; no stray warning
-            return super().compose_document()
 
-        def compose_node(self, parent: Any, index: Any) -> Any:
-            alias = self.parser.check_event(AliasEvent)
-            before = self.expanded
-            node = super().compose_node(parent, index)
-            if alias:
-                self.expanded += self.sizes.get(id(node), 1)
-            else:
-                self.expanded += 1
-                self.sizes[id(node)] = self.expanded - before
-            if self.expanded > MAX_YAML_NODES:
-                raise _TooManyNodes(node.start_mark.line + 1)
-            return node
+# The YAML 1.2 core schema (yaml.org/spec/1.2.2, section 10.3.2): what a plain scalar resolves to.
+# Anchored at both ends: PyYAML's resolver matches from the start only.
+_INT_12 = re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$")
+_FLOAT_12 = re.compile(r"^(?:[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?|[-+]?\.(inf|Inf|INF)|\.(nan|NaN|NAN))$")
+_BOOL_12 = re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$")
+_NULL_12 = re.compile(r"^(?:~|null|Null|NULL|)$")
 
-    loader = YAML(typ="safe", pure=True)
-    loader.version = (1, 2)
-    loader.max_depth = _MAX_YAML_DEPTH
-    loader.Composer = CountingComposer
-    return loader
+# libyaml's parser when PyYAML has it (fast), else the pure-Python reader, scanner and parser
+try:
+    from yaml.cyaml import CParser as _CParser
+except ImportError:  # PyYAML built without libyaml
+    _CParser = None
+_PARSER: tuple[type, ...] = ((_CParser,) if _CParser is not None
+                             else (yaml.reader.Reader, yaml.scanner.Scanner, yaml.parser.Parser))
+_MAX_YAML_DEPTH = 100  # the schema is 6 levels deep
+
+
+class _Loader12(yaml.composer.Composer, *_PARSER, yaml.constructor.SafeConstructor, yaml.resolver.Resolver):  # type: ignore[misc]
+    """PyYAML's safe loader resolving plain scalars by the YAML 1.2 core schema (as ROS 2
+    parameter files do: ``1e7`` is a float, ``yes`` a string, ``017`` the integer 17), refusing
+    a key given twice in one mapping. Its composer counts the nodes with every alias expanded
+    (an alias is its anchor's node again, whose size is known) and stops at
+    :data:`MAX_YAML_NODES`, before the rest of the text is even parsed."""
+
+    yaml_implicit_resolvers: dict[Any, Any] = {}
+
+    def __init__(self, stream: str) -> None:
+        if _CParser is not None:
+            _CParser.__init__(self, stream)
+        else:
+            yaml.reader.Reader.__init__(self, stream)
+            yaml.scanner.Scanner.__init__(self)
+            yaml.parser.Parser.__init__(self)
+        yaml.composer.Composer.__init__(self)
+        yaml.constructor.SafeConstructor.__init__(self)
+        yaml.resolver.Resolver.__init__(self)
+        self.expanded = 0
+        self.depth = 0
+        self.sizes: dict[int, int] = {}
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        alias = self.check_event(yaml.AliasEvent)
+        before = self.expanded
+        self.depth += 1
+        if self.depth > _MAX_YAML_DEPTH:
+            raise _TooDeep(self.peek_event().start_mark.line + 1)
+        node = super().compose_node(parent, index)
+        self.depth -= 1
+        if alias:
+            self.expanded += self.sizes.get(id(node), MAX_YAML_NODES + 1)  # unknown: an alias of its own ancestor
+        else:
+            self.expanded += 1
+            self.sizes[id(node)] = self.expanded - before
+        if self.expanded > MAX_YAML_NODES:
+            raise _TooManyNodes(node.start_mark.line + 1)
+        return node
+
+    def construct_mapping(self, node: Any, deep: bool = False) -> Any:
+        if isinstance(node, yaml.MappingNode):
+            seen: dict[Any, Any] = {}
+            for key, _ in node.value:
+                if isinstance(key, yaml.ScalarNode) and key.tag != "tag:yaml.org,2002:merge":
+                    if key.value in seen:
+                        raise yaml.constructor.ConstructorError(
+                            "while constructing a mapping", node.start_mark,
+                            f"found duplicate key {key.value!r}", key.start_mark)
+                    seen[key.value] = key
+        return super().construct_mapping(node, deep=deep)
+
+
+def _construct_int(loader: Any, node: Any) -> int:
+    text = loader.construct_scalar(node)
+    if _INT_12.fullmatch(text) is None:
+        raise yaml.constructor.ConstructorError(None, None, f"expected an integer, found {text!r}", node.start_mark)
+    if text.startswith(("0o", "0x")):
+        return int(text[2:], 8 if text[1] == "o" else 16)
+    return int(text, 10)
+
+
+def _construct_float(loader: Any, node: Any) -> float:
+    text = loader.construct_scalar(node)
+    if _FLOAT_12.fullmatch(text) is None and _INT_12.fullmatch(text) is None:
+        raise yaml.constructor.ConstructorError(None, None, f"expected a number, found {text!r}", node.start_mark)
+    lowered = text.lower()
+    if lowered.endswith("inf"):
+        return -math.inf if text.startswith("-") else math.inf
+    if lowered.endswith("nan"):
+        return math.nan
+    return float(text) if not text.startswith(("0o", "0x")) else float(_construct_int(loader, node))
+
+
+def _construct_bool(loader: Any, node: Any) -> bool:
+    return loader.construct_scalar(node).lower() == "true"
+
+
+for _tag, _regex, _first in (
+    ("tag:yaml.org,2002:bool", _BOOL_12, list("tTfF")),
+    ("tag:yaml.org,2002:int", _INT_12, list("-+0123456789")),
+    ("tag:yaml.org,2002:float", _FLOAT_12, list("-+0123456789.")),
+    ("tag:yaml.org,2002:null", _NULL_12, ["~", "n", "N", ""]),
+    ("tag:yaml.org,2002:merge", re.compile(r"^<<$"), ["<"]),
+):
+    _Loader12.add_implicit_resolver(_tag, _regex, _first)
+_Loader12.add_constructor("tag:yaml.org,2002:int", _construct_int)
+_Loader12.add_constructor("tag:yaml.org,2002:float", _construct_float)
+_Loader12.add_constructor("tag:yaml.org,2002:bool", _construct_bool)
 
 
 def parse_yaml(text: str, source: str) -> Any:
     """Parse config text as YAML 1.2 (the YAML of ROS 2 parameter files: ``1e7`` is a number).
 
-    Raises:
-        ConfigError: malformed YAML, or more than :data:`MAX_YAML_NODES` nodes with aliases expanded.
-    """
-    from ruamel.yaml.error import YAMLError
+    Composition stops at :data:`MAX_YAML_NODES` nodes (aliases counted expanded), before the
+    rest is parsed or anything is constructed.
 
+    Raises:
+        ConfigError: malformed YAML, a key given twice, or more than :data:`MAX_YAML_NODES` nodes.
+    """
+    loader = _Loader12(text)
     try:
-        return _yaml_12().load(text)
+        return loader.get_single_data()
+    except _TooDeep as exc:
+        raise ConfigError(f"{source}: nested deeper than {_MAX_YAML_DEPTH} levels at line {exc.args[0]}") from None
     except _TooManyNodes as exc:
         raise ConfigError(f"{source}: more than {MAX_YAML_NODES:,} YAML nodes (aliases counted expanded) by line {exc.args[0]}; "
                           "a config is a page of settings") from None
-    except YAMLError as exc:
+    except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(exc, "problem", None) or str(exc).strip().splitlines()[0]
         raise ConfigError(f"{source}: malformed YAML{where}: {problem}") from None
+    finally:
+        loader.dispose()
 
 
 def read_config_text(path: str | Path) -> str:

@@ -15,7 +15,7 @@ import pytest
 import yaml
 
 from flexwing_ros.config import (
-    DEFAULT_CONFIG, MAX_FILE_BYTES, MAX_YAML_NODES, MEMORY_BOUND, config_from_dict, dump_yaml, estimate_run,
+    DEFAULT_CONFIG, GUST_SAMPLES_MAX, MAX_FILE_BYTES, MAX_YAML_NODES, MEMORY_BOUND, config_from_dict, dump_yaml, estimate_run,
     json_schema, load_config, parse_yaml, schema_lines,
 )
 from flexwing_ros.errors import ConfigError
@@ -109,7 +109,7 @@ LIMITS = [
     ("aero.wake_length_chords", 1e6, "aero.wake_length_chords: expected a number <= 1000"),
     ("sensors.fbg.stations", [i / 5000 for i in range(5000)], "sensors.fbg.stations: expected at most 1000 entries"),
     ("sensors.fbg.channels", 10000, "sensors.fbg.channels: expected a number <= 64"),
-    ("gust.samples", [[i * 1e-3, 0.0] for i in range(50001)], "gust.samples: expected at most 50000 entries"),
+    ("gust.samples", [[i * 1e-3, 0.0] for i in range(20001)], "gust.samples: expected at most 20000 entries"),
     ("tunnel.speed", 0, "tunnel.speed: expected a positive number, got 0"),
     ("run.duration", 1e300, "run.duration: expected a number <= 1e+06"),
     ("run.dt", 1e-9, "run.dt: expected a number >= 1e-06 (bag stamps are integer nanoseconds)"),
@@ -238,7 +238,7 @@ def test_schema_lists_the_limits_with_reasons():
     assert "[limit: at most 1000: the structure solver holds about 22 dense n_dof x n_dof" in elements
     assert any(line.startswith("sensors.fbg.rate_hz") and "at most 20000" in line for line in lines)
     assert any(line.startswith("sdt.output_stations") and "at most 1000" in line for line in lines)
-    assert any(line.startswith("gust.samples") and "at most 50000 entries" in line for line in lines)
+    assert any(line.startswith("gust.samples") and "at most 20000 entries" in line for line in lines)
 
 
 def test_cli_schema_text_lists_run_bounds(run_cli):
@@ -349,10 +349,29 @@ def test_a_few_aliases_are_fine(tmp_path):
     assert len(rows) == 2 and rows[1].s == 0.5 and rows[1].EI_flap == 1.0 and rows[1].mass == rows[0].mass
 
 
-def test_deep_nesting_is_a_config_error(tmp_path):
-    path = _write(tmp_path, "name: x\nwing: " + "[" * 100_000 + "\n")
-    with pytest.raises(ConfigError, match="malformed YAML at line 2"):
+@pytest.mark.parametrize("depth", [500, 100_000])
+def test_deep_nesting_is_a_config_error(tmp_path, depth):
+    path = _write(tmp_path, "name: x\nwing: " + "[" * depth + "\n")
+    # ours at 100 levels, or libyaml's own limit (1000) when its scanner meets it first
+    with pytest.raises(ConfigError, match=r"nested deeper than 100 levels at line 2|malformed YAML at line 2, column \d+: exceeded maximum nesting depth"):
         load_config(path)
+
+
+def test_recursive_alias_is_refused():
+    with pytest.raises(ConfigError, match="YAML nodes"):
+        parse_yaml("name: x\nwing: &w [1, *w]\n", "t")
+
+
+def test_a_long_plain_list_stops_at_the_node_bound(tmp_path):
+    path = _write(tmp_path, _default_text_with("  servo: {", "  samples: [" + "0, " * (MAX_YAML_NODES + 10) + "]\n  servo: {"))
+    with pytest.raises(ConfigError, match=f"more than {MAX_YAML_NODES:,} YAML nodes .* by line 67"):
+        load_config(path)
+
+
+def test_the_longest_sampled_gust_loads(tmp_path):
+    rows = ", ".join(f"[{i * 1e-3:.3f}, 0.5]" for i in range(GUST_SAMPLES_MAX))
+    text = _default_text_with("kind: sinusoidal", "kind: sampled").replace("  servo: {", f"  samples: [{rows}]\n  servo: {{")
+    assert len(load_config(_write(tmp_path, text)).gust.samples) == GUST_SAMPLES_MAX
 
 
 def test_oversized_file_is_refused_without_reading_it(tmp_path):
