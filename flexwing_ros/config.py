@@ -1,10 +1,14 @@
 """Configuration: the schema of DESIGN.md section 5 as frozen, documented dataclasses.
 
-A config is YAML. :func:`load_config` reads a file, :func:`config_from_dict` a mapping; both return
+A config is YAML 1.2 (the YAML of ROS 2 parameter files: ``1e7`` is a number), read from a
+regular file of bounded size and node count (:func:`read_config_text`, :func:`parse_yaml`).
+:func:`load_config` reads a file, :func:`config_from_dict` a mapping; both return
 a :class:`Config` or raise :class:`~flexwing_ros.errors.ConfigError` whose message names the key
 path (``wing.section.EI_flap``) and what was expected. Unknown keys are errors with a did-you-mean;
 values are type- and range-checked. Each field's documentation (with its unit) sits beside its
-default in ``field(metadata={"doc": ...})``, and :func:`schema_lines` prints them.
+default in ``field(metadata={"doc": ...})``, and :func:`schema_lines` prints them. Size-like keys
+have upper limits with their reasons, and :func:`estimate_run` bounds a run's memory and message
+rate as a whole, so that a config which passes validation does not exhaust the machine.
 
 SI units throughout; only keys ending ``_deg`` are in degrees.
 """
@@ -1000,13 +1004,9 @@ def _represent_str(dumper: yaml.SafeDumper, value: str) -> yaml.ScalarNode:
     return dumper.represent_str(value)
 
 
-_CORE_12 = re.compile(r"""[-+]?(\.[0-9]+|[0-9][0-9_]*(\.[0-9_]*)?)([eE][-+]?[0-9]+)?|[-+]?\.(inf|Inf|INF)|\.(nan|NaN|NAN)
-    |0o[0-7_]+|0x[0-9a-fA-F_]+|null|Null|NULL|~|true|True|TRUE|false|False|FALSE""", re.VERBOSE)
-
-
 def _12_plain_is_not(value: str) -> bool:
     """True when ``value`` written plain would be a number, a boolean or null in YAML 1.2."""
-    return _CORE_12.fullmatch(value) is not None
+    return any(r.match(value) for r in (_INT_12, _FLOAT_12, _BOOL_12, _NULL_12))
 
 
 _Dumper.add_representer(str, _represent_str)
