@@ -128,16 +128,19 @@ def busy(config: str, duration: float, loops: int) -> None:
 
 def bag_writer(src: Path, steps: int, dt: float, tmp: Path) -> None:
     """The bag recorder alone: the run's messages recorded again, per chunk period (wall time of
-    the write calls, the chunk ends and their write calls; opening and the summary excluded)."""
+    the write calls, the chunk ends and their write calls; opening, the topics' set-up and the
+    summary excluded)."""
     from flexwing_ros import bag as bagmod
 
     messages = [(m.topic, m.typename, m.timestamp_ns, m.data) for m in bagmod.read_messages(src)]
     print(f"\nbag writer ({len(messages)} messages of the inproc run, best of 3):")
     periods = [("one step", dt), ("default", bagmod.CHUNK_PERIOD), ("1 MiB only", 1e6)]
-    for label, period in periods:
+    for case, (label, period) in enumerate(periods):
         best = float("inf")
         for rep in range(3):
-            rec = bagmod.BagRecorder(tmp / f"bag-{period:g}-{rep}", chunk_period=period)
+            rec = bagmod.BagRecorder(tmp / f"bag-{case}-{rep}", chunk_period=period)
+            for topic, typename in dict((m[0], m[1]) for m in messages).items():
+                rec.add_topic(topic, typename)  # once per topic: message definitions, QoS (not timed)
             t0 = time.perf_counter()
             for topic, typename, stamp, data in messages:
                 rec.write(topic, typename, stamp, data)
