@@ -2,7 +2,7 @@
 
 :class:`BagRecorder` streams messages into a rosbag2 directory (``metadata.yaml`` + one MCAP file
 with every message definition embedded in its schemas and the offered QoS of each topic in the
-channel metadata), through the mcap library's writer. Every chunk carries the CRC-32 of its
+channel metadata), through :class:`_McapWriter`. Every chunk carries the CRC-32 of its
 records. A chunk ends when a message's stamp reaches the next multiple of ``chunk_period`` of
 simulated time (or the chunk reaches :data:`CHUNK_BYTES`), and is handed to the operating system
 at once. So the file depends only on the messages and their order, never on wall time; memory
@@ -104,6 +104,13 @@ def _record(op: int, body: bytes) -> bytes:
 
 class _McapWriter:
     """A minimal chunked MCAP writer (uncompressed chunks, each with its CRC-32, full summary).
+
+    Why not the mcap library's ``Writer``: it builds the same file but costs 36-53 us per message
+    against 8-14 us here (4808 messages of 900 bytes, 10 ms chunks, a loaded 2-core machine), i.e.
+    0.4-0.5 ms of every 2 ms step of the default graph, a quarter of the real-time budget. rosbags'
+    writer writes CRC 0. test/test_bag_integrity.py keeps this writer equal to the library's:
+    the same calls give the same schemas, channels, messages and statistics through mcap's reader
+    with CRC validation.
 
     The file only ever grows by whole chunks, each followed by its message indexes, written with
     one ``os.write`` call as :meth:`end_chunk` ends it; what is on the file is therefore always a

@@ -128,3 +128,60 @@ def test_undecodable_message_is_a_one_line_error_of_compare(small_bag, tmp_path,
     code, out, err = run_cli("compare", bag)
     assert code == 2 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
     assert "/sdt/shape" in err and f"sim time {bad_stamp * 1e-9:.6f} s" in err and "damaged" in err
+
+
+def test_writer_equals_the_mcap_library_writer(tmp_path):
+    """Our fast chunked writer against the mcap library's Writer (the reference): the same calls
+    give the same schemas, channels, messages and statistics, read by mcap's reader with every
+    CRC validated, through the summary index and as a plain stream."""
+    import os
+
+    from mcap.reader import make_reader
+    from mcap.writer import CompressionType, Writer
+
+    from flexwing_ros.bag import _McapWriter
+
+    rng = __import__("numpy").random.default_rng(5)
+    calls = [(int(rng.integers(0, 3)), 1_000_000 * k + int(rng.integers(0, 999)), rng.bytes(int(rng.integers(1, 300))))
+             for k in range(400)]
+    topics = [("/a", {"offered_qos_profiles": "- x"}), ("/b", {}), ("/c", {"k": "v", "a": "b"})]
+
+    ref = tmp_path / "ref.mcap"
+    with ref.open("wb") as f:
+        w = Writer(f, chunk_size=1 << 20, compression=CompressionType.NONE, enable_crcs=True)
+        w.start("ros2", "test")
+        sid = w.register_schema("pkg/msg/T", "ros2msg", b"float64 x")
+        cids = [w.register_channel(t, "cdr", sid, meta) for t, meta in topics]
+        for i, (c, stamp, data) in enumerate(calls):
+            w.add_message(cids[c], stamp, data, stamp)
+            if i % 37 == 36:
+                w.flush()  # end the chunk, as ours does on a sim-time boundary
+        w.finish()
+    ours = tmp_path / "ours.mcap"
+    fd = os.open(ours, os.O_WRONLY | os.O_CREAT | os.O_TRUNC)
+    m = _McapWriter(fd, "test")
+    sid = m.add_schema("pkg/msg/T", "ros2msg", b"float64 x")
+    cids = [m.add_channel(t, sid, "cdr", meta) for t, meta in topics]
+    for i, (c, stamp, data) in enumerate(calls):
+        m.add_message(cids[c], stamp, data)
+        if i % 37 == 36:
+            m.end_chunk()
+            m.push()
+    m.finish()
+    os.close(fd)
+
+    def read(path: Path, seekable: bool):
+        with path.open("rb") as f:
+            reader = make_reader(f, validate_crcs=True) if seekable else make_reader(__import__("io").BytesIO(f.read()), validate_crcs=True)
+            summary = reader.get_summary()
+            messages = [(ch.topic, msg.log_time, msg.publish_time, msg.data) for _, ch, msg in reader.iter_messages()]
+        schemas = sorted((s.name, s.encoding, s.data) for s in summary.schemas.values())
+        channels = sorted((c.topic, c.message_encoding, sorted(c.metadata.items())) for c in summary.channels.values())
+        st = summary.statistics
+        stats = (st.message_count, st.channel_count, st.schema_count, st.chunk_count, st.message_start_time,
+                 st.message_end_time, {summary.channels[k].topic: n for k, n in st.channel_message_counts.items()})
+        return schemas, channels, sorted(messages, key=lambda r: (r[1], r[0])), stats
+
+    for seekable in (True, False):
+        assert read(ours, seekable) == read(ref, seekable)
+    assert len(read(ours, True)[2]) == len(calls)
