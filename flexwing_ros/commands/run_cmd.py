@@ -6,10 +6,14 @@ import argparse
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from flexwing_ros.commands.common import add_output_args, plots_dir, write_json
 from flexwing_ros.config import load_config
 from flexwing_ros.errors import FlexwingError, UsageError
+
+if TYPE_CHECKING:
+    from flexwing_ros.graph import RunSummary
 
 TRANSPORT_CHOICES = ("inproc", "dds", "ros")
 
@@ -67,25 +71,28 @@ def _check_out(out: Path, what: str) -> None:
     except FileNotFoundError:
         return
     except OSError as exc:
-        hint = {errno.ENAMETOOLONG: "the name is too long", errno.ENOTDIR: "a part of the path is a file, not a directory"}
+        hint = {errno.ENAMETOOLONG: "the name is too long",
+                errno.ENOTDIR: "a part of the path is a file, not a directory"}
         raise UsageError(f"{what} {out}: {hint.get(exc.errno or 0, exc.strerror or str(exc))}") from None
 
 
-def _stopped_line(partial: object, exc: FlexwingError, out: Path) -> str:
+def _stopped_line(partial: RunSummary, exc: FlexwingError, out: Path) -> str:
     """The summary of a run that did not finish: how far it went and what the bag holds."""
-    head = f"stopped after {partial.steps} steps ({partial.sim_time:.3f} s)"  # type: ignore[attr-defined]
-    if partial.bag is None:  # type: ignore[attr-defined]
+    head = f"stopped after {partial.steps} steps ({partial.sim_time:.3f} s)"
+    if partial.bag is None:
         return f"{head}; nothing was recorded, so no bag is left at {out}"
     written = getattr(exc, "messages_written", None)
-    if written is not None:  # the bag writer failed (a full disk): what is on disk, and how to recover it
-        size = getattr(exc, "bytes_written", None)
-        last = getattr(exc, "last_time_ns", None)
-        extra = ", ".join(x for x in (f"{size / 1e6:.1f} MB" if size is not None else "",
-                                      f"up to sim time {last * 1e-9:.3f} s" if last is not None else "") if x)
-        return (f"{head}; the bag {partial.bag} holds {written} of the {partial.messages} messages "  # type: ignore[attr-defined]
-                f"recorded{f' ({extra})' if extra else ''} and is not indexed: `flexwing bag reindex "
-                f"{partial.bag}` on a disk with room recovers them")  # type: ignore[attr-defined]
-    return f"{head}; the bag {partial.bag} is closed and holds {partial.messages} messages"  # type: ignore[attr-defined]
+    if written is None:
+        return f"{head}; the bag {partial.bag} is closed and holds {partial.messages} messages"
+    # the bag writer failed (a full disk): what is on disk, and how to recover it
+    size = getattr(exc, "bytes_written", None)
+    last = getattr(exc, "last_time_ns", None)
+    held = [f"{size / 1e6:.1f} MB" if size is not None else "",
+            f"up to sim time {last * 1e-9:.3f} s" if last is not None else ""]
+    extra = ", ".join(x for x in held if x)
+    return (f"{head}; the bag {partial.bag} holds {written} of the {partial.messages} messages recorded"
+            + (f" ({extra})" if extra else "")
+            + f" and is not indexed: `flexwing bag reindex {partial.bag}` on a disk with room recovers them")
 
 
 def _run(args: argparse.Namespace) -> int:

@@ -215,7 +215,7 @@ class Participant:
         self.domain_id = settings.resolved_domain()
         self._domain = Domain(self.domain_id, cyclonedds_xml(settings))
         qos = None
-        if settings.graph_token:  # which graph this participant belongs to (see _claim_domain)
+        if settings.graph_token:  # which graph this participant belongs to (see _DomainWatch)
             qos = Qos(Policy.Userdata(f"{CLAIM_PREFIX}{role} {settings.graph_token}".encode()))
         self.dp = DomainParticipant(self.domain_id, qos=qos)
         self._topics: dict[str, Any] = {}
@@ -461,8 +461,11 @@ class DdsContext:
                 if isinstance(got, int):
                     raise TransportError(f"DDS take on {topic} failed with code {got}")
                 for data, info in got:
-                    if info.valid_data and not (filt and filt.foreign(topic, reader, info.publication_handle)):
-                        batch.append((info.source_timestamp, topic != CLOCK_TOPIC, topic, typename, data))
+                    if not info.valid_data:
+                        continue
+                    if filt is not None and filt.foreign(topic, reader, info.publication_handle):
+                        continue  # another graph's sample (see _DomainWatch)
+                    batch.append((info.source_timestamp, topic != CLOCK_TOPIC, topic, typename, data))
             worked = bool(batch)
             timer_due = deadline is not None and time.time_ns() >= deadline
             if (worked or timer_due) and (not dirty or time.monotonic() - said > heartbeat):
