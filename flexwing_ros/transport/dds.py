@@ -596,6 +596,7 @@ class _Child:
     busy: bool = False  # working since its last idle report (a ("busy",) came after it)
     heard: float = dataclasses.field(default_factory=time.monotonic)  # last report (monotonic s)
     owed_since: float | None = None  # since when it has had work to do (see _check_answering)
+    hung: bool = False  # beyond node_timeout: killed at once on stop, not asked
 
     def reader_qos(self) -> dict[str, QoSProfile]:
         """The QoS of each of the child's readers, by topic (from its hello)."""
@@ -821,13 +822,13 @@ class _DomainWatch:
             if text.startswith(CLAIM_PREFIX) and " " in text:
                 graph_of[str(sample.key)] = text.split(" ", 1)[1]
         domain = settings.domain_id
-        choose = (f"give this run a domain of its own: run.dds.domain_id in the config or ${DOMAIN_ENV}, "
-                  f"e.g. {_another_domain(domain)}")
+        choose = (f"so this run stops before publishing anything; give it a domain of its own "
+                  f"(run.dds.domain_id in the config, or ${DOMAIN_ENV}), e.g. {_another_domain(domain)}")
         older = sorted({t for t in graph_of.values() if t != token and _claim_order(t) < mine}, key=_claim_order)
         if older:
             pid = older[0].split(":")[1] if older[0].count(":") >= 2 else "?"
-            raise DomainInUseError(f"DDS domain {domain} is in use by another flexwing graph (launcher pid {pid}); "
-                                   f"this run published nothing there and stops: {choose}")
+            raise DomainInUseError(f"DDS domain {domain} is in use by another flexwing graph (launcher pid {pid}), "
+                                   f"{choose}")
         names = {dds_topic_name(t): t for t in topics}
         for pub in self._alive(self.publications):
             topic = names.get(pub.topic_name)
@@ -837,8 +838,7 @@ class _DomainWatch:
             if owner is not None and (owner == token or _claim_order(owner) > mine):
                 continue  # ours, or a newer graph's (which refuses itself)
             raise DomainInUseError(f"another process publishes {topic} on DDS domain {domain} (writer {pub.key}): "
-                                   f"two graphs on one domain take each other's messages; this run published "
-                                   f"nothing there and stops: {choose}")
+                                   f"two graphs on one domain take each other's messages, {choose}")
 
 
 def _claim_order(token: str) -> tuple[int, str]:
@@ -963,6 +963,7 @@ def _check_answering(children: list[_Child], qos_of: dict[str, QoSProfile], sett
         since = child.heard if child.busy or child.status is None else max(child.heard, child.owed_since)
         silent = now - since
         if silent > settings.node_timeout:
+            child.hung = True
             raise TransportError(
                 f"node '{child.name}' has not answered for {silent:.1f} s at sim time {sim_ns * 1e-9:.6f} s "
                 f"(run.dds.node_timeout is {settings.node_timeout:g} s): it is stuck in one callback or its "
@@ -1055,6 +1056,8 @@ def _stop(children: list[_Child], settings: DdsSettings) -> None:
     """Ask every child to stop, keep its final report, then make sure it is gone (idempotent)."""
     live = [c for c in children if not c.conn.closed]
     for child in live:
+        if child.hung:  # it would not answer: do not wait stop_timeout for it
+            child.proc.kill()
         _send_quietly(child.conn, ("stop",))
     deadline = time.monotonic() + settings.stop_timeout
     for child in live:

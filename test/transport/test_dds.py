@@ -133,7 +133,7 @@ def test_a_second_graph_on_the_same_domain_is_refused(line_reader) -> None:
         with pytest.raises(TransportError, match=r"another process publishes /clock on DDS domain "
                                                  + os.environ["FLEXWING_DDS_DOMAIN"] + r" \(writer ") as caught:
             run_graph(TOY_GRAPH, "dds", parameters=toy_parameters(steps=10**6), timeout=60)
-        assert caught.value.exit_code == 2 and "this run published nothing there" in str(caught.value)
+        assert caught.value.exit_code == 2 and "this run stops before publishing anything" in str(caught.value)
     finally:
         other.kill()
         other.communicate()

@@ -292,7 +292,8 @@ def test_a_second_graph_is_refused_before_it_publishes_and_the_running_one_goes_
     line = b.stderr.strip()
     assert "\n" not in line
     assert line.startswith(f"flexwing: error: DDS domain {domain} is in use by another flexwing graph (launcher pid {os.getpid()})")
-    assert "this run published nothing there" in line and "run.dds.domain_id in the config or $FLEXWING_DDS_DOMAIN, e.g. " in line
+    assert ", so this run stops before publishing anything; give it a domain of its own (run.dds.domain_id in " \
+           "the config, or $FLEXWING_DDS_DOMAIN), e.g. " in line
     suggested = int(line.rsplit("e.g. ", 1)[1])
     assert suggested != int(domain) and 0 <= suggested <= 232
     assert seen["foreign_before_writer"] == []  # the newcomer's nodes never published
