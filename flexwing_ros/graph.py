@@ -19,7 +19,7 @@ from typing import Any
 
 from flexwing_ros.bag import BagRecorder
 from flexwing_ros.blas import blas_threads
-from flexwing_ros.config import Config, config_from_dict, dump_yaml, to_dict
+from flexwing_ros.config import Config, config_from_dict, dump_yaml, parse_yaml, to_dict
 from flexwing_ros.errors import FlexwingError, TransportError, UsageError
 from flexwing_ros.stopping import shield
 
@@ -31,7 +31,6 @@ CONFIG_KEY = "flexwing_config"
 
 def bag_config(bag: str | Path) -> Config:
     """The resolved config a bag was recorded with."""
-    import yaml
 
     from flexwing_ros.bag import bag_info
     from flexwing_ros.errors import BagError
@@ -40,7 +39,7 @@ def bag_config(bag: str | Path) -> Config:
     text = info.custom_data.get(CONFIG_KEY)
     if not text:
         raise BagError(f"{bag} was not recorded by flexwing run (no {CONFIG_KEY} in its metadata)")
-    return config_from_dict(yaml.safe_load(text), source=f"{bag} metadata")
+    return config_from_dict(parse_yaml(text, f"{bag} metadata"), source=f"{bag} metadata")
 
 
 def node_classes(cfg: Config) -> list[type]:

@@ -34,3 +34,25 @@ def test_console_script_is_installed(python, tmp_path):
     result = subprocess.run([str(exe), "config", "check", "--quiet", "config/meng2021.yaml"],
                             capture_output=True, text=True, cwd=Path(__file__).resolve().parent.parent)
     assert result.returncode == 0, result.stderr
+
+
+def test_json_output_is_never_left_half_written(tmp_path, monkeypatch):
+    """A full disk while writing --json leaves no partial file (and no temporary) behind."""
+    import errno
+    from pathlib import Path
+
+    import pytest
+
+    from flexwing_ros.commands.common import write_json
+    from flexwing_ros.errors import UsageError
+
+    def half_then_full(self, text, *args, **kwargs):
+        with open(self, "w") as f:
+            f.write(text[: len(text) // 2])
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(Path, "write_text", half_then_full)
+    target = tmp_path / "out" / "s.json"
+    with pytest.raises(UsageError, match="cannot write JSON to .*No space left on device"):
+        write_json(target, {"a": list(range(100))})
+    assert list(target.parent.iterdir()) == []

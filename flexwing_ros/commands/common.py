@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -45,10 +46,15 @@ def write_json(path: Path | None, data: dict[str, Any]) -> None:
     """Write ``data`` as JSON (numpy values converted, non-finite floats as null)."""
     if path is None:
         return
+    text = json.dumps(_jsonable(data), indent=2) + "\n"
+    # Written beside the target and renamed over it, so a full disk never leaves half a file.
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(_jsonable(data), indent=2) + "\n")
+        tmp.write_text(text)
+        os.replace(tmp, path)
     except OSError as exc:
+        tmp.unlink(missing_ok=True)
         raise UsageError(f"cannot write JSON to {path}: {exc.strerror}") from None
 
 

@@ -186,10 +186,12 @@ def _replay(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from flexwing_ros.bag import BagRecorder
+    from flexwing_ros.blas import blas_threads
     from flexwing_ros.config import SdtConfig, dump_yaml
     from flexwing_ros.graph import CONFIG_KEY, bag_config
     from flexwing_ros.nodes.replay import ReplayNode
     from flexwing_ros.nodes.sdt import SdtNode
+    from flexwing_ros.transport.dds import DdsSettings
     from flexwing_ros.transport.graph import run_graph
 
     import math
@@ -219,7 +221,11 @@ def _replay(args: argparse.Namespace) -> int:
     print(f"replaying {args.bag} at rate {args.rate:g} on {args.transport}"
           + (f", re-running {args.rerun}" if args.rerun else "") + (f", recording to {args.out}" if args.out else ""))
     try:
-        result = run_graph(factories, args.transport, recorder=record, parameters={"replay": {"use_sim_time": False}})
+        with blas_threads(cfg.run.blas_threads):  # a re-run SDT solves in this process on inproc
+            result = run_graph(factories, args.transport, recorder=record,
+                               parameters={"replay": {"use_sim_time": False}},
+                               dds_settings=DdsSettings(blas_threads=cfg.run.blas_threads)
+                               if args.transport == "dds" else None)
     finally:
         if bag is not None:
             bag.close()

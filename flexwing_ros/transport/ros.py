@@ -191,9 +191,11 @@ class RosGraph:
             raise rt.graph_error(exc) from exc.exc
         except rt.HookFailure as exc:
             raise exc.exc from None
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as exc:
             who = f"in node '{self.current.node}' " if self.current.node else ""
-            raise TransportError(f"interrupted (SIGINT) {who}at sim time {self.sim_ns * 1e-9:.6f} s") from None
+            raise TransportError(
+                f"interrupted ({rt.signal_name(exc)}) {who}at sim time {self.sim_ns * 1e-9:.6f} s"
+            ) from None
         finally:
             self.close()
         if self.end_reached and reason == "quiescent":
@@ -297,8 +299,8 @@ def node_main(factory: NodeFactory, parameters: dict[str, Any] | None = None) ->
     try:
         run_ros([factory], parameters=_ForAnyNode(parameters or {}), stop_when_quiescent=False)
     except TransportError as exc:
-        if "interrupted (SIGINT)" in str(exc):
-            return 0
+        if str(exc).startswith(("interrupted (SIGINT)", "interrupted (SIGTERM)")):
+            return 0  # the normal ways a ROS 2 node is stopped (ros2 launch sends SIGINT, then SIGTERM)
         print(f"error: {exc}", file=sys.stderr)
         return 1
     return 0
