@@ -43,6 +43,7 @@ setup(
             "pytest-timeout>=2.2,<3",
             "pytest-xdist>=3.5,<4",
             "mcap-ros2-support>=0.5,<1",
+            "jsonschema>=4,<5",  # checks `flexwing config schema --format json` is a valid JSON Schema
         ],
     },
     zip_safe=True,
