@@ -15,7 +15,7 @@ from flexwing_ros.core.rig.adxl345 import Adxl345, Adxl345Settings, specific_for
 from flexwing_ros.core.rig.fbg import FbgInterrogator, FbgSettings
 from flexwing_ros.core.rig.kinematics import point_kinematics
 from flexwing_ros.core.rig.gust_generator import GustGenerator, GustSettings, discrete_vortex_gust, gust_coefficient
-from flexwing_ros.core.sdt import METHODS, SdtSettings, ShapeSensing
+from flexwing_ros.core.rig.sdt import METHODS, SdtSettings, ShapeSensing
 
 DT = 2e-3
 

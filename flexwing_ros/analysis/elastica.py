@@ -2,7 +2,7 @@
 
 An inextensible Euler-Bernoulli cantilever along X, clamped at s = 0, with a dead tip force Fz
 and a dead distributed force q(s) per unit arc length, both along +Z. With the sign convention of
-:mod:`flexwing_ros.core.sdt` (``theta`` the rotation about G2, tangent ``(cos theta, 0, -sin theta)``,
+:mod:`flexwing_ros.core.rig.sdt` (``theta`` the rotation about G2, tangent ``(cos theta, 0, -sin theta)``,
 ``kappa2 = theta'`` = M2 / EI), the bending moment of the loads outboard of s gives
 
     theta' = kappa,   kappa' = cos(theta) F(s) / EI,   F(s) = Fz + int_s^L q,

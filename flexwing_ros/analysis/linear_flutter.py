@@ -124,19 +124,7 @@ def steady_nodal_loads(cfg: Config, beam: StrainBeam, q: FloatArray, speed: floa
     assert cfg.aero is not None
     s_st = station_arc_lengths(cfg)
     vlm = _steady_lattice(cfg, beam, q, s_st)
-    M, S = vlm.n_chord, vlm.n_span
-    gam = vlm.steady_circulation().reshape(M, S) * speed
-    dG = gam.copy()
-    dG[1:] -= gam[:-1]
-    l_seg = vlm._seg_l.reshape(M, S, 3)
-    f = cfg.aero.density * speed * dG[..., None] * np.cross(vlm.e_v, l_seg)
-    # Action points: the bound segments' midpoints.
-    kin = beam.kinematics_at(q, None, None, s_st)
-    from ..core.aeroelastic.mapping import ChordwiseLayout, surface_grid
-
-    P, _ = surface_grid(kin.positions, kin.rotations, ChordwiseLayout.uniform(cfg.wing.chord, cfg.wing.elastic_axis, M))
-    R = P[:M] + 0.25 * (P[1:] - P[:M])
-    pts = 0.5 * (R[:, 1:] + R[:, :-1])
+    f, pts = vlm.steady_segment_forces(speed, cfg.aero.density)  # at the bound segments' midpoints
     nodes = beam.kinematics(q)
     transfer = StripTransfer.build(s_st, beam.sections.node_arc_lengths)
     return transfer_loads(f, pts, nodes.positions, transfer)

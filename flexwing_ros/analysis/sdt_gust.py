@@ -20,7 +20,7 @@ import numpy as np
 
 from flexwing_ros.config import Config, load_config
 from flexwing_ros.core.rig.compare import compare_run
-from flexwing_ros.core.sdt import METHODS, output_fractions
+from flexwing_ros.core.rig.sdt import METHODS, output_fractions
 
 
 def gust_case_study(

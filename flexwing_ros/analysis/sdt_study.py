@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from flexwing_ros.analysis.elastica import Elastica, elastica_shape, elliptic_resultant, scaled_to_tip_deflection
 from flexwing_ros.core.rig.compare import RunMetrics, compare_run
 from flexwing_ros.core.rig.fbg import FbgInterrogator, FbgSettings
-from flexwing_ros.core.sdt import METHODS, SdtSettings, ShapeSensing, integrate_rod
+from flexwing_ros.core.rig.sdt import METHODS, SdtSettings, ShapeSensing, integrate_rod
 
 logger = logging.getLogger(__name__)
 

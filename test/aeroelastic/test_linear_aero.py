@@ -10,9 +10,9 @@ from flexwing_ros.core.aeroelastic.linear_aero import (
     LatticeSettings,
     StationModes,
     StripTheory,
-    segment_velocity,
     theodorsen,
 )
+from flexwing_ros.core.aero.biot_savart import segment_influence
 from flexwing_ros.core.beam.so3 import expm
 
 
@@ -33,7 +33,7 @@ def test_segment_kernel_matches_infinite_line():
     a = np.array([[-1e4, 0.0, 0.0]])
     b = np.array([[1e4, 0.0, 0.0]])
     p = np.array([[0.0, 0.0, 1.0]])
-    v = segment_velocity(p, a, b, 1e-9)[0, 0]
+    v = segment_influence(p, a, b, 1e-9)[0, 0]
     assert v == pytest.approx([0.0, -1.0 / (2 * np.pi), 0.0], abs=1e-9)
 
 

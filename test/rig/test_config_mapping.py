@@ -17,7 +17,7 @@ from flexwing_ros.config import load_config
 from flexwing_ros.core.rig.adxl345 import Adxl345, Adxl345Settings
 from flexwing_ros.core.rig.fbg import FbgInterrogator, FbgSettings
 from flexwing_ros.core.rig.gust_generator import GustGenerator, GustSettings, ServoSettings
-from flexwing_ros.core.sdt import SdtSettings, ShapeSensing
+from flexwing_ros.core.rig.sdt import SdtSettings, ShapeSensing
 
 CONFIG = Path(__file__).resolve().parents[2] / "config" / "meng2021.yaml"
 

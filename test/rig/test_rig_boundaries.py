@@ -14,7 +14,7 @@ ALLOWED = {"numpy", "scipy", "numba", "os", "logging", "dataclasses", "functools
 
 def test_rig_core_imports_only_numerics() -> None:
     root = Path(flexwing_ros.__file__).parent / "core"
-    files = [*sorted((root / "rig").glob("*.py")), root / "sdt.py"]
+    files = sorted((root / "rig").glob("*.py"))  # the SDT lives in core/rig/sdt.py
     assert len(files) >= 5
     for f in files:
         for node in ast.walk(ast.parse(f.read_text())):

@@ -7,7 +7,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from flexwing_ros.core.rig.fbg import FbgSettings, build_layout
-from flexwing_ros.core.sdt import METHODS, SdtSettings, ShapeSensing, integrate_rod, reconstruct, station_curvatures
+from flexwing_ros.core.rig.sdt import METHODS, SdtSettings, ShapeSensing, integrate_rod, reconstruct, station_curvatures
 
 SPAN = 0.9
 Z = 0.75e-3  # flap face half-thickness
@@ -107,7 +107,7 @@ def test_bad_arguments() -> None:
 
 
 def test_compiled_rotation_chain_equals_the_numpy_reference() -> None:
-    from flexwing_ros.core import sdt
+    from flexwing_ros.core.rig import sdt
 
     if not sdt.HAVE_NUMBA:
         pytest.skip("numba disabled (FLEXWING_NO_NUMBA): only the reference runs")

@@ -7,7 +7,7 @@ import pytest
 
 from flexwing_ros.analysis.elastica import elastica_shape, scaled_to_tip_deflection
 from flexwing_ros.core.rig.fbg import FbgInterrogator, FbgSettings
-from flexwing_ros.core.sdt import SdtSettings, reconstruct
+from flexwing_ros.core.rig.sdt import SdtSettings, reconstruct
 
 SPAN, EI, Z = 0.9, 2.07, 0.75e-3  # the paper's steel ruler (section 3.1): EI = E b h^3 / 12
 

@@ -8,7 +8,7 @@ import pytest
 from flexwing_ros.analysis import sdt_study
 from flexwing_ros.analysis.elastica import scaled_to_tip_deflection
 from flexwing_ros.core.rig.fbg import FbgSettings, build_layout
-from flexwing_ros.core.sdt import SdtSettings, ShapeSensing
+from flexwing_ros.core.rig.sdt import SdtSettings, ShapeSensing
 
 
 def test_series_study_reports_zero_error_for_a_self_consistent_truth() -> None:

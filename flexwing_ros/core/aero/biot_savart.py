@@ -11,8 +11,9 @@ the segment's line or to one of its ends; the lattice never places a collocation
 the cut-off only guards the singular self-terms (a point on its own segment induces nothing).
 
 Two implementations give the same numbers to rounding: the vectorized numpy reference and a
-compiled numba kernel (serial) used when numba imports. ``test/aero/
-test_biot_savart.py`` keeps them equal. Choose with ``kernel="numpy" | "numba" | "auto"``.
+compiled numba kernel (serial) used when :mod:`flexwing_ros.core._backend` compiles (numba imports
+and ``FLEXWING_NO_NUMBA`` is unset). ``test/aero/test_aero_biot_savart.py`` keeps them equal.
+Choose with ``kernel="numpy" | "numba" | "auto"``.
 """
 
 from __future__ import annotations
@@ -29,13 +30,7 @@ FOUR_PI = 4.0 * math.pi
 #: Upper bound on the temporary (points x segments x 3) array of the numpy kernel, in elements.
 _CHUNK_ELEMENTS = 2_000_000
 
-try:  # numba is optional at import time; the numpy reference always works.
-    import numba as _numba
-
-    HAVE_NUMBA = True
-except ImportError:  # pragma: no cover - exercised only where numba is missing
-    _numba = None
-    HAVE_NUMBA = False
+from flexwing_ros.core._backend import HAVE_NUMBA, njit, why_not
 
 
 def _check(points: NDArray[np.float64], a: NDArray[np.float64], b: NDArray[np.float64]) -> None:
@@ -112,7 +107,7 @@ if HAVE_NUMBA:
     # Serial on purpose: with two threads on a busy 2-core machine (the tunnel's other nodes, or
     # parallel tests) OpenMP threads spin and throughput collapsed from 63 to 14 M interactions/s
     # (measured, benchmarks/bench_uvlm.py); the kernels are small enough for one core.
-    @_numba.njit(cache=True, fastmath={"contract", "arcp", "nsz"})
+    @njit(cache=True, fastmath={"contract", "arcp", "nsz"})
     def _influence_nb(points, sa, sb, core):  # type: ignore[no-untyped-def]
         # Same arithmetic as _velocity_nb (structure of arrays, branch-free, vectorizable).
         n_p, n_s = points.shape[0], sa.shape[1]
@@ -150,7 +145,7 @@ if HAVE_NUMBA:
                 out[i, 2, s] = f * cz
         return out
 
-    @_numba.njit(cache=True, fastmath={"contract", "arcp", "nsz"})
+    @njit(cache=True, fastmath={"contract", "arcp", "nsz"})
     def _velocity_nb(points, sa, sb, gamma, core):  # type: ignore[no-untyped-def]
         # Segments as structure of arrays (sa, sb: (3, S)) and a branch-free inner loop so that
         # LLVM vectorizes it; fastmath only allows fused multiply-adds, reciprocals and signed
@@ -202,7 +197,7 @@ def segment_influence_numba(
 ) -> NDArray[np.float64]:
     """Compiled twin of :func:`segment_influence_numpy` (same arguments and result)."""
     if not HAVE_NUMBA:
-        raise ValueError("numba is not installed; use kernel='numpy'")
+        raise ValueError(f"the numba kernel is off ({why_not()}); use kernel='numpy'")
     points = np.ascontiguousarray(points, dtype=np.float64)
     a = np.ascontiguousarray(a, dtype=np.float64)
     b = np.ascontiguousarray(b, dtype=np.float64)
@@ -220,7 +215,7 @@ def segment_velocity_numba(
 ) -> NDArray[np.float64]:
     """Compiled twin of :func:`segment_velocity_numpy` (same arguments and result)."""
     if not HAVE_NUMBA:
-        raise ValueError("numba is not installed; use kernel='numpy'")
+        raise ValueError(f"the numba kernel is off ({why_not()}); use kernel='numpy'")
     points = np.ascontiguousarray(points, dtype=np.float64)
     a = np.ascontiguousarray(a, dtype=np.float64)
     b = np.ascontiguousarray(b, dtype=np.float64)
@@ -245,7 +240,7 @@ def resolve_kernel(name: str) -> str:
     if name not in KERNELS:
         raise ValueError(f"`kernel` must be one of auto, {', '.join(KERNELS)}; got {name!r}")
     if name == "numba" and not HAVE_NUMBA:
-        raise ValueError("kernel='numba' requested but numba is not installed")
+        raise ValueError(f"kernel='numba' requested but the numba kernel is off ({why_not()})")
     return name
 
 

@@ -42,6 +42,8 @@ import scipy.linalg
 import scipy.special
 from numpy.typing import NDArray
 
+from flexwing_ros.core.aero.lattice import Mirror, VortexLattice, grid_influence
+
 from .mapping import ChordwiseLayout, surface_grid
 
 FloatArray = NDArray[np.float64]
@@ -49,102 +51,36 @@ ComplexArray = NDArray[np.complex128]
 
 log = logging.getLogger(__name__)
 
-_FOUR_PI = 4.0 * np.pi
-
 
 # ------------------------------------------------------------------------------------------------
-# Kernels
+# Kernels: the Biot-Savart kernels and ring grids of :mod:`flexwing_ros.core.aero`
+
+#: Bound on the (points x segments x 3) temporaries of one influence block, in elements.
+_CHUNK_ELEMENTS = 2_000_000
 
 
-def segment_velocity(points: FloatArray, a: FloatArray, b: FloatArray, cutoff: float) -> FloatArray:
-    """Velocity induced at ``points`` by straight vortex segments a->b of unit circulation.
-
-    Biot-Savart law for a finite segment (Katz & Plotkin Eq. 10.115):
-    ``v = (r1 x r2) / |r1 x r2|^2 * r0 . (r1/|r1| - r2/|r2|) / (4 pi)``, with r1 = P - A,
-    r2 = P - B, r0 = B - A. Points closer to the segment's line than ``cutoff`` times its length
-    get zero (a cut-off core: lattice collocation points never lie on segments, only image or
-    coincident edges would).
-
-    Args:
-        points: (P, 3) evaluation points, m.
-        a, b: (S, 3) segment end points, m.
-        cutoff: relative core radius (dimensionless, fraction of the segment length).
-
-    Returns:
-        (P, S, 3) induced velocity per unit circulation, 1/m.
-    """
-    r1 = points[:, None, :] - a[None, :, :]
-    r2 = points[:, None, :] - b[None, :, :]
-    r0 = (b - a)[None, :, :]
-    cr = np.cross(r1, r2)
-    cr2 = np.einsum("psk,psk->ps", cr, cr)
-    n1 = np.sqrt(np.einsum("psk,psk->ps", r1, r1))
-    n2 = np.sqrt(np.einsum("psk,psk->ps", r2, r2))
-    l2 = np.einsum("psk,psk->ps", r0, r0)
-    small = cr2 <= (cutoff**2) * l2 * l2 + 1e-300
-    with np.errstate(divide="ignore", invalid="ignore"):
-        proj = np.einsum("psk,psk->ps", r0, r1 / n1[..., None] - r2 / n2[..., None])
-        coef = np.where(small, 0.0, proj / (_FOUR_PI * cr2))
-    return coef[..., None] * cr
-
-
-def segment_normalwash(
-    points: FloatArray, normals: FloatArray, a: FloatArray, b: FloatArray, cutoff: float, chunk: int = 4096
+def grid_ring_normalwash(
+    points: FloatArray, normals: FloatArray, rows: FloatArray, core: float, mirror: Mirror | None = None
 ) -> FloatArray:
-    """(P, S) normal velocity at ``points`` induced by unit segments a->b (chunked over segments).
+    """Normal velocity at ``points`` of the unit rings of a ring grid ``rows`` (R+1, K, 3).
+
+    The rings and their segments are those of :func:`flexwing_ros.core.aero.lattice.grid_influence`
+    (each segment computed once, the lattice's circulation order), evaluated in blocks of points.
 
     Args:
-        points: (P, 3). normals: (P, 3) unit normals. a, b: (S, 3) segment ends. cutoff: see
-            :func:`segment_velocity`. chunk: segments per block (bounds the (P, chunk, 3) temporaries).
-    """
-    out = np.empty((points.shape[0], a.shape[0]))
-    for lo in range(0, a.shape[0], chunk):
-        hi = min(lo + chunk, a.shape[0])
-        v = segment_velocity(points, a[lo:hi], b[lo:hi], cutoff)
-        out[:, lo:hi] = np.einsum("psk,pk->ps", v, normals)
-    return out
-
-
-def ring_normalwash(points: FloatArray, normals: FloatArray, corners: FloatArray, cutoff: float) -> FloatArray:
-    """Normal velocity at ``points`` induced by vortex rings of unit circulation.
-
-    Args:
-        points: (P, 3) collocation points. normals: (P, 3) unit normals there.
-        corners: (R, 4, 3) ring vertices in circulation order (the ring's segments are
-            0->1, 1->2, 2->3, 3->0).
-        cutoff: relative core radius (see :func:`segment_velocity`).
+        points, normals: (P, 3) collocation points and unit normals. rows: (R+1, K, 3) ring grid, m.
+        core: vortex core radius, m. mirror: the image plane, or None.
 
     Returns:
-        (P, R) influence coefficients (normal velocity per unit ring circulation), 1/m.
+        (P, R, K-1) normal velocity per unit ring circulation, 1/m.
     """
-    out = np.zeros((points.shape[0], corners.shape[0]))
-    for k in range(4):
-        out += segment_normalwash(points, normals, corners[:, k], corners[:, (k + 1) % 4], cutoff)
+    n_seg = rows.shape[0] * (rows.shape[1] - 1) + (rows.shape[0] - 1) * rows.shape[1]
+    out = np.empty((points.shape[0], rows.shape[0] - 1, rows.shape[1] - 1))
+    step = max(1, _CHUNK_ELEMENTS // (3 * n_seg))
+    for lo in range(0, points.shape[0], step):
+        v = grid_influence(points[lo : lo + step], rows, core, "auto", mirror)
+        out[lo : lo + step] = np.einsum("prnk,pk->prn", v, normals[lo : lo + step])
     return out
-
-
-def grid_ring_normalwash(points: FloatArray, normals: FloatArray, rows: FloatArray, cutoff: float) -> FloatArray:
-    """Influence of the rings of a structured grid, each segment computed once.
-
-    Ring (r, j) has the vertices rows[r, j+1] -> rows[r, j] -> rows[r+1, j] -> rows[r+1, j+1]
-    (the lattice's circulation order). A spanwise line r carries +Gamma(r, j) (as leading segment,
-    direction j+1 -> j) and -Gamma(r-1, j); a chordwise line at station j carries the rings on
-    either side with opposite signs.
-
-    Args:
-        points, normals: (P, 3). rows: (R+1, K, 3) grid of ring vertices. cutoff: see above.
-
-    Returns:
-        (P, R, K-1) normal velocity per unit ring circulation.
-    """
-    R1, K = rows.shape[0], rows.shape[1]
-    P = points.shape[0]
-    span = segment_normalwash(points, normals, rows[:, 1:].reshape(-1, 3), rows[:, :-1].reshape(-1, 3), cutoff)
-    span = span.reshape(P, R1, K - 1)  # line r, direction j+1 -> j
-    chord = segment_normalwash(points, normals, rows[:-1].reshape(-1, 3), rows[1:].reshape(-1, 3), cutoff)
-    chord = chord.reshape(P, R1 - 1, K)  # station j, direction r -> r+1
-    # Ring (r, j): +span[r, j] (j+1 -> j), +chord[r, j] (r -> r+1 at j), -span[r+1, j], -chord[r, j+1].
-    return span[:, :-1] - span[:, 1:] + chord[:, :, :-1] - chord[:, :, 1:]
 
 
 def theodorsen(k: FloatArray) -> ComplexArray:
@@ -226,7 +162,8 @@ class LatticeSettings:
             trailing edge to the far-wake length.
         mirror_root: add the image wing about the plane through the root normal to the span (a
             symmetric full wing, or a half model on a wall).
-        cutoff: relative vortex core radius (fraction of the segment length).
+        cutoff: vortex core radius as a fraction of the chord (the Biot-Savart cut-off of
+            :mod:`flexwing_ros.core.aero.biot_savart`; no collocation point comes near it).
     """
 
     chordwise_panels: int = 8
@@ -281,26 +218,21 @@ class FrequencyVortexLattice:
         self.n_chord, self.n_span = M, S
         self.n_modes = stations.n_modes
 
-        # Ring vertices: leading segments on the panels' quarter-chord lines; the last ring ends a
-        # quarter panel behind the trailing edge (Katz & Plotkin 13.12).
-        R = np.empty_like(P)
-        R[:M] = P[:M] + 0.25 * (P[1:] - P[:M])
-        R[M] = P[M] + 0.25 * (P[M] - P[M - 1])
-        # Ring circulation order (i, j+1) -> (i, j) -> (i+1, j) -> (i+1, j+1): a positive strength
-        # on a wing in a +Y stream gives lift along +Z (Kutta-Joukowski on the leading segment).
-        corners = np.stack([R[:M, 1:], R[:M, :-1], R[1:, :-1], R[1:, 1:]], axis=2)  # (M, S, 4, 3)
-        self._corners = corners.reshape(M * S, 4, 3)
-        # Collocation points at the panels' three-quarter chord, mid-span; normals from diagonals.
-        w_lo, w_hi = 0.25, 0.75  # bilinear weights of the leading/trailing panel edges at 3/4 chord
-        colloc = 0.5 * ((w_lo * P[:M] + w_hi * P[1:])[:, :-1] + (w_lo * P[:M] + w_hi * P[1:])[:, 1:])
+        # The bound lattice of the reference geometry (core/aero): rings with their leading
+        # segments on the panels' quarter-chord lines, the last ring ending a quarter panel behind
+        # the trailing edge, collocation points at three-quarter chord mid-span, normals from the
+        # diagonals (Katz & Plotkin 13.12). A positive ring strength on a wing in a +Y stream gives
+        # lift along +Z (Kutta-Joukowski on the leading segment).
+        self.lattice = VortexLattice.from_grid(P)
+        R = self.lattice.rings
+        self.collocation = self.lattice.collocation.reshape(-1, 3)
+        self.normals = self.lattice.normals.reshape(-1, 3)
+        self.areas = self.lattice.areas.reshape(-1)
+        normals = self.lattice.normals
+        nnorm = 2.0 * self.lattice.areas[..., None]  # |d_b x d_a|, twice the quad's area
         d_a = P[1:, 1:] - P[:M, :-1]
         d_b = P[:M, 1:] - P[1:, :-1]
-        nvec = np.cross(d_b, d_a)
-        nnorm = np.linalg.norm(nvec, axis=-1, keepdims=True)
-        normals = nvec / nnorm
-        self.collocation = colloc.reshape(-1, 3)
-        self.normals = normals.reshape(-1, 3)
-        self.areas = (0.5 * nnorm[..., 0]).reshape(-1)  # |d_a x d_b| / 2 is the quad's area
+        w_lo, w_hi = 0.25, 0.75  # bilinear weights of the leading/trailing panel edges at 3/4 chord
 
         # Modal normal perturbation and collocation displacement (linearized geometry).
         dd_a = dP[:, 1:, 1:] - dP[:, :M, :-1]
@@ -323,14 +255,18 @@ class FrequencyVortexLattice:
 
         # Bound spanwise segments (the leading segment of each ring, carrying Gamma_ij - Gamma_i-1,j)
         # with their midpoints' modal displacements (at the panels' quarter chord).
-        self._seg_l = (R[:M, :-1] - R[:M, 1:]).reshape(-1, 3)
+        self._seg_l = self.bound_segments.reshape(-1, 3)
         q_lo, q_hi = 0.75, 0.25
         dseg = 0.5 * ((q_lo * dP[:, :M] + q_hi * dP[:, 1:])[:, :, :-1] + (q_lo * dP[:, :M] + q_hi * dP[:, 1:])[:, :, 1:])
         self._dseg = dseg.reshape(self.n_modes, -1, 3)
 
         # Influence of the bound rings.
-        cut = settings.cutoff
-        A = grid_ring_normalwash(self.collocation, self.normals, R, cut).reshape(M * S, M * S)
+        cut = self.core = settings.cutoff * self.chord
+        mirror = None
+        if settings.mirror_root:
+            # The image wing about the plane through the root normal to the root span direction.
+            mirror = Mirror(normal=tuple(stations.rotations[0][:, 0]), point=tuple(stations.positions[0]))
+        A = grid_ring_normalwash(self.collocation, self.normals, R, cut, mirror).reshape(M * S, M * S)
         # Frozen flat wake: rows of rings from the last ring's trailing line along the stream. The
         # first ring is one bound panel long; lengths grow by `wake_growth` up to the far-wake
         # length chord / wake_panels_per_chord (the phase step there is 2 k / that number).
@@ -354,16 +290,7 @@ class FrequencyVortexLattice:
         quarter = edges + 0.25 * np.concatenate([dxs, dxs[-1:]]) - 0.25 * dx0
         W0 = R[M]  # (K, 3)
         rows = W0[None, :, :] + quarter[:, None, None] * self.e_v[None, None, :]
-        B = grid_ring_normalwash(self.collocation, self.normals, rows, cut)  # (P, nw, S)
-        if settings.mirror_root:
-            # The image wing's field is the reflection of the real one: v_img(x) = Rf v(Rf x).
-            axis = stations.rotations[0][:, 0]  # root span direction
-            Rf = np.eye(3) - 2.0 * np.outer(axis, axis)
-            root = stations.positions[0]
-            pts = (self.collocation - root) @ Rf.T + root
-            nrm = self.normals @ Rf.T  # n . (Rf v) = (Rf n) . v
-            A = A + grid_ring_normalwash(pts, nrm, R, cut).reshape(M * S, M * S)
-            B = B + grid_ring_normalwash(pts, nrm, rows, cut)
+        B = grid_ring_normalwash(self.collocation, self.normals, rows, cut, mirror)  # (P, nw, S)
         self._A = A
         self._B = np.ascontiguousarray(B.transpose(1, 0, 2))  # (nw, P, S)
         # Convection delay of each wake ring, in units of b / V (so its phase is exp(-p tau)).
@@ -375,6 +302,33 @@ class FrequencyVortexLattice:
     @property
     def n_bound(self) -> int:
         return self.n_chord * self.n_span
+
+    @property
+    def bound_segments(self) -> FloatArray:
+        """(M, S, 3) the leading (spanwise) segment of each ring, from its tip-side to its
+        root-side vertex (it carries Gamma_ij - Gamma_i-1,j), m."""
+        r = self.lattice.rings
+        return r[:-1, :-1] - r[:-1, 1:]
+
+    def steady_segment_forces(self, speed: float, density: float) -> tuple[FloatArray, FloatArray]:
+        """Steady Kutta-Joukowski forces of the bound spanwise segments in the free stream.
+
+        ``f = rho dGamma V e_V x l`` with the steady ring strengths of :meth:`steady_circulation`
+        at ``speed``.
+
+        Args:
+            speed: free-stream speed V, m/s. density: rho, kg/m^3.
+
+        Returns:
+            forces (M, S, 3), N, and their points of action (M, S, 3), the segments' midpoints
+            (the lattice's quarter-chord points), m; frame B.
+        """
+        M, S = self.n_chord, self.n_span
+        gam = self.steady_circulation().reshape(M, S) * speed
+        dG = gam.copy()
+        dG[1:] -= gam[:-1]
+        f = density * speed * dG[..., None] * np.cross(self.e_v, self.bound_segments)
+        return f, self.lattice.quarter_chord
 
     @property
     def k_max(self) -> float:
@@ -503,7 +457,6 @@ __all__ = [
     "LatticeSettings",
     "StationModes",
     "StripTheory",
-    "ring_normalwash",
-    "segment_velocity",
+    "grid_ring_normalwash",
     "theodorsen",
 ]

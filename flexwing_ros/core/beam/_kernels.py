@@ -1,33 +1,23 @@
 """Compiled (numba) versions of the per-point kinematic kernels of :mod:`.kinematics`.
 
 The numpy reference implementation is :func:`flexwing_ros.core.beam.kinematics.element_local_numpy`
-and friends; ``test/beam/test_kernels.py`` keeps the two equal to round-off. The compiled path is
-used when numba imports and the environment variable ``FLEXWING_NO_NUMBA`` is unset: on 16
-elements it makes one model evaluation about ten times faster (``benchmarks/bench_beam.py``), since
-the numpy version spends its time in the overhead of ~100 small array operations.
+and friends; ``test/beam/test_beam_kernels.py`` keeps the two equal to round-off. The compiled path
+is used when :mod:`flexwing_ros.core._backend` compiles (numba imports and ``FLEXWING_NO_NUMBA`` is
+unset): on 16 elements it makes one model evaluation about ten times faster
+(``benchmarks/bench_beam.py``), since the numpy version spends its time in the overhead of ~100
+small array operations.
 """
 
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 
-try:  # pragma: no cover - exercised by whichever environment runs the tests
-    if os.environ.get("FLEXWING_NO_NUMBA"):
-        raise ImportError("disabled by FLEXWING_NO_NUMBA")
-    from numba import njit
+from flexwing_ros.core._backend import HAVE_NUMBA, njit
 
-    AVAILABLE = True
-except ImportError:  # pragma: no cover
-    AVAILABLE = False
-
-    def njit(*_args, **_kwargs):  # type: ignore[no-untyped-def]
-        def wrap(f):  # type: ignore[no-untyped-def]
-            return f
-
-        return wrap
+#: Whether the kernels below are compiled (else they are never called: the numpy code is used).
+AVAILABLE = HAVE_NUMBA
 
 
 _NT = 11  # Taylor terms, as in so3

@@ -39,21 +39,15 @@ formulation); a positive ``kappa2`` turns the spar towards -Z, a positive ``kapp
 from __future__ import annotations
 
 import logging
-import os
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.interpolate import make_interp_spline
 
-try:  # as the beam kernels: FLEXWING_NO_NUMBA selects the numpy reference
-    if os.environ.get("FLEXWING_NO_NUMBA"):
-        raise ImportError("disabled by FLEXWING_NO_NUMBA")
-    import numba as _numba
-
-    HAVE_NUMBA = True
-except ImportError:  # pragma: no cover - numba is a dependency; the numpy path is the reference
-    HAVE_NUMBA = False
+from flexwing_ros.core import _backend
+from flexwing_ros.core._backend import HAVE_NUMBA
+from flexwing_ros.core.beam import so3
 
 logger = logging.getLogger(__name__)
 
@@ -187,15 +181,6 @@ def _curvature_knots(
     return s, k
 
 
-def _skew(v: FloatArray) -> FloatArray:
-    """(M, 3) -> (M, 3, 3) cross-product matrices."""
-    z = np.zeros(v.shape[0])
-    return np.stack(
-        [np.stack([z, -v[:, 2], v[:, 1]], -1), np.stack([v[:, 2], z, -v[:, 0]], -1), np.stack([-v[:, 1], v[:, 0], z], -1)],
-        axis=1,
-    )
-
-
 def integrate_rod(kappa_seg: FloatArray, h: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Exact positions and rotations of an inextensible rod of constant-curvature segments.
 
@@ -211,19 +196,10 @@ def integrate_rod(kappa_seg: FloatArray, h: FloatArray) -> tuple[FloatArray, Flo
         (positions (M+1, 3) in B from the root, rotations C_BG (M+1, 3, 3)).
     """
     m = h.size
-    kn = np.linalg.norm(kappa_seg, axis=1)
-    phi = kn * h
-    small = phi < 1e-4
-    kn_safe = np.where(small, 1.0, kn)
-    # Series for small phi keep full precision (truncation error < phi^4 relative).
-    s1 = np.where(small, h * (1.0 - phi**2 / 6.0), np.sin(phi) / kn_safe)  # sin(phi)/|K|
-    c1 = np.where(small, h**2 * (0.5 - phi**2 / 24.0), (1.0 - np.cos(phi)) / kn_safe**2)
-    b1 = np.where(small, h**3 * (1.0 / 6.0 - phi**2 / 120.0), (h - np.sin(phi) / kn_safe) / kn_safe**2)
-    Kx = _skew(kappa_seg)
-    Kx2 = Kx @ Kx
-    eye = np.eye(3)[None]
-    R = eye + s1[:, None, None] * Kx + c1[:, None, None] * Kx2  # exp(h K~), Rodrigues
-    Q1 = h[:, None] * eye[0][:, 0][None] + c1[:, None] * Kx[:, :, 0] + b1[:, None] * Kx2[:, :, 0]  # (h I + a K~ + b K~^2) e1
+    phi = kappa_seg * h[:, None]  # (M, 3) rotation vector of each segment, |phi| = |K| h
+    R = so3.expm(phi)  # exp(h K~), Rodrigues
+    # int_0^h exp(t K~) dt = h T(h K) (so3's tangent operator): h I + a K~ + b K~^2 as above.
+    Q1 = h[:, None] * so3.tangent(phi)[:, :, 0]  # (h I + a K~ + b K~^2) e1
     planar = np.allclose(kappa_seg[:, [0, 2]], 0.0) or np.allclose(kappa_seg[:, [0, 1]], 0.0)
     C = np.empty((m + 1, 3, 3))
     C[0] = np.eye(3)
@@ -255,7 +231,7 @@ def chain_rotations_numpy(R: FloatArray) -> FloatArray:
 
 if HAVE_NUMBA:
 
-    @_numba.njit(cache=True)
+    @_backend.njit(cache=True)
     def _chain_rotations_nb(R):  # type: ignore[no-untyped-def]
         # The product is sequential: compiled, 200 segments cost microseconds instead of the
         # ~0.25 ms of 200 small numpy matmuls (the SDT node runs once per FBG scan).

@@ -1,0 +1,59 @@
+"""The one switch between the compiled (numba) kernels and their numpy references.
+
+Every compiled kernel of the core (the beam's per-point kinematics in :mod:`.beam._kernels`, the
+Biot-Savart kernels of :mod:`.aero.biot_savart`, the rotation chain of :mod:`.rig.sdt`) asks this
+module whether to compile. Numba is used when it imports and the environment variable
+``FLEXWING_NO_NUMBA`` is unset or empty; otherwise every kernel runs its numpy reference, which
+gives the same numbers to round-off (``test/test_backend.py`` runs the kernels both ways).
+
+The variable is read once, at import: set it before the first ``import flexwing_ros.core``.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any, Callable
+
+#: The environment variable that selects the numpy references.
+ENV_VAR = "FLEXWING_NO_NUMBA"
+
+#: True when ``FLEXWING_NO_NUMBA`` asked for the numpy references.
+DISABLED: bool = bool(os.environ.get(ENV_VAR))
+
+numba: Any
+try:  # pragma: no cover - exercised by whichever environment runs the tests
+    if DISABLED:
+        raise ImportError(f"disabled by {ENV_VAR}")
+    import numba
+
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover - numba is a dependency; the numpy path is the reference
+    numba = None
+    HAVE_NUMBA = False
+
+
+def name() -> str:
+    """``"numba"`` when the compiled kernels are in use, else ``"numpy"``."""
+    return "numba" if HAVE_NUMBA else "numpy"
+
+
+def why_not() -> str:
+    """Why the compiled kernels are off (for error messages); empty when they are on."""
+    if HAVE_NUMBA:
+        return ""
+    return f"{ENV_VAR} is set" if DISABLED else "numba is not installed"
+
+
+def njit(*args: Any, **kwargs: Any) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """``numba.njit(*args, **kwargs)`` when compiling, else a decorator that returns the function
+    unchanged (the kernel then runs as plain Python on numpy arrays)."""
+    if HAVE_NUMBA:
+        return numba.njit(*args, **kwargs)  # type: ignore[no-any-return]
+
+    def keep(f: Callable[..., Any]) -> Callable[..., Any]:
+        return f
+
+    return keep
+
+
+__all__ = ["DISABLED", "ENV_VAR", "HAVE_NUMBA", "name", "njit", "why_not"]
