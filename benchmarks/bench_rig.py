@@ -11,9 +11,9 @@ from collections.abc import Callable
 
 import numpy as np
 
+from flexwing_ros.core.beam import BeamSections, StrainBeam
 from flexwing_ros.core.rig.adxl345 import Adxl345, Adxl345Settings, specific_force
 from flexwing_ros.core.rig.fbg import FbgInterrogator, FbgSettings
-from flexwing_ros.core.rig.kinematics import point_kinematics
 from flexwing_ros.core.rig.gust_generator import GustGenerator, GustSettings, discrete_vortex_gust, gust_coefficient
 from flexwing_ros.core.rig.sdt import METHODS, SdtSettings, ShapeSensing
 
@@ -51,8 +51,10 @@ def main() -> None:
     g = np.array([9.81, 0.0, 0.0])
     row("ADXL345 specific_force", median_time(lambda: specific_force(np.zeros(3), np.eye(3), np.ones(3), np.ones(3), np.ones(3), np.full(3, 0.01), g)))
     row("ADXL345 step (filter + sample)", median_time(lambda: adxl.step(ast, 0.0, np.ones(3))))
-    rates = np.full((n, 6), 0.01)
-    row("point_kinematics at 2/3 span (16 elements)", median_time(lambda: point_kinematics(0.6, edges, strains, rates, rates)))
+    beam = StrainBeam(BeamSections.uniform(span, n, EA=None, GA2=None, GA3=None, GJ=1.0, EI2=2.0, EI3=3.0, mass=0.5))
+    q = np.full(beam.n_dof, 0.01)
+    s_sensor = np.array([0.6])
+    row("StrainBeam.kinematics_at 2/3 span (16 elements)", median_time(lambda: beam.kinematics_at(q, q, q, s_sensor)))
 
     lay = fbg.layout
     eps = fbg.surface_strains(strains, edges)

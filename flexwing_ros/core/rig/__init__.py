@@ -1,6 +1,6 @@
 """Instrument models of the emulated test rig (paper sections 3.2-3.4): gust generator with its
-servo, FBG interrogator, ADXL345 accelerometer, exact sensor-point kinematics, and the comparison
-of reconstructed shapes with the truth. Pure numerics; the nodes wrap these objects."""
+servo, FBG interrogator, ADXL345 accelerometer, the strain-displacement transformation (SDT), and
+the comparison of reconstructed shapes with the truth. Pure numerics; the nodes wrap these objects."""
 
 from flexwing_ros.core.rig.adxl345 import Adxl345, Adxl345Sample, Adxl345Settings, Adxl345State, specific_force
 from flexwing_ros.core.rig.compare import RunMetrics, compare_run, phase_lag, resample
@@ -14,7 +14,6 @@ from flexwing_ros.core.rig.gust_generator import (
     discrete_vortex_gust,
     gust_coefficient,
 )
-from flexwing_ros.core.rig.kinematics import PointKinematics, point_kinematics
 
 __all__ = [
     "Adxl345",
@@ -29,14 +28,12 @@ __all__ = [
     "GustSample",
     "GustSettings",
     "GustState",
-    "PointKinematics",
     "RunMetrics",
     "ServoSettings",
     "compare_run",
     "discrete_vortex_gust",
     "gust_coefficient",
     "phase_lag",
-    "point_kinematics",
     "resample",
     "specific_force",
 ]
