@@ -57,6 +57,7 @@ from flexwing_ros.core.aero.lattice import (
     grid_velocity_sum,
     rings_from_segments,
 )
+from flexwing_ros.core.beam.so3 import cross as _cross
 
 logger = logging.getLogger(__name__)
 
@@ -231,15 +232,6 @@ class AeroStep(NamedTuple):
     result: AeroResult
 
 
-def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
-    """Cross product over the last axis (np.cross costs ~0.1 ms of overhead per call here)."""
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
-    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
-    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
-    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-    return out
-
-
 def _freestream(v: FloatArray) -> tuple[FloatArray, float, FloatArray]:
     v = np.asarray(v, dtype=np.float64)
     if v.shape != (3,) or not np.all(np.isfinite(v)):
@@ -256,6 +248,27 @@ def mean_chord(grid: FloatArray) -> float:
     return float(np.mean(np.linalg.norm(g[-1] - g[0], axis=-1)))
 
 
+@dataclass(eq=False)
+class _System:
+    """Influence data of one geometry, as :meth:`_Engine.system` builds it.
+
+    Attributes:
+        lu: LU factors of the influence matrix (scipy.linalg.lu_factor).
+        v_chord: (3 P, M (N+1)) velocity at the collocation points per unit bound chordwise segment.
+        v_te: (3 P, N) the same for the trailing-edge ring segments.
+        v_head: (P, N, 3) velocity of the steady solve's implicit wake rings, or None.
+        hits: how many times in a row this geometry was asked for again.
+        wake: (wake grid, (3 P, K N) wake influence matrix) of a held geometry, or None.
+    """
+
+    lu: tuple[FloatArray, NDArray[np.int32]]
+    v_chord: FloatArray
+    v_te: FloatArray
+    v_head: FloatArray | None
+    hits: int = 0
+    wake: tuple[FloatArray, FloatArray] | None = None
+
+
 class _Engine:
     """Assembly, solution and loads shared by the steady and unsteady solvers.
 
@@ -269,7 +282,7 @@ class _Engine:
         self.kernel = resolve_kernel(config.kernel)
         self.mirror = config.mirror if config.mirror_root else None
         self._key: tuple[FloatArray, FloatArray] | None = None
-        self._sys: dict[str, object] = {}
+        self._sys: _System | None = None
         self.factorizations = 0  # work counter, for tests and benchmarks
         self.wake_matrix_builds = 0
 
@@ -279,12 +292,15 @@ class _Engine:
             seg = seg + segment_influence(self.mirror.reflect_points(points), a, b, core, self.kernel) @ self.mirror.matrix()
         return seg
 
-    def system(self, lat: VortexLattice, wake_head: FloatArray | None, core: float) -> dict[str, object]:
+    def system(self, lat: VortexLattice, wake_head: FloatArray | None, core: float) -> _System:
         """Influence data of a geometry: the bound rings, plus (steady solve) an implicit wake
         ``wake_head`` (2, N+1, 3) whose rings carry the trailing-edge circulation."""
         head_key = np.zeros((0,)) if wake_head is None else wake_head
-        if self._key is not None and np.array_equal(self._key[0], lat.grid) and np.array_equal(self._key[1], head_key):
-            self._sys["hits"] = int(self._sys["hits"]) + 1  # type: ignore[call-overload]
+        if (
+            self._sys is not None and self._key is not None
+            and np.array_equal(self._key[0], lat.grid) and np.array_equal(self._key[1], head_key)
+        ):
+            self._sys.hits += 1
             return self._sys
         m, n = lat.shape
         pts = lat.collocation.reshape(-1, 3)
@@ -304,26 +320,26 @@ class _Engine:
         lu = scipy.linalg.lu_factor(aic.reshape(m * n, m * n), check_finite=False)
         self.factorizations += 1
         self._key = (lat.grid.copy(), head_key.copy())
-        self._sys = {"lu": lu, "v_chord": v_chord, "v_head": v_head, "v_te": v_te, "hits": 0, "wake": None}
+        self._sys = _System(lu=lu, v_chord=v_chord, v_te=v_te, v_head=v_head)
         return self._sys
 
     def wake_velocity(
-        self, sys: dict[str, object], lat: VortexLattice, wake: FloatArray, gamma_wake: FloatArray, core: float
+        self, sys: _System, lat: VortexLattice, wake: FloatArray, gamma_wake: FloatArray, core: float
     ) -> FloatArray:
         """(P, 3) velocity at the collocation points of the wake rings ``gamma_wake`` (K, N) on
         the ring grid ``wake`` (K+1, N+1, 3); a held geometry reuses an influence matrix."""
         pts = lat.collocation.reshape(-1, 3)
         if gamma_wake.shape[0] == 0:
             return np.zeros_like(pts)
-        cached = sys["wake"]
-        if cached is not None and np.array_equal(cached[0], wake):  # type: ignore[index]
-            return (cached[1] @ gamma_wake.ravel()).reshape(-1, 3)  # type: ignore[index]
-        if int(sys["hits"]) >= 1:  # type: ignore[call-overload]
+        cached = sys.wake
+        if cached is not None and np.array_equal(cached[0], wake):
+            return (cached[1] @ gamma_wake.ravel()).reshape(-1, 3)
+        if sys.hits >= 1:
             # The same geometry twice in a row: it is probably held, so the matrix pays off.
             mat = grid_influence(pts, wake, core, self.kernel, self.mirror)  # (P, K, N, 3)
             mat = np.ascontiguousarray(mat.transpose(0, 3, 1, 2)).reshape(3 * pts.shape[0], -1)
             self.wake_matrix_builds += 1
-            sys["wake"] = (wake.copy(), mat)
+            sys.wake = (wake.copy(), mat)
             return (mat @ gamma_wake.ravel()).reshape(-1, 3)
         return grid_velocity_sum(pts, wake, gamma_wake, core, self.kernel, self.mirror)
 
@@ -348,14 +364,14 @@ class _Engine:
         sys = self.system(lat, wake_head, core)
         v_w = self.wake_velocity(sys, lat, wake, gamma_wake, core)
         rhs = -np.einsum("pk,pk->p", kinematic.reshape(-1, 3) + v_w, lat.normals.reshape(-1, 3))
-        gamma = scipy.linalg.lu_solve(sys["lu"], rhs, check_finite=False).reshape(m, n)  # type: ignore[arg-type]
+        gamma = scipy.linalg.lu_solve(sys.lu, rhs, check_finite=False).reshape(m, n)
         chord = np.zeros((m, n + 1))
         chord[:, :-1] += gamma
         chord[:, 1:] -= gamma
-        v = v_w + (sys["v_chord"] @ chord.ravel()).reshape(-1, 3)  # type: ignore[operator]
-        v += (sys["v_te"] @ -gamma[-1]).reshape(-1, 3)  # type: ignore[operator]
-        if sys["v_head"] is not None:
-            v += np.einsum("pnk,n->pk", sys["v_head"], gamma[-1])  # type: ignore[arg-type]
+        v = v_w + (sys.v_chord @ chord.ravel()).reshape(-1, 3)
+        v += (sys.v_te @ -gamma[-1]).reshape(-1, 3)
+        if sys.v_head is not None:
+            v += np.einsum("pnk,n->pk", sys.v_head, gamma[-1])
         return gamma, v.reshape(m, n, 3)
 
     def loads(

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from flexwing_ros.core.beam import BeamLoads, StaticSolver, StrainBeam
+from flexwing_ros.core.beam import BeamLoads, StaticSolver, StrainBeam, so3
 from flexwing_ros.errors import ConvergenceError
 
 from .coupling import AeroLoads, WingKinematics
@@ -32,17 +32,8 @@ log = logging.getLogger(__name__)
 
 
 def rotation_from_vector(theta: Array) -> Array:
-    """(K, 3, 3) rotation matrices exp(skew(theta)) of rotation vectors theta (K, 3) (Rodrigues)."""
-    theta = np.atleast_2d(theta)
-    a = np.linalg.norm(theta, axis=1)
-    k = np.zeros_like(theta)
-    nz = a > 1e-300
-    k[nz] = theta[nz] / a[nz, None]
-    K = np.zeros((theta.shape[0], 3, 3))
-    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
-    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = k[:, 2], -k[:, 1], k[:, 0]
-    s, c = np.sin(a)[:, None, None], (1.0 - np.cos(a))[:, None, None]
-    return np.eye(3)[None] + s * K + c * (K @ K)
+    """(K, 3, 3) rotation matrices exp(skew(theta)) of rotation vectors theta (K, 3) (so3.expm)."""
+    return so3.expm(np.atleast_2d(np.asarray(theta, dtype=np.float64)))
 
 
 def pitch_angle(rotations: Array) -> Array:

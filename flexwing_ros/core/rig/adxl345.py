@@ -27,6 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from flexwing_ros.core.beam import so3
+
 logger = logging.getLogger(__name__)
 
 FloatArray = NDArray[np.float64]
@@ -133,23 +135,6 @@ def specific_force(
     return np.asarray(r_B, dtype=float) + r, C_BS.T @ f_B
 
 
-def _rotvec(R: FloatArray) -> FloatArray:
-    """Rotation vector of a rotation matrix (angle < pi), rad."""
-    c = np.clip(0.5 * (np.trace(R) - 1.0), -1.0, 1.0)
-    ang = float(np.arccos(c))
-    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    return 0.5 * v if ang < 1e-8 else ang / (2.0 * np.sin(ang)) * v
-
-
-def _expm_so3(phi: FloatArray) -> FloatArray:
-    """Rodrigues' formula."""
-    ang = float(np.linalg.norm(phi))
-    K = np.array([[0.0, -phi[2], phi[1]], [phi[2], 0.0, -phi[0]], [-phi[1], phi[0], 0.0]])
-    if ang < 1e-8:
-        return np.eye(3) + K + 0.5 * K @ K
-    return np.eye(3) + np.sin(ang) / ang * K + (1.0 - np.cos(ang)) / ang**2 * K @ K
-
-
 def beam_point(
     s: float, s_nodes: FloatArray, r_B: FloatArray, C_BG: FloatArray, a_B: FloatArray, omega_B: FloatArray, alpha_B: FloatArray
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
@@ -180,7 +165,7 @@ def beam_point(
         return (1.0 - w) * x[i] + w * x[i + 1]
 
     C = np.asarray(C_BG, dtype=float)
-    C_s = C[i] @ _expm_so3(w * _rotvec(C[i].T @ C[i + 1]))
+    C_s = C[i] @ so3.expm(w * so3.rotation_vector(C[i].T @ C[i + 1]))
     return lerp(r_B), C_s, lerp(a_B), lerp(omega_B), lerp(alpha_B)
 
 
