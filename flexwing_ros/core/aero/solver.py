@@ -131,6 +131,14 @@ class UVLMConfig:
             raise ValueError(f"`dgamma_order` must be 1 or 2, got {self.dgamma_order}")
         resolve_kernel(self.kernel)
 
+    def chord(self, grid: FloatArray) -> float:
+        """The reference chord c of ``grid``, m: ``reference_chord``, or the grid's mean chord."""
+        return self.reference_chord or mean_chord(grid)
+
+    def core(self, grid: FloatArray) -> float:
+        """The vortex cut-off radius of ``grid``, m: ``core_radius`` times :meth:`chord`."""
+        return self.core_radius * self.chord(grid)
+
 
 @dataclass(frozen=True, eq=False)
 class AeroResult:
@@ -442,7 +450,7 @@ class _Engine:
         lift_dir = up - np.dot(up, e) * e
         lift_dir /= np.linalg.norm(lift_dir)
         area = cfg.reference_area or float(lat.areas.sum())
-        chord = cfg.reference_chord or mean_chord(lat.grid)
+        chord = cfg.chord(lat.grid)
         axis = np.asarray(cfg.pitch_axis, dtype=np.float64)
         axis = axis / np.linalg.norm(axis)
         lift = float(total @ lift_dir)
@@ -538,7 +546,7 @@ class SteadyVLM:
     def wake_grid(self, lat: VortexLattice, freestream: FloatArray) -> FloatArray:
         """(2, N+1, 3) the steady wake ring grid of ``lat``."""
         _, _, e = _freestream(freestream)
-        c = self.config.reference_chord or mean_chord(lat.grid)
+        c = self.config.chord(lat.grid)
         length = (FAR_LENGTH_CHORDS if self.config.steady_wake == "infinite" else self.config.wake_length_chords) * c
         te = lat.rings[-1]
         return np.stack([te, te + length * e])
@@ -558,7 +566,7 @@ class SteadyVLM:
         """
         lat = VortexLattice.from_grid(grid)
         v_inf, _, _ = _freestream(freestream)
-        core = self.config.core_radius * (self.config.reference_chord or mean_chord(lat.grid))
+        core = self.config.core(lat.grid)
         wake = self.wake_grid(lat, v_inf)
         kin = _kinematic(lat, v_inf, grid_velocity, gust, t)
         gamma, v_ind = self._engine.solve(lat, wake, wake, np.zeros((0, lat.shape[1])), kin, core)
@@ -628,7 +636,7 @@ class UnsteadyVLM:
         if not (dt > 0.0 and math.isfinite(dt)):
             raise ValueError(f"`dt` must be positive, got {dt}")
         lat = VortexLattice.from_grid(g)
-        c = self.config.reference_chord or mean_chord(g)
+        c = self.config.chord(g)
         spacing = u * dt
         rows = max(1, int(math.ceil(self.config.wake_length_chords * c / spacing - 1e-9)))
         te = lat.rings[-1]
@@ -659,7 +667,7 @@ class UnsteadyVLM:
         wing when mirrored): for probes, visualization and checks of the boundary condition."""
         lat = VortexLattice.from_grid(check_grid(grid))
         pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-        core = self.config.core_radius * (self.config.reference_chord or mean_chord(lat.grid))
+        core = self.config.core(lat.grid)
         wake = state.wake_grid.copy()
         wake[0] = lat.rings[-1]
         mirror = self._engine.mirror
@@ -753,7 +761,7 @@ class UnsteadyVLM:
         lat = VortexLattice.from_grid(g)
         if lat.shape != state.gamma.shape:
             raise ValueError(f"grid has {lat.shape} panels, the state {state.gamma.shape}")
-        core = self.config.core_radius * (self.config.reference_chord or mean_chord(g))
+        core = self.config.core(g)
         # Convect: row k takes row k-1 (the far row the last regular one); the row just shed
         # takes the trailing-edge circulation of the previous step (Katz & Plotkin 13.12).
         gamma_wake = np.empty_like(state.gamma_wake)

@@ -23,6 +23,7 @@ rotations; everything else is vectorized over elements.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -62,6 +63,34 @@ class BeamKinematics:
     jac_rotation: FloatArray | None = None
 
 
+class ElementLocal(NamedTuple):
+    """Motion of points relative to their element's start node, in that node's local frame.
+
+    Attributes:
+        E: (K, 3, 3) relative rotation. p: (K, 3) relative position.
+        a, b: (K, 3, 6) d p/d eps and d theta/d eps (with ``jacobian``), else None.
+        w, pd: (K, 3) relative angular velocity and velocity (with strain rates), else None.
+        wd, pdd: (K, 3) their time derivatives (with strain accelerations), else None.
+    """
+
+    E: FloatArray
+    p: FloatArray
+    a: FloatArray | None = None
+    b: FloatArray | None = None
+    w: FloatArray | None = None
+    pd: FloatArray | None = None
+    wd: FloatArray | None = None
+    pdd: FloatArray | None = None
+
+    def rates_or(self, zero: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """(w, pd, wd, pdd) with ``zero`` in place of the absent ones (the compiled kernels' inputs)."""
+        z = zero
+        return (
+            z if self.w is None else self.w, z if self.pd is None else self.pd,
+            z if self.wd is None else self.wd, z if self.pdd is None else self.pdd,
+        )
+
+
 def element_local(
     eps: FloatArray,
     k0: FloatArray,
@@ -69,7 +98,7 @@ def element_local(
     epsd: FloatArray | None = None,
     epsdd: FloatArray | None = None,
     jacobian: bool = False,
-) -> dict[str, FloatArray]:
+) -> ElementLocal:
     """Motion of a point at distance sigma from the start node, relative to that node's frame.
 
     Args:
@@ -79,9 +108,10 @@ def element_local(
         jacobian: also return the local Jacobians.
 
     Returns:
-        dict, all in the start node's local frame: ``E`` (K,3,3) relative rotation, ``p`` (K,3)
-        relative position; with ``jacobian``: ``a`` and ``b`` (K,3,6) d p/d eps and d theta/d eps;
-        with ``epsd``: ``w`` (relative angular velocity) and ``pd``; with ``epsdd``: ``wd``, ``pdd``.
+        :class:`ElementLocal`, all in the start node's local frame: ``E`` (K,3,3) relative
+        rotation, ``p`` (K,3) relative position; with ``jacobian``: ``a`` and ``b`` (K,3,6) d p/d eps
+        and d theta/d eps; with ``epsd``: ``w`` (relative angular velocity) and ``pd``; with
+        ``epsdd``: ``wd``, ``pdd`` (the absent ones None).
     """
     if USE_COMPILED:
         K = sigma.shape[0]
@@ -100,9 +130,9 @@ def element_local(
             z6 if epsdd is None else np.ascontiguousarray(epsdd, dtype=float),
             level, jacobian, *arrs.values(),
         )
-        keep = ["E", "p"] + (["a", "b"] if jacobian else [])
-        keep += (["w", "pd"] if level else []) + (["wd", "pdd"] if level > 1 else [])
-        return {k: arrs[k] for k in keep}
+        keep = {"E", "p"} | ({"a", "b"} if jacobian else set())
+        keep |= ({"w", "pd"} if level else set()) | ({"wd", "pdd"} if level > 1 else set())
+        return ElementLocal(**{k: v for k, v in arrs.items() if k in keep})
     return element_local_numpy(eps, k0, sigma, epsd, epsdd, jacobian)
 
 
@@ -113,7 +143,7 @@ def element_local_numpy(
     epsd: FloatArray | None = None,
     epsdd: FloatArray | None = None,
     jacobian: bool = False,
-) -> dict[str, FloatArray]:
+) -> ElementLocal:
     """The numpy reference of :func:`element_local` (same arguments and results)."""
     gam, kap = eps[:, :3], eps[:, 3:]
     s = sigma[:, None]
@@ -126,26 +156,25 @@ def element_local_numpy(
     E = eye + c["s"][:, None, None] * P + c["a"][:, None, None] * P2
     T = eye + c["a"][:, None, None] * P + c["b"][:, None, None] * P2
     Te = np.einsum("kij,kj->ki", T, e)
-    out = {"E": E, "p": s * Te}
+    a = b = w = pd = wd = pdd = None
     if jacobian:
         D = so3.tangent_derivative(phi, e, c)
         a = np.concatenate([s[:, :, None] * T, (s * s)[:, :, None] * D], axis=2)
         b = np.concatenate([np.zeros_like(T), s[:, :, None] * T], axis=2)
-        out["a"], out["b"] = a, b
     if epsd is not None:
         gd, phid = epsd[:, :3], s * epsd[:, 3:]
-        out["w"] = np.einsum("kij,kj->ki", T, phid)
-        out["pd"] = s * (so3.tangent_directional(phi, e, phid, c) + np.einsum("kij,kj->ki", T, gd))
+        w = np.einsum("kij,kj->ki", T, phid)
+        pd = s * (so3.tangent_directional(phi, e, phid, c) + np.einsum("kij,kj->ki", T, gd))
         if epsdd is not None:
             gdd, phidd = epsdd[:, :3], s * epsdd[:, 3:]
-            out["wd"] = np.einsum("kij,kj->ki", T, phidd) + so3.tangent_directional(phi, phid, phid, c)
-            out["pdd"] = s * (
+            wd = np.einsum("kij,kj->ki", T, phidd) + so3.tangent_directional(phi, phid, phid, c)
+            pdd = s * (
                 so3.tangent_second_directional(phi, e, phid, c)
                 + 2.0 * so3.tangent_directional(phi, gd, phid, c)
                 + so3.tangent_directional(phi, e, phidd, c)
                 + np.einsum("kij,kj->ki", T, gdd)
             )
-    return out
+    return ElementLocal(E, s * Te, a, b, w, pd, wd, pdd)
 
 
 def _rotate(C: FloatArray, v: FloatArray) -> FloatArray:
@@ -193,7 +222,7 @@ def node_recursion(
         z = np.zeros((n, 3))
         _kernels.recursion_kernel(
             np.ascontiguousarray(root_rotation, dtype=float), np.ascontiguousarray(root_position, dtype=float),
-            loc["E"], loc["p"], loc.get("w", z), loc.get("pd", z), loc.get("wd", z), loc.get("pdd", z),
+            loc.E, loc.p, *loc.rates_or(z),
             level, C, R, w, v, al, a,
         )
         if level < 2:
@@ -202,16 +231,16 @@ def node_recursion(
         if level < 1:
             w[:] = 0.0
             v[:] = 0.0
-        A = C[:-1] @ loc["a"] if jacobian else None
-        B = C[:-1] @ loc["b"] if jacobian else None
+        A = C[:-1] @ loc.a if jacobian else None
+        B = C[:-1] @ loc.b if jacobian else None
         return NodeRecursion(C, R, w, v, al, a, A, B)
     C = np.empty((n + 1, 3, 3))
     C[0] = root_rotation
-    E = loc["E"]
+    E = loc.E
     for i in range(n):
         C[i + 1] = C[i] @ E[i]
     Cs = C[:-1]
-    r = _rotate(Cs, loc["p"])
+    r = _rotate(Cs, loc.p)
     R = np.empty((n + 1, 3))
     R[0] = root_position
     np.cumsum(r, axis=0, out=R[1:])
@@ -221,18 +250,18 @@ def node_recursion(
     al = np.zeros((n + 1, 3))
     a = np.zeros((n + 1, 3))
     if rates is not None:
-        cw = _rotate(Cs, loc["w"])
+        cw = _rotate(Cs, loc.w)
         np.cumsum(cw, axis=0, out=w[1:])
-        cpd = _rotate(Cs, loc["pd"])
+        cpd = _rotate(Cs, loc.pd)
         wi = w[:-1]
         np.cumsum(so3.cross(wi, r) + cpd, axis=0, out=v[1:])
         if accels is not None:
-            np.cumsum(so3.cross(wi, cw) + _rotate(Cs, loc["wd"]), axis=0, out=al[1:])
+            np.cumsum(so3.cross(wi, cw) + _rotate(Cs, loc.wd), axis=0, out=al[1:])
             ali = al[:-1]
-            inc = so3.cross(ali, r) + so3.cross(wi, so3.cross(wi, r)) + 2.0 * so3.cross(wi, cpd) + _rotate(Cs, loc["pdd"])
+            inc = so3.cross(ali, r) + so3.cross(wi, so3.cross(wi, r)) + 2.0 * so3.cross(wi, cpd) + _rotate(Cs, loc.pdd)
             np.cumsum(inc, axis=0, out=a[1:])
-    A = Cs @ loc["a"] if jacobian else None
-    B = Cs @ loc["b"] if jacobian else None
+    A = Cs @ loc.a if jacobian else None
+    B = Cs @ loc.b if jacobian else None
     return NodeRecursion(C, R, w, v, al, a, A, B)
 
 
@@ -298,37 +327,37 @@ def station_state(
         wk, vk, alk, ak = (np.empty((K, 3)) for _ in range(4))
         _kernels.combine_kernel(
             Ce, nodes.R[elem], nodes.w[elem], nodes.v[elem], nodes.al[elem], nodes.a[elem],
-            loc["E"], loc["p"], loc.get("w", z), loc.get("pd", z), loc.get("wd", z), loc.get("pdd", z),
+            loc.E, loc.p, *loc.rates_or(z),
             level, Ck, Rk, wk, vk, alk, ak,
         )
         kin = BeamKinematics(Rk, Ck, vk, wk, ak, alk)
         if not partial_blocks:
             return kin, None, None
-        return kin, Ce @ loc["a"], Ce @ loc["b"]
-    r = _rotate(Ce, loc["p"])
+        return kin, Ce @ loc.a, Ce @ loc.b
+    r = _rotate(Ce, loc.p)
     Rk = nodes.R[elem] + r
-    Ck = Ce @ loc["E"]
+    Ck = Ce @ loc.E
     wk = nodes.w[elem].copy()
     vk = nodes.v[elem].copy()
     alk = nodes.al[elem].copy()
     ak = nodes.a[elem].copy()
     if rates is not None:
         w0, v0 = nodes.w[elem], nodes.v[elem]
-        cw = _rotate(Ce, loc["w"])
-        cpd = _rotate(Ce, loc["pd"])
+        cw = _rotate(Ce, loc.w)
+        cpd = _rotate(Ce, loc.pd)
         wk = w0 + cw
         vk = v0 + so3.cross(w0, r) + cpd
         if accels is not None:
             al0 = nodes.al[elem]
-            alk = al0 + so3.cross(w0, cw) + _rotate(Ce, loc["wd"])
+            alk = al0 + so3.cross(w0, cw) + _rotate(Ce, loc.wd)
             ak = (
                 nodes.a[elem] + so3.cross(al0, r) + so3.cross(w0, so3.cross(w0, r))
-                + 2.0 * so3.cross(w0, cpd) + _rotate(Ce, loc["pdd"])
+                + 2.0 * so3.cross(w0, cpd) + _rotate(Ce, loc.pdd)
             )
     kin = BeamKinematics(Rk, Ck, vk, wk, ak, alk)
     if not partial_blocks:
         return kin, None, None
-    return kin, Ce @ loc["a"], Ce @ loc["b"]
+    return kin, Ce @ loc.a, Ce @ loc.b
 
 
 def project_loads(
