@@ -21,7 +21,7 @@ ANALYSIS_MODULES: tuple[str, ...] = (
     "flexwing_ros.commands.analyze_aero",
     "flexwing_ros.commands.analyze_aeroelastic",
     "flexwing_ros.commands.analyze_linear_flutter",
-    "flexwing_ros.analysis.sdt_study",
+    "flexwing_ros.commands.analyze_sdt_study",
 )
 
 

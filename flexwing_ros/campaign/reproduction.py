@@ -2,7 +2,7 @@
 
 Usage::
 
-    python -m flexwing_ros.analysis.reproduction [--config config/meng2021.yaml] [--reuse] [--quick]
+    python -m flexwing_ros.campaign.reproduction [--config config/meng2021.yaml] [--reuse] [--quick]
 
 Every stage writes its numbers to ``docs/figures/data/<stage>.json`` and its figures to
 ``docs/figures/``; ``--reuse`` takes a stage's numbers from its JSON when present (the long stages
@@ -22,13 +22,12 @@ from typing import Any
 
 import numpy as np
 
+from flexwing_ros.analysis.aeroelastic import boundary_from_records, flutter_search, gust_campaign, static_sweep
+from flexwing_ros.analysis.wing import build_model
 from flexwing_ros.commands.common import write_json
 from flexwing_ros.config import Config, load_config
 from flexwing_ros.core.aeroelastic.flutter import FlutterSettings, run_probe
 from flexwing_ros.core.beam import BeamLoads, modal_analysis, solve_static
-
-from .aeroelastic import boundary_from_records, flutter_search, gust_campaign, static_sweep
-from .wing import build_model
 
 log = logging.getLogger(__name__)
 ROOT = Path(__file__).resolve().parents[2]
@@ -120,7 +119,7 @@ def write_report(path: Path, cfg: Config, d: dict[str, dict[str, Any]]) -> None:
     lines = [
         "# Reproduction of Meng, Wan, Xie & An (Chinese J. Aeronautics, 2021)",
         "",
-        "Regenerate with `python -m flexwing_ros.analysis.reproduction` (add `--reuse` to keep the",
+        "Regenerate with `python -m flexwing_ros.campaign.reproduction` (add `--reuse` to keep the",
         "long stages' numbers from `docs/figures/data/`). Our model is the reconstructed wing of",
         f"`config/meng2021.yaml` (span {L} m, chord {cfg.wing.chord} m, {cfg.wing.elements} elements,",
         f"{cfg.aero.chordwise_panels if cfg.aero else '?'} chordwise panels; its derivation is in docs/meng2021.md). The paper's tables did",
@@ -303,7 +302,7 @@ def main(argv: list[str] | None = None) -> int:
     fig = args.out / "figures"
     data = fig / "data"
     fig.mkdir(parents=True, exist_ok=True)
-    from .aeroelastic_plots import plot_flutter, plot_gust, plot_lco, plot_static, plot_vg
+    from flexwing_ros.analysis.aeroelastic_plots import plot_flutter, plot_gust, plot_lco, plot_static, plot_vg
 
     d: dict[str, dict[str, Any]] = {}
     d["tip_load"], _ = _stage("tip_load", data, args.reuse, lambda: tip_load(cfg))
