@@ -13,10 +13,12 @@ are. ``--quick`` shortens the transients (for a smoke run; not for the committed
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import logging
 import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from dataclasses import replace as dc_replace
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +27,7 @@ import numpy as np
 from flexwing_ros.analysis.aeroelastic import boundary_from_records, flutter_search, gust_campaign, static_sweep
 from flexwing_ros.analysis.wing import build_model
 from flexwing_ros.commands.common import write_json
-from flexwing_ros.config import Config, load_config
+from flexwing_ros.config import Config, config_from_dict, load_config, to_dict
 from flexwing_ros.core.aeroelastic.flutter import FlutterSettings, run_probe
 from flexwing_ros.core.beam import BeamLoads, modal_analysis, solve_static
 
@@ -40,13 +42,48 @@ PAPER = {
     "nonlinear_flutter_theory": (17.6, 7.5), "nonlinear_flutter_test": (18.5, 7.6),
 }
 
-#: Gust amplitude at the wing for a_m = 5 deg at 14 m/s from the rig's two-blade discrete-vortex
-#: model (flexwing_ros.core.rig.gust_generator.gust_coefficient, rig branch at 62e5b8c), used when
-#: that module is not importable here; m/s by frequency (Hz).
-RIG_GUST_14MS = {1.0: 0.2767, 2.0: 0.3907, 3.0: 0.4924}
 
 
-def _stage(name: str, data_dir: Path, reuse: bool, compute) -> tuple[dict[str, Any], bool]:  # type: ignore[no-untyped-def]
+@dataclass(frozen=True)
+class CampaignSettings:
+    """The lengths and grids of every stage; ``quick`` shortens them for a smoke run.
+
+    Each stage records the settings it ran with, so a quick run's JSON says it was one.
+    """
+
+    quick: bool = False
+
+    @property
+    def linear_probe_duration(self) -> float:
+        return 1.0 if self.quick else 1.6
+
+    def flutter(self, dt: float) -> FlutterSettings:
+        return FlutterSettings(duration=1.5 if self.quick else 3.0, dt=dt)
+
+    @property
+    def flutter_max_probes(self) -> int:
+        return 3 if self.quick else 8
+
+    @property
+    def flutter_scan_step(self) -> float:
+        return 4.0 if self.quick else 1.0
+
+    @property
+    def lco_duration(self) -> float:
+        return 4.0 if self.quick else 12.0
+
+    @property
+    def gust_duration(self) -> float:
+        return 3.0 if self.quick else 8.0
+
+    gust_dt: float = 0.004
+    gust_speed: float = 14.0
+    gust_frequencies: tuple[float, ...] = (1.0, 2.0, 3.0)
+    static_speeds: tuple[float, ...] = (10.0, 12.0, 14.0, 16.0, 18.0)
+
+
+def _stage(name: str, data_dir: Path, reuse: bool, compute: Callable[[], dict[str, Any]]) -> tuple[dict[str, Any], bool]:
+    """The stage's document: from its JSON when ``reuse`` and present, else computed and written."""
     path = data_dir / f"{name}.json"
     if reuse and path.exists():
         return json.loads(path.read_text()), False
@@ -86,7 +123,7 @@ def modes(cfg: Config) -> dict[str, Any]:
 def linear_flutter_time_domain(cfg: Config, quick: bool) -> dict[str, Any]:
     """Fig. 17 cross-check: time-domain probes about the undeformed wing (alpha 0, no gravity)."""
     m = build_model(cfg, root_alpha_deg=0.0).with_gravity(np.zeros(3))
-    st = FlutterSettings(duration=1.0 if quick else 1.6, dt=cfg.run.dt, skip=0.3)
+    st = FlutterSettings(duration=CampaignSettings(quick).linear_probe_duration, dt=cfg.run.dt, skip=0.3)
     probes = []
     for v in (28.0, 30.0, 32.0):
         p = run_probe(m, v, st)
@@ -109,22 +146,136 @@ def linear_flutter_time_domain(cfg: Config, quick: bool) -> dict[str, Any]:
     return {"probes": probes, "flutter_speed": speed, "flutter_frequency_hz": freq}
 
 
+def static_stage(cfg: Config, speeds: tuple[float, ...], linear: bool, keep: dict[str, Any]) -> dict[str, Any]:
+    """Fig. 18: the static sweep; its results objects are kept in ``keep`` for the figure."""
+    doc, res = static_sweep(cfg, list(speeds), linear=linear)
+    keep["linear" if linear else "nonlinear"] = res
+    return doc
+
+
+def flutter_stage(cfg: Config, s: CampaignSettings, fig: Path) -> dict[str, Any]:
+    """Figs. 21-22: the nonlinear flutter search of the hung wing at 3 deg."""
+    doc, res = flutter_search(cfg, 14.0, 30.0, s.flutter(cfg.run.dt), tolerance=0.1, max_probes=s.flutter_max_probes,
+                              scan_step=s.flutter_scan_step)
+    from flexwing_ros.analysis.aeroelastic_plots import plot_flutter
+
+    plot_flutter(fig, res)
+    return doc
+
+
+def window_amplitudes(t: np.ndarray, x: np.ndarray, window: float = 1.0) -> list[float]:
+    """Half peak-to-peak of ``x`` in consecutive windows of ``window`` seconds from ``t[0]``."""
+    edges = np.arange(t[0], t[-1] + 1e-9, window)
+    return [0.5 * float(np.ptp(x[(t >= a) & (t < b)])) for a, b in zip(edges[:-1], edges[1:])]
+
+
+def saturation_window(uz: list[float]) -> int | None:
+    """The first window after which the amplitude grows by less than 20 % per window (or None).
+
+    20 % per second (0.18 1/s) is well below the exponential growth of the transient's linear
+    phase, > 0.3 1/s 5 % above the boundary; windows below 1 mm are still the start-up.
+    """
+    return next((i for i in range(len(uz) - 1) if uz[i] > 1e-3 and uz[i + 1] < 1.2 * uz[i]), None)
+
+
+def lco_stage(cfg: Config, s: CampaignSettings, flutter_speed: float | None, fig: Path) -> dict[str, Any]:
+    """The limit cycle: a long transient 5 % above the predicted boundary."""
+    v = round(1.05 * (flutter_speed or 26.0), 2)
+    p = run_probe(build_model(cfg), v, FlutterSettings(duration=s.lco_duration, dt=cfg.run.dt))
+    h = p.history
+    from flexwing_ros.analysis.aeroelastic_plots import plot_lco
+
+    plot_lco(fig, p)
+    amp = {key: window_amplitudes(h.t, x) for key, x in (
+        ("uz", h.tip_displacement[:, 2]), ("uy", h.tip_displacement[:, 1]), ("twist_deg", np.degrees(h.tip_twist)))}
+    uz = amp["uz"]
+    k = saturation_window(uz)
+    return {"speed": v, "duration": float(h.t[-1]), "failure": h.failure, "growth_rate": p.probe.growth_rate,
+            "frequency_hz": p.probe.frequency_hz, "window_amplitudes": amp, "saturation_window": k,
+            "tip_uz_amplitude": None if k is None else uz[k], "tip_uy_amplitude": None if k is None else amp["uy"][k],
+            "tip_twist_amplitude_deg": None if k is None else amp["twist_deg"][k],
+            "later_max_tip_uz": None if k is None else max(uz[k:])}
+
+
+def config_variant(cfg: Config, **changes: Any) -> Config:
+    """``cfg`` with dotted-path settings replaced, e.g. ``{"aero.chordwise_panels": 8}``."""
+    raw = json.loads(json.dumps(to_dict(cfg)))
+    for path, value in changes.items():
+        node = raw
+        keys = path.split(".")
+        for k in keys[:-1]:
+            node = node[k]
+        node[keys[-1]] = value
+    return config_from_dict(raw)
+
+
+def _boundary_row(label: str, cfg: Config, st: FlutterSettings) -> dict[str, Any]:
+    t0 = time.perf_counter()
+    doc, _ = flutter_search(cfg, 17.0, 21.0, st, tolerance=0.05, max_probes=6, scan_step=1.0)
+    log.info("convergence %s: %s m/s %s Hz", label, doc["flutter_speed"], doc["flutter_frequency_hz"])
+    return {"case": label, "flutter_speed": doc["flutter_speed"], "flutter_frequency_hz": doc["flutter_frequency_hz"],
+            "probes": len(doc["probes"]), "wall_time": time.perf_counter() - t0}
+
+
+def convergence_stage(cfg: Config, s: CampaignSettings) -> dict[str, Any]:
+    """The predicted boundary under refinement of each numerical parameter in turn."""
+    fset = s.flutter(cfg.run.dt)
+    cases = [
+        ("baseline", cfg, fset),
+        ("dt = 1 ms", cfg, dc_replace(fset, dt=0.001)),
+        ("dt = 4 ms", cfg, dc_replace(fset, dt=0.004)),
+        ("8 chordwise panels", config_variant(cfg, **{"aero.chordwise_panels": 8}), fset),
+        ("32 elements", config_variant(cfg, **{"wing.elements": 32}), fset),
+        ("wake 40 chords", config_variant(cfg, **{"aero.wake_length_chords": 40.0}), fset),
+        ("strong coupling (3 sub-iterations)", cfg, dc_replace(fset, subiterations=3)),
+        ("probe 6 s", cfg, dc_replace(fset, duration=6.0)),
+    ]
+    return {"rows": [_boundary_row(label, c, st) for label, c, st in (cases[:2] if s.quick else cases)]}
+
+
+def convergence_strong_stage(cfg: Config, s: CampaignSettings) -> dict[str, Any]:
+    """The strongly coupled boundary under time-step refinement."""
+    fset = s.flutter(cfg.run.dt)
+    dts = (0.004, 0.002) if s.quick else (0.004, 0.002, 0.001)
+    return {"rows": [_boundary_row(f"strong coupling, dt = {dt * 1e3:g} ms", cfg, dc_replace(fset, dt=dt, subiterations=3))
+                     for dt in dts]}
+
+
+def gust_stage(cfg: Config, s: CampaignSettings, fig: Path) -> dict[str, Any]:
+    """Figs. 25-26: the gust responses, the gust amplitude at the wing from the rig's blade model."""
+    cases, docs = [], []
+    for f in s.gust_frequencies:
+        doc, cs = gust_campaign(cfg, s.gust_speed, [f], duration=s.gust_duration, dt=s.gust_dt)
+        cases += cs
+        docs += doc["cases"]
+    from flexwing_ros.analysis.aeroelastic_plots import plot_gust
+
+    plot_gust(fig, cases)
+    return {"speed": s.gust_speed, "cases": docs, "settings": {"duration": s.gust_duration, "dt": s.gust_dt}}
+
+
 def _fmt(x: Any, spec: str = ".3g") -> str:
     return "n/a" if x is None else format(x, spec)
 
 
-def write_report(path: Path, cfg: Config, d: dict[str, dict[str, Any]]) -> None:
-    """docs/reproduction.md from the stage documents ``d``."""
-    L = cfg.wing.span
-    lines = [
+# ------------------------------------------------------------------------------------------------
+# The report: rendered from the stage documents alone.
+
+def _intro(cfg: Config) -> list[str]:
+    return [
         "# Reproduction of Meng, Wan, Xie & An (Chinese J. Aeronautics, 2021)",
         "",
         "Regenerate with `python -m flexwing_ros.campaign.reproduction` (add `--reuse` to keep the",
         "long stages' numbers from `docs/figures/data/`). Our model is the reconstructed wing of",
-        f"`config/meng2021.yaml` (span {L} m, chord {cfg.wing.chord} m, {cfg.wing.elements} elements,",
+        f"`config/meng2021.yaml` (span {cfg.wing.span} m, chord {cfg.wing.chord} m, {cfg.wing.elements} elements,",
         f"{cfg.aero.chordwise_panels if cfg.aero else '?'} chordwise panels; its derivation is in docs/meng2021.md). The paper's tables did",
         "not survive in our copy, so where it gives only a figure we compare with what its text states.",
         "",
+    ]
+
+
+def _tip_load_section(tl: dict[str, Any]) -> list[str]:
+    lines = [
         "## Tip load on the wing model (Figs. 13-14)",
         "",
         "Static vertical tip force on the wing's spar and tip bar (no air, no gravity, root clamped).",
@@ -133,10 +284,12 @@ def write_report(path: Path, cfg: Config, d: dict[str, dict[str, Any]]) -> None:
         "| F (N) | tip Uz (m) | tip Ux (m) |",
         "|---|---|---|",
     ]
-    for r in d["tip_load"]["rows"]:
-        lines.append(f"| {r['force']:.1f} | {r['tip_uz']:.4f} | {r['tip_ux']:.4f} |")
-    md = d["modes"]
-    lines += [
+    lines += [f"| {r['force']:.1f} | {r['tip_uz']:.4f} | {r['tip_ux']:.4f} |" for r in tl["rows"]]
+    return lines
+
+
+def _modes_section(md: dict[str, Any]) -> list[str]:
+    lines = [
         "",
         "## Modes (Table 2)",
         "",
@@ -146,11 +299,13 @@ def write_report(path: Path, cfg: Config, d: dict[str, dict[str, Any]]) -> None:
         "| mode | no gravity (Hz) | kind | hung, gravity along the span (Hz) | kind |",
         "|---|---|---|---|---|",
     ]
-    for k in range(5):
-        lines.append(f"| {k + 1} | {md['no_gravity']['frequencies_hz'][k]:.3f} | {md['no_gravity']['kinds'][k]} | "
-                     f"{md['hung']['frequencies_hz'][k]:.3f} | {md['hung']['kinds'][k]} |")
-    lf = d["linear_flutter"]
-    fli = d.get("flutter_linear")
+    ng, hu = md["no_gravity"], md["hung"]
+    lines += [f"| {k + 1} | {ng['frequencies_hz'][k]:.3f} | {ng['kinds'][k]} | {hu['frequencies_hz'][k]:.3f} | {hu['kinds'][k]} |"
+              for k in range(len(ng["frequencies_hz"]))]
+    return lines
+
+
+def _linear_flutter_section(lf: dict[str, Any], fli: dict[str, Any] | None) -> list[str]:
     if fli:
         eig = ["- `flexwing analyze flutter-linear` (eigenvalues of the linearized beam with a frequency-domain",
                f"  lattice, {len(fli.get('modes', []))} modes, about the undeformed wing): **{_fmt(fli['flutter_speed'], '.1f')} m/s at",
@@ -158,9 +313,9 @@ def write_report(path: Path, cfg: Config, d: dict[str, dict[str, Any]]) -> None:
                + fli.get("source", "docs/figures/data/flutter_linear.json") + ".",
                "", "![V-g and V-f](figures/flutter_linear_vg.png)", ""]
     else:
-        eig = ["- `flexwing analyze flutter-linear` (eigenvalues of the linearized beam + UVLM, the other",
-               "  half of issue 5): **pending** (not yet landed on main when this report was generated)."]
-    lines += [
+        eig = ["- `flexwing analyze flutter-linear` (eigenvalues of the linearized beam + UVLM): not in this",
+               "  report (no docs/figures/data/flutter_linear.json when it was generated; the command above writes it)."]
+    lines = [
         "",
         "## Linear flutter (Fig. 17)",
         "",
@@ -176,10 +331,12 @@ def write_report(path: Path, cfg: Config, d: dict[str, dict[str, Any]]) -> None:
         "| speed (m/s) | growth rate (1/s) | frequency (Hz) | signal |",
         "|---|---|---|---|",
     ]
-    for p in lf["probes"]:
-        lines.append(f"| {p['speed']:.1f} | {p['growth_rate']:+.3f} | {p['frequency_hz']:.2f} | {p['signal']} |")
-    nl, li = d["static_nonlinear"], d["static_linear"]
-    lines += [
+    lines += [f"| {p['speed']:.1f} | {p['growth_rate']:+.3f} | {p['frequency_hz']:.2f} | {p['signal']} |" for p in lf["probes"]]
+    return lines
+
+
+def _static_section(nl: dict[str, Any], li: dict[str, Any], span: float) -> list[str]:
+    lines = [
         "",
         "## Static tip displacement, linear vs nonlinear, 10-18 m/s at 3 deg (Fig. 18)",
         "",
@@ -191,8 +348,8 @@ def write_report(path: Path, cfg: Config, d: dict[str, dict[str, Any]]) -> None:
     ]
     for a, b in zip(nl["points"], li["points"]):
         lines.append(
-            f"| {a['speed']:.0f} | {a['tip_displacement'][2]:.4f} | {a['tip_displacement'][2] / L:.1%} | "
-            f"{b['tip_displacement'][2]:.4f} | {b['tip_displacement'][2] / L:.1%} | {a['tip_displacement'][0]:.4f} | "
+            f"| {a['speed']:.0f} | {a['tip_displacement'][2]:.4f} | {a['tip_displacement'][2] / span:.1%} | "
+            f"{b['tip_displacement'][2]:.4f} | {b['tip_displacement'][2] / span:.1%} | {a['tip_displacement'][0]:.4f} | "
             f"{a['tip_twist_deg']:.2f} | {a['CL']:.3f} |")
     last = nl["points"][-1]
     ks = ", ".join(f"{k:.3f}" for k in last["curvature_at_stations"])
@@ -200,18 +357,36 @@ def write_report(path: Path, cfg: Config, d: dict[str, dict[str, Any]]) -> None:
         "",
         "![tip Uz vs speed](figures/static_tip_uz.png)",
         "",
-        "## Shape and curvature at 18 m/s (Figs. 19-20)",
+        f"## Shape and curvature at {last['speed']:.0f} m/s (Figs. 19-20)",
         "",
-        f"Tip displacement {last['tip_displacement'][2]:.3f} m = {last['tip_displacement'][2] / L:.1%} of the span",
+        f"Tip displacement {last['tip_displacement'][2]:.3f} m = {last['tip_displacement'][2] / span:.1%} of the span",
         f"(paper: about 20 %). Flap curvature kappa2 at s/L = 0.1, 0.3, 0.5, 0.7, 0.9: {ks} 1/m",
         "(negative = bending toward +Z: kappa2 is the rotation rate about G2, the downstream chord axis).",
         "",
         "![shape and curvature](figures/static_shape_curvature.png)",
         "",
     ]
-    fl = d["flutter"]
+    return lines
+
+
+def _lco_lines(lc: dict[str, Any]) -> list[str]:
+    if lc.get("saturation_window") is None:
+        lines = ["", f"At {lc['speed']:.2f} m/s the oscillation had not saturated after {lc['duration']:.0f} s."]
+    else:
+        k = lc["saturation_window"]
+        lines = ["", f"Limit cycle: a {lc['duration']:.0f} s transient at {lc['speed']:.2f} m/s (5 % above the boundary; "
+                 f"growth {lc['growth_rate']:+.2f} 1/s at {lc['frequency_hz']:.2f} Hz) stops growing in the window "
+                 f"{k}-{k + 1} s with a tip Uz amplitude of {lc['tip_uz_amplitude']:.4f} m, Uy {lc['tip_uy_amplitude']:.4f} m "
+                 f"and twist {lc['tip_twist_amplitude_deg']:.1f} deg; later windows reach {lc['later_max_tip_uz']:.4f} m "
+                 "(the limit cycle is not periodic: bursts, see the figure; 1 s window amplitudes "
+                 + ", ".join(f"{a:.3f}" for a in lc["window_amplitudes"]["uz"]) + " m)"
+                 + (f"; the run stopped early: {lc['failure']}" if lc.get("failure") else "") + "."]
+    return lines + ["", "![limit cycle](figures/flutter_lco.png)"]
+
+
+def _flutter_section(fl: dict[str, Any], lc: dict[str, Any] | None, conv: dict[str, Any] | None) -> list[str]:
     th, te = PAPER["nonlinear_flutter_theory"], PAPER["nonlinear_flutter_test"]
-    lines += [
+    lines = [
         "## Nonlinear flutter at 3 deg, hung wing (Figs. 21-22)",
         "",
         f"Paper: theory {th[0]} m/s at {th[1]} Hz, test {te[0]} m/s at {te[1]} Hz; far below the linear 31 m/s.",
@@ -224,51 +399,31 @@ def write_report(path: Path, cfg: Config, d: dict[str, dict[str, Any]]) -> None:
         "| speed (m/s) | growth rate (1/s) | frequency (Hz) | signal | static tip Uz (m) |",
         "|---|---|---|---|---|",
     ]
-    for p in sorted(fl["probes"], key=lambda p: p["speed"]):
-        lines.append(f"| {p['speed']:.3f} | {p['growth_rate']:+.4f} | {p['frequency_hz']:.2f} | {p['signal']} | "
-                     f"{p['static_tip_displacement'][2]:.4f} |")
+    lines += [f"| {p['speed']:.3f} | {p['growth_rate']:+.4f} | {p['frequency_hz']:.2f} | {p['signal']} | "
+              f"{p['static_tip_displacement'][2]:.4f} |" for p in sorted(fl["probes"], key=lambda p: p["speed"])]
     if fl.get("lco"):
-        lc = fl["lco"]
-        lines += ["", f"End of the fastest unstable search probe ({lc['speed']:.2f} m/s, {fl['settings']['duration']:g} s): "
-                  f"tip Uz amplitude {lc['tip_uz']:.4g} m, "
-                  f"Uy {lc['tip_uy']:.4g} m, twist {lc['tip_twist_deg']:.3g} deg "
-                  f"({'saturated: a limit cycle' if lc['saturated'] else 'still growing at the end of the probe'})."]
-    lc = d.get("lco")
+        e = fl["lco"]
+        lines += ["", f"End of the fastest unstable search probe ({e['speed']:.2f} m/s, {fl['settings']['duration']:g} s): "
+                  f"tip Uz amplitude {e['tip_uz']:.4g} m, Uy {e['tip_uy']:.4g} m, twist {e['tip_twist_deg']:.3g} deg "
+                  f"({'saturated: a limit cycle' if e['saturated'] else 'still growing at the end of the probe'})."]
     if lc:
-        if lc.get("saturation_window") is not None:
-            k = lc["saturation_window"]
-            lines += ["", f"Limit cycle: a {lc['duration']:.0f} s transient at {lc['speed']:.2f} m/s (5 % above the boundary; "
-                      f"growth {lc['growth_rate']:+.2f} 1/s at {lc['frequency_hz']:.2f} Hz) stops growing in the window "
-                      f"{k}-{k + 1} s with a tip Uz amplitude of {lc['tip_uz_amplitude']:.4f} m, Uy {lc['tip_uy_amplitude']:.4f} m "
-                      f"and twist {lc['tip_twist_amplitude_deg']:.1f} deg; later windows reach {lc['later_max_tip_uz']:.4f} m "
-                      "(the limit cycle is not periodic: bursts, see the figure; 1 s window amplitudes "
-                      + ", ".join(f"{a:.3f}" for a in lc["window_amplitudes"]["uz"]) + " m)"
-                      + (f"; the run stopped early: {lc['failure']}" if lc.get("failure") else "") + "."]
-        else:
-            lines += ["", f"At {lc['speed']:.2f} m/s the oscillation had not saturated after {lc['duration']:.0f} s."]
-        lines += ["", "![limit cycle](figures/flutter_lco.png)"]
-    conv = d.get("convergence")
+        lines += _lco_lines(lc)
     if conv:
         lines += ["", "The predicted boundary under refinement (each numerical parameter in turn; search from 17 m/s,",
                   "1 m/s scan, 0.05 m/s bracket):", "",
                   "| case | flutter speed (m/s) | frequency (Hz) | probes | wall (s) |", "|---|---|---|---|---|"]
-        for r in conv["rows"]:
-            lines.append(f"| {r['case']} | {_fmt(r['flutter_speed'], '.2f')} | {_fmt(r['flutter_frequency_hz'], '.2f')} | "
-                         f"{r['probes']} | {r['wall_time']:.0f} |")
-    lines += [
-        "",
-        "![growth rate](figures/flutter_growth.png)",
-        "",
-        "![transients and FFT](figures/flutter_transients.png)",
-        "",
-    ]
-    gu = d["gust"]
-    lines += [
-        "## Gust response at 14 m/s, 1-3 Hz (Figs. 25-26, Table 3)",
+        lines += [f"| {r['case']} | {_fmt(r['flutter_speed'], '.2f')} | {_fmt(r['flutter_frequency_hz'], '.2f')} | "
+                  f"{r['probes']} | {r['wall_time']:.0f} |" for r in conv["rows"]]
+    return lines + ["", "![growth rate](figures/flutter_growth.png)", "", "![transients and FFT](figures/flutter_transients.png)", ""]
+
+
+def _gust_section(gu: dict[str, Any], blade_amplitude_deg: float) -> list[str]:
+    lines = [
+        f"## Gust response at {gu['speed']:g} m/s, 1-3 Hz (Figs. 25-26, Table 3)",
         "",
         "Paper: the 1 Hz gust (near the first bending mode) gives a much larger tip amplitude than 2",
         "and 3 Hz; the curvature amplitudes near the root fall as the frequency rises; Table 3's",
-        "numbers are lost. Gust amplitude a_m = 5 deg through the rig's blade model.",
+        f"numbers are lost. Gust amplitude a_m = {blade_amplitude_deg:g} deg through the rig's blade model.",
         "",
         "| f (Hz) | w_g (m/s) | tip Uz amplitude (m) | tip Uz mean (m) | kappa2 amplitude at s/L = 0.1, 0.3, 0.5, 0.7, 0.9 (1/m) |",
         "|---|---|---|---|---|",
@@ -277,17 +432,60 @@ def write_report(path: Path, cfg: Config, d: dict[str, dict[str, Any]]) -> None:
         ks = ", ".join(f"{k:.4f}" for k in c["curvature_amplitude"])
         lines.append(f"| {c['frequency_hz']:g} | {c['gust_amplitude']:.3f} | {c['tip_uz_amplitude']:.5f} | "
                      f"{c['tip_uz_mean']:.4f} | {ks} |")
-    lines += [
-        "",
-        "![tip Uz and FFT](figures/gust_tip_uz.png)",
-        "",
-        "![curvatures](figures/gust_curvature.png)",
-        "",
-    ]
+    return lines + ["", "![tip Uz and FFT](figures/gust_tip_uz.png)", "", "![curvatures](figures/gust_curvature.png)", ""]
+
+
+def render_report(cfg: Config, d: dict[str, dict[str, Any]], discussion: str | None = None) -> str:
+    """docs/reproduction.md from the stage documents ``d`` (and the config's description of the wing)."""
+    lines = _intro(cfg)
+    lines += _tip_load_section(d["tip_load"])
+    lines += _modes_section(d["modes"])
+    lines += _linear_flutter_section(d["linear_flutter"], d.get("flutter_linear"))
+    lines += _static_section(d["static_nonlinear"], d["static_linear"], cfg.wing.span)
+    lines += _flutter_section(d["flutter"], d.get("lco"), d.get("convergence"))
+    lines += _gust_section(d["gust"], cfg.gust.blade_amplitude_deg)
+    if discussion:
+        lines += [discussion.rstrip(), ""]
+    return "\n".join(lines) + "\n"
+
+
+def write_report(path: Path, cfg: Config, d: dict[str, dict[str, Any]]) -> None:
+    """Write :func:`render_report`, with docs/reproduction_discussion.md appended when present."""
     extra = ROOT / "docs" / "reproduction_discussion.md"
-    if extra.exists():
-        lines += [extra.read_text().rstrip(), ""]
-    path.write_text("\n".join(lines) + "\n")
+    path.write_text(render_report(cfg, d, extra.read_text() if extra.exists() else None))
+
+
+def run_campaign(cfg: Config, out: Path, s: CampaignSettings, reuse: bool) -> dict[str, dict[str, Any]]:
+    """Every stage in turn (each from its JSON under ``out/figures/data`` when ``reuse``); the figures too."""
+    from flexwing_ros.analysis.aeroelastic_plots import plot_static, plot_vg
+
+    fig = out / "figures"
+    data = fig / "data"
+    fig.mkdir(parents=True, exist_ok=True)
+    d: dict[str, dict[str, Any]] = {}
+    d["tip_load"], _ = _stage("tip_load", data, reuse, lambda: tip_load(cfg))
+    d["modes"], _ = _stage("modes", data, reuse, lambda: modes(cfg))
+    d["linear_flutter"], _ = _stage("linear_flutter", data, reuse, lambda: linear_flutter_time_domain(cfg, s.quick))
+    # The eigenvalue analysis is the linear-flutter command's (`flexwing analyze flutter-linear CONFIG
+    # --speeds 10 45 --json docs/figures/data/flutter_linear.json`); shown when its JSON is there.
+    fl_path = data / "flutter_linear.json"
+    if fl_path.exists():
+        d["flutter_linear"] = json.loads(fl_path.read_text())
+        plot_vg(fig, d["flutter_linear"])
+    keep: dict[str, Any] = {}
+    d["static_nonlinear"], fresh_nl = _stage("static_nonlinear", data, reuse, lambda: static_stage(cfg, s.static_speeds, False, keep))
+    d["static_linear"], fresh_li = _stage("static_linear", data, reuse, lambda: static_stage(cfg, s.static_speeds, True, keep))
+    if fresh_nl and fresh_li:
+        kap = build_model(cfg).beam.full_strains(keep["nonlinear"][-1].q)[:, 4]
+        plot_static(fig, keep["nonlinear"], keep["linear"], kap)
+    d["flutter"], _ = _stage("flutter", data, reuse, lambda: flutter_stage(cfg, s, fig))
+    d["flutter"] = boundary_from_records(d["flutter"])
+    d["lco"], _ = _stage("lco", data, reuse, lambda: lco_stage(cfg, s, d["flutter"]["flutter_speed"], fig))
+    conv, _ = _stage("flutter_convergence", data, reuse, lambda: convergence_stage(cfg, s))
+    strong, _ = _stage("flutter_convergence_strong", data, reuse, lambda: convergence_strong_stage(cfg, s))
+    d["convergence"] = {"rows": conv["rows"] + strong["rows"]}
+    d["gust"], _ = _stage("gust", data, reuse, lambda: gust_stage(cfg, s, fig))
+    return d
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -299,142 +497,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     cfg = load_config(args.config)
-    fig = args.out / "figures"
-    data = fig / "data"
-    fig.mkdir(parents=True, exist_ok=True)
-    from flexwing_ros.analysis.aeroelastic_plots import plot_flutter, plot_gust, plot_lco, plot_static, plot_vg
-
-    d: dict[str, dict[str, Any]] = {}
-    d["tip_load"], _ = _stage("tip_load", data, args.reuse, lambda: tip_load(cfg))
-    d["modes"], _ = _stage("modes", data, args.reuse, lambda: modes(cfg))
-    d["linear_flutter"], _ = _stage("linear_flutter", data, args.reuse, lambda: linear_flutter_time_domain(cfg, args.quick))
-    # The eigenvalue analysis is the linear-flutter command's (`flexwing analyze flutter-linear CONFIG
-    # --speeds 10 45 --json docs/figures/data/flutter_linear.json`); shown when its JSON is there.
-    fl_path = data / "flutter_linear.json"
-    if fl_path.exists():
-        d["flutter_linear"] = json.loads(fl_path.read_text())
-        plot_vg(fig, d["flutter_linear"])
-    speeds = [10.0, 12.0, 14.0, 16.0, 18.0]
-    keep: dict[str, Any] = {}
-
-    def static(linear: bool) -> dict[str, Any]:
-        doc, res = static_sweep(cfg, speeds, linear=linear)
-        keep["linear" if linear else "nonlinear"] = res
-        return doc
-
-    d["static_nonlinear"], fresh_nl = _stage("static_nonlinear", data, args.reuse, lambda: static(False))
-    d["static_linear"], fresh_li = _stage("static_linear", data, args.reuse, lambda: static(True))
-    if fresh_nl and fresh_li:
-        model = build_model(cfg)
-        kap = model.beam.full_strains(keep["nonlinear"][-1].q)[:, 4]
-        plot_static(fig, keep["nonlinear"], keep["linear"], kap)
-    fset = FlutterSettings(duration=1.5 if args.quick else 3.0, dt=cfg.run.dt)
-
-    def flutter() -> dict[str, Any]:
-        doc, res = flutter_search(cfg, 14.0, 30.0, fset, tolerance=0.1, max_probes=3 if args.quick else 8,
-                                  scan_step=4.0 if args.quick else 1.0)
-        plot_flutter(fig, res)
-        return doc
-
-    d["flutter"], _ = _stage("flutter", data, args.reuse, flutter)
-    d["flutter"] = boundary_from_records(d["flutter"])
-
-    def lco() -> dict[str, Any]:
-        v = round(1.05 * (d["flutter"]["flutter_speed"] or 26.0), 2)
-        p = run_probe(build_model(cfg), v, FlutterSettings(duration=4.0 if args.quick else 12.0, dt=cfg.run.dt))
-        h = p.history
-        plot_lco(fig, p)
-        # half peak-to-peak in 1 s windows; the limit cycle is the first window after which the
-        # amplitude grows by less than 20 % per second (0.18 1/s: well below the exponential growth
-        # of the transient's linear phase, > 0.3 1/s 5 % above the boundary)
-        edges = np.arange(h.t[0], h.t[-1] + 1e-9, 1.0)
-        amp = {}
-        for key, x in (("uz", h.tip_displacement[:, 2]), ("uy", h.tip_displacement[:, 1]),
-                       ("twist_deg", np.degrees(h.tip_twist))):
-            amp[key] = [0.5 * float(np.ptp(x[(h.t >= a) & (h.t < b)])) for a, b in zip(edges[:-1], edges[1:])]
-        uz = amp["uz"]
-        k = next((i for i in range(len(uz) - 1) if uz[i] > 1e-3 and uz[i + 1] < 1.2 * uz[i]), None)
-        return {"speed": v, "duration": float(h.t[-1]), "failure": h.failure, "growth_rate": p.probe.growth_rate,
-                "frequency_hz": p.probe.frequency_hz, "window_amplitudes": amp, "saturation_window": k,
-                "tip_uz_amplitude": None if k is None else uz[k], "tip_uy_amplitude": None if k is None else amp["uy"][k],
-                "tip_twist_amplitude_deg": None if k is None else amp["twist_deg"][k],
-                "later_max_tip_uz": None if k is None else max(uz[k:])}
-
-    d["lco"], _ = _stage("lco", data, args.reuse, lco)
-
-    def convergence() -> dict[str, Any]:
-        """The predicted boundary under refinement of each numerical parameter in turn."""
-        from dataclasses import replace as dc_replace
-
-        from flexwing_ros.config import config_from_dict, to_dict
-
-        base = to_dict(cfg)
-
-        def variant(**changes: Any) -> Config:
-            raw = json.loads(json.dumps(base))
-            for path, value in changes.items():
-                node = raw
-                keys = path.split(".")
-                for k in keys[:-1]:
-                    node = node[k]
-                node[keys[-1]] = value
-            return config_from_dict(raw)
-
-        cases = [
-            ("baseline", cfg, fset),
-            ("dt = 1 ms", cfg, dc_replace(fset, dt=0.001)),
-            ("dt = 4 ms", cfg, dc_replace(fset, dt=0.004)),
-            ("8 chordwise panels", variant(**{"aero.chordwise_panels": 8}), fset),
-            ("32 elements", variant(**{"wing.elements": 32}), fset),
-            ("wake 40 chords", variant(**{"aero.wake_length_chords": 40.0}), fset),
-            ("strong coupling (3 sub-iterations)", cfg, dc_replace(fset, subiterations=3)),
-            ("probe 6 s", cfg, dc_replace(fset, duration=6.0)),
-        ]
-        rows = []
-        for label, c, st in (cases[:2] if args.quick else cases):
-            t0 = time.perf_counter()
-            doc, _ = flutter_search(c, 17.0, 21.0, st, tolerance=0.05, max_probes=6, scan_step=1.0)
-            rows.append({"case": label, "flutter_speed": doc["flutter_speed"], "flutter_frequency_hz": doc["flutter_frequency_hz"],
-                         "probes": len(doc["probes"]), "wall_time": time.perf_counter() - t0})
-            log.info("convergence %s: %s m/s %s Hz", label, doc["flutter_speed"], doc["flutter_frequency_hz"])
-        return {"rows": rows}
-
-    d["convergence"], _ = _stage("flutter_convergence", data, args.reuse, convergence)
-
-    def convergence_strong() -> dict[str, Any]:
-        """The strongly coupled boundary under time-step refinement."""
-        from dataclasses import replace as dc_replace
-
-        rows = []
-        for dt in ((0.004, 0.002) if args.quick else (0.004, 0.002, 0.001)):
-            st = dc_replace(fset, dt=dt, subiterations=3)
-            t0 = time.perf_counter()
-            doc, _ = flutter_search(cfg, 17.0, 21.0, st, tolerance=0.05, max_probes=6, scan_step=1.0)
-            rows.append({"case": f"strong coupling, dt = {dt * 1e3:g} ms", "flutter_speed": doc["flutter_speed"],
-                         "flutter_frequency_hz": doc["flutter_frequency_hz"], "probes": len(doc["probes"]),
-                         "wall_time": time.perf_counter() - t0})
-        return {"rows": rows}
-
-    strong, _ = _stage("flutter_convergence_strong", data, args.reuse, convergence_strong)
-    d["convergence"] = {"rows": d["convergence"]["rows"] + strong["rows"]}
-
-    def gust() -> dict[str, Any]:
-        freqs = [1.0, 2.0, 3.0]
-        amps: list[float | None]
-        if importlib.util.find_spec("flexwing_ros.core.rig.gust_generator") is not None:
-            amps = [None] * 3  # the rig's blade model (gust_amplitude)
-        else:
-            amps = [RIG_GUST_14MS[f] for f in freqs]
-        cases = []
-        docs = []
-        for f, a in zip(freqs, amps):
-            doc, cs = gust_campaign(cfg, 14.0, [f], duration=3.0 if args.quick else 8.0, dt=0.004, amplitude=a)
-            cases += cs
-            docs += doc["cases"]
-        plot_gust(fig, cases)
-        return {"speed": 14.0, "cases": docs, "settings": {"duration": 8.0, "dt": 0.004}}
-
-    d["gust"], _ = _stage("gust", data, args.reuse, gust)
+    d = run_campaign(cfg, args.out, CampaignSettings(quick=args.quick), args.reuse)
     write_report(args.out / "reproduction.md", cfg, d)
     print(f"wrote {args.out / 'reproduction.md'}")
     return 0
