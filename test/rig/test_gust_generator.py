@@ -42,8 +42,7 @@ def test_discrete_vortex_gust_converges_with_panels() -> None:
     assert abs(a16 / a8 - 1.0) < 2e-3  # a few 1e-4 between 8 and 16 panels
 
 
-def test_two_blade_interference_is_small() -> None:
-    # The model neglects the blades' mutual interference; the DVM of both blades measures it.
+def test_two_blade_interference_lowers_the_gust_5_to_20_percent_consistency_of_vortex_and_closed_form() -> None:
     # The closed form neglects the blades' mutual interference; the DVM of both blades measures
     # it: each blade sits in the other's downwash, lowering both circulations. Quasi-steadily the
     # other blade's bound vortex (0.6 m across, 0.15 m ahead of the 3/4-chord point) induces
@@ -54,8 +53,16 @@ def test_two_blade_interference_is_small() -> None:
     both = discrete_vortex_gust(14.0, 2.0, blades=2)
     ratio = abs(both / (2 * single))
     assert 0.8 < ratio < 0.95
-    model = gust_coefficient(14.0, 2.0, finite_span=False, model="vortex")
-    assert model == pytest.approx(both, rel=1e-12)
+    # The two gust models of the generator against each other (both ours, so a consistency check):
+    # the closed form of two blades is twice one blade's DVM (no interference; the same 1 % as the
+    # one-blade comparison above), and the `vortex` model carries the interference it lacks.
+    closed = gust_coefficient(14.0, 2.0, finite_span=False, blades=2, model="theodorsen")
+    assert abs(closed) == pytest.approx(2 * abs(single), rel=1e-2)
+    vortex = gust_coefficient(14.0, 2.0, finite_span=False, model="vortex")
+    assert 0.8 < abs(vortex / closed) < 0.95
+    # Its finite-span factor is the lifting-line AR / (AR + 2), AR = 2.0 m / 0.3 m (rounding only).
+    aspect = 2.0 / 0.3
+    assert gust_coefficient(14.0, 2.0, model="vortex") / vortex == pytest.approx(aspect / (aspect + 2.0), rel=1e-12)
 
 
 def test_servo_small_signal_matches_second_order_response() -> None:
@@ -112,13 +119,21 @@ def test_rate_and_travel_limits_and_backlash() -> None:
     assert np.max(np.abs(ang[2000:])) == pytest.approx(np.radians(3.5), abs=np.radians(0.01))
 
 
-def test_gust_at_the_wing_is_the_delayed_scaled_blade_motion() -> None:
+def test_gust_at_the_wing_is_the_delayed_scaled_blade_motion_consistency_with_the_vortex_simulation() -> None:
     sv = ServoSettings(bandwidth_hz=40.0, damping_ratio=0.7, rate_limit_deg_s=1e4)
     st = GustSettings(frequency_hz=2.0, blade_amplitude_deg=5.0, servo=sv)
+    assert st.model == "vortex" and st.finite_span
     gen = GustGenerator(st, 14.0)
     gain, tau = gen.transfer()
-    A = gust_coefficient(14.0, 2.0, model="vortex")
+    # The expected transfer, built here rather than taken from the generator: the 2-D
+    # discrete-vortex simulation of the settings' two blades (another code path of ours, hence
+    # 'consistency') times the lifting-line factor AR / (AR + 2) of their aspect ratio.
+    aspect = st.blade_span / st.blade_chord
+    A = aspect / (aspect + 2.0) * discrete_vortex_gust(
+        14.0, 2.0, blades=2, distance=st.distance, chord=st.blade_chord, separation=st.blade_spacing, pivot=st.blade_pivot)
     assert gain == pytest.approx(abs(A))
+    # the smallest causal delay of the gust behind the blade: its phase lag, within one period
+    assert tau == pytest.approx(np.mod(-np.angle(A) / (2 * np.pi * 2.0), 0.5))
     assert 0.0 <= tau < 0.5
     state = gen.initial_state()
     ts, ws = [], []
