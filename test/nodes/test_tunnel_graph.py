@@ -36,12 +36,20 @@ def test_every_topic_is_recorded_in_lock_step(small_run, small_cfg):
     assert qos["/wing/state"] == "reliable, volatile, depth 1000"
 
 
-def test_the_run_starts_from_the_static_aeroelastic_equilibrium(small_run):
+def test_the_run_starts_from_the_static_aeroelastic_equilibrium_consistency_with_static_aero(small_run, small_cfg):
+    from flexwing_ros.analysis.aeroelastic import static_sweep
+
     bag, _ = small_run
     s0 = read_topic(bag, "/wing/state")[0]
     assert np.all(np.asarray(s0.strain_rates) == 0.0)  # at rest
     tip = np.asarray(s0.positions).reshape(-1, 3)[-1]
     assert 0.01 < tip[2] < 0.3  # lifted toward +Z by the 3 deg, 14 m/s flow (a fraction of the span)
+    # `flexwing analyze static-aero` at the run's speed (its code path, static_sweep): the same
+    # equilibrium. The run solves the same model with the same solver, so only round-off may
+    # differ (1e-9 m); a start from another state (gravity only, another speed) is centimetres off.
+    doc, _ = static_sweep(small_cfg, [small_cfg.tunnel.speed])
+    undeformed_tip = np.array([small_cfg.wing.span, 0.0, 0.0])  # the straight wing along +X
+    assert np.allclose(tip - undeformed_tip, doc["points"][0]["tip_displacement"], rtol=0.0, atol=1e-9)
     cond = read_topic(bag, "/tunnel/condition")
     assert [c.phase for c in cond] == ["settling", "test", "done"] and cond[0].airspeed == 14.0
     assert [time_to_ns(c.header.stamp) for c in cond] == [0, 10_000_000, 40_000_000]  # settle 10 ms, end 40 ms
