@@ -33,7 +33,9 @@ setup(
         "mcap>=1.1,<2",
         "PyYAML>=6.0,<7",
         "matplotlib>=3.8,<4",
-        "cyclonedds>=0.10.5,<12",
+        # The dds transport calls cyclonedds internals (transport/dds/cyclone_adapter.py), read and
+        # tested against 11.0.0 and 11.0.1 only; 0.10.x lacks the mask argument of ddspy_take.
+        "cyclonedds>=11.0,<11.1",
         "threadpoolctl>=3.1,<4",  # one BLAS thread per solver process (run.blas_threads, flexwing_ros/blas.py)
         "numba>=0.61,<0.70",  # compiled kernels: UVLM Biot-Savart and beam kinematics (docs/uvlm.md, docs/beam.md)
     ],

@@ -9,15 +9,16 @@ from flexwing_ros.transport.dds import DdsSettings, Participant, pad_payload
 
 
 def main() -> None:
-    from cyclonedds._clayer import ddspy_write_ts
+    from flexwing_ros.transport.dds.cyclone_adapter import raw_write
 
     part = Participant(DdsSettings())
     writer = part.writer("/clock", "rosgraph_msgs/msg/Clock", LOCKSTEP)
+    write = raw_write(writer)
     print("WRITING", flush=True)
     i = 0
     while True:
         clock = msgs.make("rosgraph_msgs/msg/Clock", clock=msgs.time_msg(1000.0 + i))
-        ddspy_write_ts(writer._ref, pad_payload(msgs.serialize(clock, "rosgraph_msgs/msg/Clock")), i)
+        write(pad_payload(msgs.serialize(clock, "rosgraph_msgs/msg/Clock")), i)
         i += 1
         time.sleep(0.02)
 

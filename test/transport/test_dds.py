@@ -166,8 +166,9 @@ def test_keep_last_overwrites_still_end_the_graph() -> None:
 
 def _child(name: str, published: dict, received: dict, timers: bool = False, busy: bool = False):
     from flexwing_ros.transport.dds import _Child
+    from flexwing_ros.transport.dds.protocol import Idle
 
-    return _Child(0, None, None, name=name, status=("idle", published, received, timers, False, 0), busy=busy)
+    return _Child(0, None, None, name=name, status=Idle(published, received, timers, False, 0), busy=busy)
 
 
 @pytest.mark.slow

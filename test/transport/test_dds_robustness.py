@@ -120,17 +120,19 @@ def test_a_node_stopped_then_continued_lets_the_graph_finish() -> None:
 
 def _child(name: str, published: dict, received: dict, busy: bool = False, heard: float = 0.0):
     from flexwing_ros.transport.dds import _Child
+    from flexwing_ros.transport.dds.protocol import Idle
 
     class Proc:
         pid = 4242
 
-    return _Child(0, Proc(), None, name=name, status=("idle", published, received, False, False, 0),
+    return _Child(0, Proc(), None, name=name, status=Idle(published, received, False, False, 0),
                   busy=busy, heard=heard)
 
 
 def test_node_timeout_counts_from_the_last_word_or_from_when_work_arrived() -> None:
     from flexwing_ros.transport.api import LOCKSTEP, QoSProfile
     from flexwing_ros.transport.dds import DdsSettings, _check_answering
+    from flexwing_ros.transport.dds.protocol import Idle
 
     settings = DdsSettings(node_timeout=30.0)
     qos = {"/clock": LOCKSTEP, "/toy/state": LOCKSTEP, "/toy/last": QoSProfile(depth=1)}
@@ -147,8 +149,8 @@ def test_node_timeout_counts_from_the_last_word_or_from_when_work_arrived() -> N
     # owes it from when the launcher learnt of it, not from its last report long ago
     solver.busy, solver.heard = False, 0.0
     sink = _child("sink", {}, {"/toy/state": 5}, heard=0.0)
-    clock.status = ("idle", {"/clock": 5}, {"/toy/state": 5}, False, False, 0)
-    solver.status = ("idle", {"/toy/state": 6, "/toy/last": 9}, {"/clock": 5}, False, False, 0)
+    clock.status = Idle({"/clock": 5}, {"/toy/state": 5}, False, False, 0)
+    solver.status = Idle({"/toy/state": 6, "/toy/last": 9}, {"/clock": 5}, False, False, 0)
     _check_answering([clock, solver, sink], qos, settings, 0, now=2000.0)  # sink and clock owe /toy/state 6
     _check_answering([clock, solver, sink], qos, settings, 0, now=2029.0)
     sink.heard = 2029.5  # the sink answers; the clock does not
