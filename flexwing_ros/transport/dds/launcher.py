@@ -77,6 +77,7 @@ class Launcher:
         # the launcher's recording readers: (topic, raw take, typename, reader), and their counts
         self.own: list[tuple[str, cyclone.RawTake, str, Any]] = []
         self.own_counts: dict[str, int] = {}
+        self.mask = 0
         self.writers: _WriterFilter | None = None
         self.meter: ProgressMeter | None = None
 
@@ -90,7 +91,12 @@ class Launcher:
             self.part = Participant(settings, role="graph")
             self.claim = _DomainWatch(self.part)
             self._spawn()
-            self._introduce()
+            readers_of = self._hello()
+            # Another graph on the domain, or another process publishing what this one
+            # publishes: refused now, while no node has published anything.
+            self.claim.check(settings, self.token, set(self.qos_of))
+            self._open_recorders()
+            self._barrier(readers_of)
             self._start()
             reason = self._watch()
             wall = time.perf_counter() - self.wall0
@@ -123,11 +129,11 @@ class Launcher:
             child_end.close()
             self.children.append(_Child(index, proc, parent_end))
 
-    def _introduce(self) -> None:
-        """Hello from every child; the domain claim; the recording readers; then the matching
-        barrier: every writer matches all its readers (Expect, Ready)."""
-        settings, children = self.settings, self.children
-        _gather(children, Hello, settings)
+    def _hello(self) -> dict[str, int]:
+        """Every child's Hello: unique names, one type per topic, each topic's writer QoS; the
+        number of node readers of each topic."""
+        children = self.children
+        _gather(children, Hello, self.settings)
         _log.debug("hello after %.3f s", time.perf_counter() - self.wall0)
         names = [c.name for c in children]
         if len(set(names)) != len(names):
@@ -142,11 +148,11 @@ class Launcher:
             for topic, typename, qos in child.endpoints["publishes"]:
                 rt.check_topic_type(types, topic, typename, child.name)
                 qos_of.setdefault(topic, qos)
+        return readers_of
 
-        # Another graph on the domain, or another process publishing what this one publishes:
-        # refused now, while no node has published anything.
-        assert self.claim is not None and self.part is not None
-        self.claim.check(settings, self.token, set(qos_of))
+    def _open_recorders(self) -> None:
+        assert self.part is not None
+        types, qos_of = self.types, self.qos_of
         # The launcher's own readers record every published topic (with the writer's QoS, so a
         # best-effort writer still matches) and count deliveries for the quiescence test. Their
         # history is keep-all whatever the writer's: a keep-last reader drops the samples it had
@@ -154,9 +160,16 @@ class Launcher:
         own = {t: self.part.reader(t, types[t], dataclasses.replace(qos_of[t], history=History.KEEP_ALL))
                for t in qos_of}
         self.own = [(t, cyclone.raw_take(r), types[t], r) for t, r in own.items()]
+        self.mask = cyclone.any_sample_mask()
         self.own_counts = {t: 0 for t in own}
+
+    def _barrier(self, readers_of: dict[str, int]) -> None:
+        """The matching barrier: every writer matches its readers (the nodes', the launcher's
+        and the external ones) before any node starts."""
+        settings, children = self.settings, self.children
         external = dict(settings.external_readers)
         for child in children:
+            assert child.endpoints is not None
             expected = {t: readers_of.get(t, 0) + 1 + external.get(t, 0)
                         for t, _, _ in child.endpoints["publishes"]}
             child.conn.send(Expect(expected))
@@ -203,7 +216,7 @@ class Launcher:
         when the stop predicate fired on a sample."""
         assert self.writers is not None
         writers, recorder, until, own_counts = self.writers, self.recorder, self.until, self.own_counts
-        mask = cyclone.any_sample_mask()
+        mask = self.mask
         stop = None
         for topic, take, typename, reader in self.own:
             for data, info in _take_all(take, mask, topic):
