@@ -77,10 +77,14 @@ def test_sigint_closes_the_bag(tmp_path):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
     try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and not (out / f"{out.name}.mcap").exists():
+        # Interrupt only once steps are on disk: the recorder writes a chunk (with the schemas, a
+        # few kB) every 10 ms of sim time, so a file past 2 kB holds messages. The bound is on the
+        # set-up, generous for a loaded machine (a fixed sleep after the file appeared was seen to
+        # interrupt a loaded run before its first message, leaving no bag by design).
+        mcap = out / f"{out.name}.mcap"
+        deadline = time.monotonic() + 300
+        while time.monotonic() < deadline and not (mcap.exists() and mcap.stat().st_size > 2048):
             time.sleep(0.1)
-        time.sleep(3.0)  # let it run some steps
         os.kill(proc.pid, signal.SIGINT)
         _, err = proc.communicate(timeout=60)
     finally:

@@ -210,10 +210,12 @@ def test_flexwing_run_fails_in_one_line_when_a_node_process_is_stopped(tmp_path,
     stopped = None
     try:
         assert line_reader(proc, 60).startswith("running ")
-        deadline = time.monotonic() + 120
+        # A bound on the set-up (process start, static equilibrium), not on the behaviour under
+        # test: generous, since a loaded 2-core machine was seen to need more than 120 s.
+        deadline = time.monotonic() + 300
         while True:  # the progress line (every 5 s off a terminal) shows simulated time: running
             ready, _, _ = select.select([proc.stderr], [], [], max(0.0, deadline - time.monotonic()))
-            assert ready and proc.poll() is None, "no progress within 120 s"
+            assert ready and proc.poll() is None, "no progress within 300 s"
             line = proc.stderr.readline()
             if line.startswith("sim ") and float(line.split()[1]) > 0:
                 break
