@@ -20,8 +20,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from flexwing_ros.analysis.aeroelastic import gust_amplitude  # noqa: E402
-from flexwing_ros.analysis.wing import build_model  # noqa: E402
+from flexwing_ros.assembly import gust_amplitude  # noqa: E402
+from flexwing_ros.assembly import build_model  # noqa: E402
 from flexwing_ros.config import load_config  # noqa: E402
 from flexwing_ros.core.aero import SinusoidalGust  # noqa: E402
 from flexwing_ros.core.aeroelastic import CoupledStepper, solve_static_aero  # noqa: E402

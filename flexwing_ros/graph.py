@@ -84,8 +84,7 @@ def check_transport(transport: str) -> None:
 
 def preflight(cfg: Config) -> None:
     """Build what the nodes will build, so a config the core rejects fails before a bag is opened."""
-    from flexwing_ros import builders
-    from flexwing_ros.analysis.tunnel import structural_model
+    from flexwing_ros import assembly
     from flexwing_ros.errors import ConfigError
 
     if not cfg.wing.rigid:
@@ -94,16 +93,14 @@ def preflight(cfg: Config) -> None:
                 where = "wing.section.inertia" if len(cfg.wing.section) == 1 else f"wing.section[{i}].inertia"
                 raise ConfigError("expected a positive torsional inertia for a time-domain run (with none, the "
                                   "twist degree of freedom has no mass and the step cannot be solved)", where)
-    structural_model(cfg)
+    assembly.structural_model(cfg)
     if cfg.aero is not None:
-        from flexwing_ros.analysis.wing import build_model
-
-        build_model(cfg)
-        builders.gust_generator(cfg)
+        assembly.build_model(cfg)
+        assembly.gust_generator(cfg)
     if cfg.sensors is not None and cfg.sensors.fbg is not None:
-        builders.shape_sensing(cfg)
+        assembly.shape_sensing(cfg)
     if cfg.sensors is not None and cfg.sensors.adxl345 is not None:
-        builders.adxl345(cfg)
+        assembly.adxl345(cfg)
 
 
 def offered_qos(topic: str) -> Any:
@@ -174,11 +171,9 @@ def run_tunnel(
     check_transport(transport)
     preflight(cfg)
     if dds_settings is None and transport == "dds":
-        from flexwing_ros.transport.dds import DdsSettings
+        from flexwing_ros.assembly import dds_settings as settings_of
 
-        d = cfg.run.dds
-        dds_settings = DdsSettings(domain_id=d.domain_id, peers=tuple(d.peers), interface=d.interface,
-                                   node_timeout=d.node_timeout, blas_threads=cfg.run.blas_threads)
+        dds_settings = settings_of(cfg)
     factories = node_factories(cfg) + list(extra_factories or [])
     custom = {"config": cfg.name, "seed": str(cfg.run.seed), "transport": transport, "dt": repr(cfg.run.dt),
               CONFIG_KEY: dump_yaml(cfg)}

@@ -21,7 +21,7 @@ from flexwing_ros.core.aeroelastic.model import AeroelasticModel
 from flexwing_ros.core.aeroelastic.static import StaticAeroResult, solve_static_aero
 from flexwing_ros.errors import UsageError
 
-from .wing import build_model
+from flexwing_ros.assembly import build_model, gust_amplitude
 
 log = logging.getLogger(__name__)
 
@@ -148,32 +148,6 @@ def flutter_search(
 
 
 # ------------------------------------------------------------------------------------ gust
-def gust_amplitude(cfg: Config, speed: float, frequency_hz: float) -> float:
-    """Gust velocity amplitude at the wing, m/s: ``A_g a_m`` (the paper's section 3.4).
-
-    ``A_g`` is ``gust.coefficient`` (m/s per rad) when given, else the rig's blade model
-    (:func:`flexwing_ros.core.rig.gust_generator.gust_coefficient`, two-blade discrete-vortex model).
-
-    Raises:
-        UsageError: no coefficient and no blade model available.
-    """
-    g = cfg.gust
-    if g is None or g.kind != "sinusoidal":
-        raise UsageError("the gust analysis needs a `gust` section of kind sinusoidal")
-    a_m = math.radians(g.blade_amplitude_deg)
-    if g.coefficient is not None:
-        return float(g.coefficient) * a_m
-    try:
-        from flexwing_ros.core.rig.gust_generator import gust_coefficient
-    except ImportError:
-        raise UsageError("gust.coefficient is null and the rig's blade model (core.rig.gust_generator) is "
-                         "not available: give gust.coefficient") from None
-    A = gust_coefficient(speed, frequency_hz, distance=g.distance, chord=g.blade_chord, separation=g.blade_spacing,
-                         pivot=getattr(g, "blade_pivot", 0.25), blade_span=g.blade_span,
-                         finite_span=getattr(g, "finite_span", True), model="vortex")
-    return abs(A) * a_m
-
-
 def gust_campaign(
     cfg: Config,
     speed: float,
@@ -253,4 +227,4 @@ def boundary_from_records(doc: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-__all__ = ["boundary_from_records", "flutter_search", "gust_amplitude", "gust_campaign", "probe_record", "static_point", "static_sweep"]
+__all__ = ["boundary_from_records", "flutter_search", "gust_campaign", "probe_record", "static_point", "static_sweep"]

@@ -39,7 +39,7 @@ def load_comparison(bag: str | Path) -> ComparisonData:
         BagError: the bag is missing data, a chunk fails its CRC or a message does not decode
             (never numbers from damaged data).
     """
-    from flexwing_ros.analysis.tunnel import structural_model
+    from flexwing_ros.assembly import structural_model
     from flexwing_ros.graph import bag_config
     from flexwing_ros.nodes.convert import beam_state_of
 

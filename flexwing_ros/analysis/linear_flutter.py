@@ -25,15 +25,9 @@ from ..config import Config
 from ..core.aeroelastic.linear import LinearFlutterResult, ModalModel, linear_flutter, modal_model
 from ..core.aeroelastic.linear_aero import FrequencyVortexLattice, LatticeSettings, StationModes, StripTheory
 from ..core.aeroelastic.mapping import StripTransfer, transfer_loads
-from ..core.beam import (
-    BeamLoads,
-    StrainBeam,
-    modal_damping_matrix,
-    rayleigh_damping_matrix,
-    solve_static,
-)
+from ..core.beam import BeamLoads, StrainBeam, solve_static
 from ..errors import ConfigError, ConvergenceError
-from .structure import beam_sections, root_rotation
+from flexwing_ros.assembly import beam_from_config, damping_matrix
 
 FloatArray = NDArray[np.float64]
 log = logging.getLogger(__name__)
@@ -41,27 +35,11 @@ log = logging.getLogger(__name__)
 AERO_MODELS = ("vlm", "strip")
 
 
-def beam_from_config(cfg: Config) -> StrainBeam:
-    """The strain-based beam of ``cfg.wing`` (one mapping for the project:
-    :func:`flexwing_ros.analysis.structure.beam_sections`)."""
-    return StrainBeam(beam_sections(cfg.wing))
-
-
 def station_arc_lengths(cfg: Config) -> FloatArray:
     """(K,) arc lengths of the aerodynamic stations: the beam nodes, or equal strips."""
     assert cfg.aero is not None
     n = cfg.wing.elements if cfg.aero.spanwise_panels is None else cfg.aero.spanwise_panels
     return np.linspace(0.0, cfg.wing.span, n + 1)
-
-
-def damping_matrix(cfg: Config, beam: StrainBeam, q0: FloatArray | None) -> FloatArray | None:
-    """The structural damping matrix of ``cfg.wing.damping`` (None when undamped)."""
-    d = cfg.wing.damping
-    if d.modal_ratio is not None:
-        return modal_damping_matrix(beam, d.modal_ratio, q0)
-    if d.rayleigh is not None:
-        return rayleigh_damping_matrix(beam, d.rayleigh[0], d.rayleigh[1], q0)
-    return None
 
 
 @dataclass(frozen=True)
@@ -84,7 +62,7 @@ def aeroelastic_equilibrium(cfg: Config, speed: float) -> Equilibrium:
     (:meth:`AeroLoads.beam_loads`), ready for the linearization.
     """
     from ..core.aeroelastic.static import solve_static_aero
-    from .wing import build_model
+    from flexwing_ros.assembly import build_model
 
     model = build_model(cfg)
     res = solve_static_aero(model, speed)
@@ -233,7 +211,7 @@ def setup_linear_flutter(
             eq = static_equilibrium(cfg, beam, equilibrium_speed)
         q0, loads = eq.q, eq.loads
     s_st = station_arc_lengths(cfg)
-    model = modal_model(beam, n_modes, s_st, q0, loads, damping_matrix(cfg, beam, q0))
+    model = modal_model(beam, n_modes, s_st, q0, loads, damping_matrix(cfg.wing, beam, q0))
     if aero_model == "vlm":
         aero: FrequencyVortexLattice | StripTheory = _lattice(cfg, model.stations)
     else:
@@ -316,9 +294,7 @@ __all__ = [
     "Equilibrium",
     "LinearFlutterSetup",
     "aeroelastic_equilibrium",
-    "beam_from_config",
     "result_json",
-    "root_rotation",
     "run_linear_flutter",
     "setup_linear_flutter",
     "static_equilibrium",

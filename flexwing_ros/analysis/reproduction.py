@@ -28,7 +28,7 @@ from flexwing_ros.core.aeroelastic.flutter import FlutterSettings, run_probe
 from flexwing_ros.core.beam import BeamLoads, modal_analysis, solve_static
 
 from .aeroelastic import boundary_from_records, flutter_search, gust_campaign, static_sweep
-from .wing import build_model
+from flexwing_ros.assembly import build_model
 
 log = logging.getLogger(__name__)
 ROOT = Path(__file__).resolve().parents[2]

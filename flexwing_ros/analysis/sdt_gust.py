@@ -37,8 +37,8 @@ def gust_case_study(
     tip_max_error_mm, peak_truth_mm, amplitude_mm, phase_lag_ms}`` (the error over the gust phase,
     after the tunnel's settling time).
     """
-    from flexwing_ros import builders
-    from flexwing_ros.analysis.tunnel import structural_model
+    from flexwing_ros import assembly as builders
+    from flexwing_ros.assembly import structural_model
     from flexwing_ros.bag import read_topic
     from flexwing_ros.graph import run_tunnel
     from flexwing_ros.nodes.convert import beam_state_of

@@ -39,7 +39,7 @@ def build_case(cfg: Config, speed: float, alpha_deg: float) -> tuple[np.ndarray,
     wing, aero = cfg.wing, cfg.aero
     n = aero.spanwise_panels or wing.elements
     grid = rectangular_grid(wing.span, wing.chord, aero.chordwise_panels, n, elastic_axis=wing.elastic_axis, alpha=math.radians(alpha_deg))
-    from flexwing_ros.analysis.wing import uvlm_config
+    from flexwing_ros.assembly import uvlm_config
 
     return grid, np.array([0.0, speed, 0.0]), uvlm_config(cfg)
 

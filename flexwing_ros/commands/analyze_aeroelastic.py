@@ -17,7 +17,7 @@ import sys
 import time
 
 from flexwing_ros.analysis.aeroelastic import flutter_search, gust_campaign, static_sweep
-from flexwing_ros.analysis.wing import build_model
+from flexwing_ros.assembly import build_model
 from flexwing_ros.config import load_config
 from flexwing_ros.core.aeroelastic.flutter import FlutterSettings
 from flexwing_ros.errors import UsageError

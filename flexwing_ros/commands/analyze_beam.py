@@ -1,6 +1,6 @@
 """``flexwing analyze modal|static|transient``: structural analyses of a config's wing.
 
-All three use the strain-based beam built by :mod:`flexwing_ros.analysis.structure`; gravity from
+All three use the strain-based beam built by :mod:`flexwing_ros.assembly`; gravity from
 the config is included (the modes are about the gravity equilibrium, the static and transient
 loads add to gravity), so a config with ``gravity: [0, 0, 0]`` gives the bare cantilever. Results
 are in the wing frame B.
@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from flexwing_ros.analysis.structure import Structure, build_structure
+from flexwing_ros.assembly import Structure, build_structure
 from flexwing_ros.commands.common import Progress, add_output_args, plots_dir, write_json
 from flexwing_ros.config import load_config
 from flexwing_ros.core.beam import MODE_KINDS, BeamLoads, NewmarkIntegrator, StaticSolver, modal_analysis

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from flexwing_ros import builders, msgs
+from flexwing_ros import assembly, msgs
 from flexwing_ros.config import Config
 from flexwing_ros.nodes.common import (
     ADXL_IMU, ADXL_RAW, COUPLING_QOS, SENSOR_QOS, T_ADXL, T_IMU, T_STATE, WING_STATE, node_config,
@@ -26,13 +26,13 @@ class Adxl345Node(Node):
 
     def __init__(self, context: Context, cfg: Config | None = None) -> None:
         super().__init__("adxl345", context)
-        from flexwing_ros.analysis.tunnel import structural_model
+        from flexwing_ros.assembly import structural_model
         from flexwing_ros.core.rig.adxl345 import specific_force
 
         self._specific_force = specific_force
         self.cfg = node_config(self, cfg)
         self.beam = structural_model(self.cfg).beam
-        self.sensor = builders.adxl345(self.cfg)
+        self.sensor = assembly.adxl345(self.cfg)
         self.settings = self.sensor.settings
         self.s = np.array([self.settings.station * self.cfg.wing.span])
         self.gravity = np.asarray(self.cfg.wing.gravity, dtype=float)

@@ -24,7 +24,7 @@ class AeroNode(Node):
 
     def __init__(self, context: Context, cfg: Config | None = None) -> None:
         super().__init__("aero", context)
-        from flexwing_ros.analysis.wing import build_model
+        from flexwing_ros.assembly import build_model
         from flexwing_ros.core.aeroelastic.coupling import WingKinematics
 
         self._kinematics = WingKinematics.of_beam

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from flexwing_ros import builders, msgs
+from flexwing_ros import assembly, msgs
 from flexwing_ros.config import Config
 from flexwing_ros.nodes.common import COUPLING_QOS, FBG, SENSOR_QOS, T_FBG, T_STATE, WING_STATE, node_config
 from flexwing_ros.transport.api import Context, Node
@@ -21,9 +21,9 @@ class FbgInterrogatorNode(Node):
     def __init__(self, context: Context, cfg: Config | None = None) -> None:
         super().__init__("fbg_interrogator", context)
         self.cfg = node_config(self, cfg)
-        self.interrogator = builders.fbg_interrogator(self.cfg)
+        self.interrogator = assembly.fbg_interrogator(self.cfg)
         self.state = self.interrogator.initial_state(0.0)
-        from flexwing_ros.analysis.tunnel import structural_model
+        from flexwing_ros.assembly import structural_model
 
         self.s_edges = structural_model(self.cfg).beam.sections.node_arc_lengths
         self.previous: tuple[float, np.ndarray] | None = None

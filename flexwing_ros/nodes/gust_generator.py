@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from flexwing_ros import builders, msgs
+from flexwing_ros import assembly, msgs
 from flexwing_ros.config import Config, tunnel_speed
 from flexwing_ros.nodes.common import (
     CLOCK, COUPLING_QOS, GUST_FIELD, GUST_SERVO, T_CLOCK, T_FIELD, T_SERVO, node_config,
@@ -24,7 +24,7 @@ PROFILE_POINTS = 13
 
 def gust_profile_y(cfg: Config) -> np.ndarray:
     """Stream-wise positions (y in B) where /gust/field samples the gust."""
-    y_le = builders.leading_edge_y(cfg)
+    y_le = assembly.leading_edge_y(cfg)
     c = cfg.wing.chord
     return np.linspace(y_le - 0.25 * c, y_le + 1.25 * c, PROFILE_POINTS)
 
@@ -35,7 +35,7 @@ class GustGeneratorNode(Node):
     def __init__(self, context: Context, cfg: Config | None = None) -> None:
         super().__init__("gust_generator", context)
         self.cfg = node_config(self, cfg)
-        self.generator = builders.gust_generator(self.cfg)
+        self.generator = assembly.gust_generator(self.cfg)
         self.state = self.generator.initial_state(0.0)
         self.profile_y = gust_profile_y(self.cfg)
         self.servo_pub = self.create_publisher(T_SERVO, GUST_SERVO, COUPLING_QOS)

@@ -11,7 +11,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from flexwing_ros import builders, msgs
+from flexwing_ros import assembly, msgs
 from flexwing_ros.config import Config
 from flexwing_ros.nodes.common import FBG, SDT_SHAPE, SDT_TIP, SENSOR_QOS, T_FBG, T_POINT, T_SHAPE, node_config
 from flexwing_ros.transport.api import Context, Node
@@ -26,7 +26,7 @@ class SdtNode(Node):
         method = self.declare_parameter("method", self.cfg.sdt.method if self.cfg.sdt else "curvature").value
         if self.cfg.sdt is not None and method != self.cfg.sdt.method:
             self.cfg = replace(self.cfg, sdt=replace(self.cfg.sdt, method=str(method)))
-        self.sensing = builders.shape_sensing(self.cfg)
+        self.sensing = assembly.shape_sensing(self.cfg)
         self.shape_pub = self.create_publisher(T_SHAPE, SDT_SHAPE, SENSOR_QOS)
         self.tip_pub = self.create_publisher(T_POINT, SDT_TIP, SENSOR_QOS)
         self.create_subscription(T_FBG, FBG, self.on_scan, SENSOR_QOS)

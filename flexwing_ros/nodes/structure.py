@@ -28,7 +28,7 @@ class StructureNode(Node):
 
     def __init__(self, context: Context, cfg: Config | None = None) -> None:
         super().__init__("structure", context)
-        from flexwing_ros.analysis.tunnel import initial_condition, structural_model
+        from flexwing_ros.assembly import initial_condition, structural_model
 
         self.cfg = node_config(self, cfg)
         self.dt = self.cfg.run.dt

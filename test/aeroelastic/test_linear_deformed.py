@@ -7,7 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from flexwing_ros.analysis.linear_flutter import run_linear_flutter, static_equilibrium, beam_from_config
+from flexwing_ros.analysis.linear_flutter import run_linear_flutter, static_equilibrium
+from flexwing_ros.assembly import beam_from_config
 from flexwing_ros.config import load_config
 
 CONFIG = Path(__file__).resolve().parents[2] / "config"

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
-from flexwing_ros.analysis.structure import build_structure, root_rotation
+from flexwing_ros.assembly import build_structure, root_rotation
 from flexwing_ros.config import config_from_dict, load_config
 
 ROOT = Path(__file__).resolve().parents[2]

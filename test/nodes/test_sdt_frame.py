@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from flexwing_ros import builders
-from flexwing_ros.analysis.tunnel import structural_model
+from flexwing_ros import assembly
+from flexwing_ros.assembly import structural_model
 from flexwing_ros.core.beam import BeamLoads, StaticSolver
 
 
@@ -15,9 +15,9 @@ def test_sdt_of_a_pitched_root_matches_the_truth_in_b(small_cfg):
                                                                             resolution_pm=0.0)))
     beam = structural_model(cfg).beam
     q = StaticSolver(beam).solve(BeamLoads.tip(beam.n_elements, force=[0.0, 0.0, 1.0])).q
-    fbg = builders.fbg_interrogator(cfg)
+    fbg = assembly.fbg_interrogator(cfg)
     strains = fbg.measure(0, 0.0, fbg.surface_strains(beam.full_strains(q), beam.sections.node_arc_lengths)).strains
-    shape = builders.shape_sensing(cfg).reconstruct(strains)
+    shape = assembly.shape_sensing(cfg).reconstruct(strains)
     s = shape.stations * cfg.wing.span
     truth = beam.kinematics_at(q, None, None, s).positions - beam.kinematics_at(0 * q, None, None, s).positions
     tip = truth[-1]

@@ -61,14 +61,14 @@ def test_the_gust_reaches_the_wing_and_moves_it(small_run):
 
 def test_accelerometer_reads_the_specific_force_of_the_truth(small_run, small_cfg):
     """Every ADXL345 sample against the exact specific force of the recorded state at that time."""
-    from flexwing_ros import builders
-    from flexwing_ros.analysis.tunnel import structural_model
+    from flexwing_ros import assembly
+    from flexwing_ros.assembly import structural_model
     from flexwing_ros.core.rig.adxl345 import specific_force
     from flexwing_ros.nodes.convert import beam_state_of
 
     bag, _ = small_run
     beam = structural_model(small_cfg).beam
-    sensor = builders.adxl345(small_cfg)
+    sensor = assembly.adxl345(small_cfg)
     states = {time_to_ns(m.header.stamp): m for m in read_topic(bag, "/wing/state")}
     imu = read_topic(bag, "/sensors/adxl345/imu")
     stamps = [time_to_ns(m.header.stamp) for m in imu]

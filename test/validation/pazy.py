@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from flexwing_ros.analysis.structure import root_rotation
+from flexwing_ros.assembly import root_rotation
 from flexwing_ros.core.aero import UVLMConfig
 from flexwing_ros.core.aeroelastic import AeroelasticModel, ChordwiseLayout
 from flexwing_ros.core.beam import BeamSections, StrainBeam

@@ -6,14 +6,17 @@ everywhere. Core settings classes keep their own defaults; what the config names
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from flexwing_ros.config import Config, tunnel_speed
 from flexwing_ros.core.rig.adxl345 import Adxl345, Adxl345Settings
 from flexwing_ros.core.rig.fbg import FbgInterrogator, FbgSettings
-from flexwing_ros.core.rig.gust_generator import GustGenerator, GustSettings, ServoSettings
+from flexwing_ros.assembly.structure import root_rotation
+from flexwing_ros.core.rig.gust_generator import GustGenerator, GustSettings, ServoSettings, gust_coefficient
 from flexwing_ros.core.sdt import SdtSettings, ShapeSensing
-from flexwing_ros.errors import ConfigError
+from flexwing_ros.errors import ConfigError, UsageError
 
 
 def leading_edge_y(cfg: Config) -> float:
@@ -62,6 +65,26 @@ def gust_generator(cfg: Config) -> GustGenerator:
         return GustGenerator(gust_settings(cfg), speed)
     except ValueError as exc:
         raise ConfigError(str(exc), "gust") from None
+
+
+def gust_amplitude(cfg: Config, speed: float, frequency_hz: float) -> float:
+    """Gust velocity amplitude at the wing, m/s: ``A_g a_m`` (the paper's section 3.4).
+
+    ``A_g`` is ``gust.coefficient`` (m/s per rad) when given, else the rig's blade model
+    (:func:`flexwing_ros.core.rig.gust_generator.gust_coefficient`, two-blade discrete-vortex model).
+
+    Raises:
+        UsageError: no gust section of kind sinusoidal.
+    """
+    g = cfg.gust
+    if g is None or g.kind != "sinusoidal":
+        raise UsageError("the gust analysis needs a `gust` section of kind sinusoidal")
+    a_m = math.radians(g.blade_amplitude_deg)
+    if g.coefficient is not None:
+        return float(g.coefficient) * a_m
+    A = gust_coefficient(speed, frequency_hz, distance=g.distance, chord=g.blade_chord, separation=g.blade_spacing,
+                         pivot=g.blade_pivot, blade_span=g.blade_span, finite_span=g.finite_span, model="vortex")
+    return abs(A) * a_m
 
 
 def fbg_settings(cfg: Config) -> FbgSettings:
@@ -128,8 +151,6 @@ def shape_sensing(cfg: Config) -> ShapeSensing:
     sdt = cfg.sdt
     settings = SdtSettings() if sdt is None else SdtSettings(method=sdt.method, output_stations=sdt.output_stations)
     lay = interrogator.layout
-    from flexwing_ros.analysis.structure import root_rotation
-
     try:
         return ShapeSensing(settings, cfg.wing.span, lay.stations, lay.y_face, lay.z_face,
                             root_rotation=root_rotation(cfg.wing.root_alpha_deg))
@@ -147,6 +168,7 @@ __all__ = [
     "adxl345_settings",
     "fbg_interrogator",
     "fbg_settings",
+    "gust_amplitude",
     "gust_generator",
     "gust_settings",
     "leading_edge_y",

@@ -15,8 +15,9 @@ The mapping, in the beam's conventions (frame B, local frame G, strains
   inertias diag(Ixx, Iyy, Izz) in G;
 * the root rotation is the root angle of attack: a rotation by ``-alpha`` about X, which raises the
   leading edge (at -Y) toward +Z;
-* gravity (m/s^2 in B) becomes a :class:`BeamLoads` acting on every mass;
-* damping ``modal_ratio`` or ``rayleigh`` becomes a constant matrix built about the undeformed state.
+* gravity (m/s^2 in B) acts on every mass;
+* damping ``modal_ratio`` or ``rayleigh`` becomes a constant matrix built about the undeformed
+  state (or about a given state, for the linear flutter analysis).
 """
 
 from __future__ import annotations
@@ -26,7 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from flexwing_ros.config import WingConfig, section_at
+from flexwing_ros.config import Config, WingConfig, section_at
+from flexwing_ros.core.aeroelastic.coupling import StructurePart
 from flexwing_ros.core.beam import (
     BeamLoads,
     BeamSections,
@@ -81,41 +83,75 @@ def beam_sections(wing: WingConfig, *, root_alpha_deg: float | None = None, elem
     )
 
 
-@dataclass(frozen=True)
+def beam_from_config(cfg: Config) -> StrainBeam:
+    """The strain-based beam of ``cfg.wing``."""
+    return StrainBeam(beam_sections(cfg.wing))
+
+
+def damping_matrix(wing: WingConfig, beam: StrainBeam, q0: FloatArray | None = None) -> FloatArray | None:
+    """The structural damping matrix of ``wing.damping`` about q0 (default undeformed; None when undamped)."""
+    d = wing.damping
+    if d.modal_ratio is not None:
+        return modal_damping_matrix(beam, d.modal_ratio, q0)
+    if d.rayleigh is not None:
+        return rayleigh_damping_matrix(beam, d.rayleigh[0], d.rayleigh[1], q0)
+    return None
+
+
+@dataclass(frozen=True, eq=False)
 class Structure:
-    """The structural model of a config: the beam, its damping and its gravity loads.
+    """The structural model of a config: the beam, its damping and gravity (what the structure
+    needs, with or without air).
 
     Attributes:
         beam: the strain-based beam.
         damping: (n, n) constant damping matrix, or None (undamped).
-        gravity: the gravity loads (None when the config's gravity is zero).
+        gravity_vector: (3,) gravitational acceleration in B, m/s^2.
     """
 
     beam: StrainBeam
     damping: FloatArray | None
-    gravity: BeamLoads | None
+    gravity_vector: FloatArray
+
+    @property
+    def gravity(self) -> BeamLoads | None:
+        """The gravity loads (None when the config's gravity is zero)."""
+        return BeamLoads(gravity=self.gravity_vector) if np.any(self.gravity_vector != 0) else None
 
     def with_gravity(self, loads: BeamLoads | None) -> BeamLoads | None:
         """``loads`` plus gravity (either may be None)."""
-        if self.gravity is None:
+        gravity = self.gravity
+        if gravity is None:
             return loads
-        return self.gravity if loads is None else loads + self.gravity
+        return gravity if loads is None else loads + gravity
 
     @property
     def undeformed_tip(self) -> FloatArray:
         """(3,) tip position of the undeformed beam in B, m."""
         return self.beam.kinematics(np.zeros(self.beam.n_dof)).positions[-1]
 
+    def structure_part(self, alpha: float = 0.0) -> StructurePart:
+        """The structural half of the coupled step."""
+        return StructurePart(self.beam, self.damping, self.gravity_vector, alpha)
+
 
 def build_structure(wing: WingConfig, *, root_alpha_deg: float | None = None, elements: int | None = None) -> Structure:
     """Beam, damping and gravity of a config's ``wing:`` section (overrides as in :func:`beam_sections`)."""
     beam = StrainBeam(beam_sections(wing, root_alpha_deg=root_alpha_deg, elements=elements))
-    damping = None
-    if wing.damping.modal_ratio is not None:
-        damping = modal_damping_matrix(beam, wing.damping.modal_ratio)
-    elif wing.damping.rayleigh is not None:
-        a, b = wing.damping.rayleigh
-        damping = rayleigh_damping_matrix(beam, a, b)
-    g = np.asarray(wing.gravity, float)
-    gravity = BeamLoads(gravity=g) if np.any(g != 0) else None
-    return Structure(beam, damping, gravity)
+    return Structure(beam, damping_matrix(wing, beam), np.asarray(wing.gravity, dtype=float))
+
+
+def structural_model(cfg: Config) -> Structure:
+    """:func:`build_structure` of ``cfg.wing``: the structure every node and analysis uses."""
+    return build_structure(cfg.wing)
+
+
+__all__ = [
+    "Structure",
+    "beam_from_config",
+    "beam_sections",
+    "build_structure",
+    "damping_matrix",
+    "root_rotation",
+    "structural_model",
+]

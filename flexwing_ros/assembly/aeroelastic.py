@@ -1,21 +1,28 @@
-"""Build the coupled aeroelastic model of a config (DESIGN.md section 5) for the analyses.
+"""From a config to the coupled aeroelastic model (DESIGN.md section 5) and a tunnel run's
+initial condition.
 
-The beam comes from ``wing`` through :func:`flexwing_ros.analysis.structure.build_structure`
+The beam comes from ``wing`` through :func:`flexwing_ros.assembly.structure.build_structure`
 (sections, point masses, root angle of attack as the root rotation, damping), the lattice from
 ``aero``. The root angle of attack is a nose-up rotation of the root section about the spar (frame
 B's X): it raises the leading edge toward +Z, so C_BG(root) has columns G1 = X,
 G2 = (0, cos a, -sin a), G3 = (0, sin a, cos a).
+
+The initial condition of a tunnel run is the paper's: the static aeroelastic equilibrium at the
+starting speed (with gravity), so the run starts from rest in its steady state; a structural-only
+config starts from the static deflection under gravity.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from flexwing_ros.analysis.structure import build_structure
-from flexwing_ros.config import Config
+from flexwing_ros.assembly.structure import Structure, build_structure
+from flexwing_ros.config import Config, tunnel_speed
 from flexwing_ros.core.aero import UVLMConfig
+from flexwing_ros.core.aeroelastic.coupling import AeroLoads
 from flexwing_ros.core.aeroelastic.mapping import ChordwiseLayout
 from flexwing_ros.core.aeroelastic.model import AeroelasticModel
+from flexwing_ros.core.beam import BeamState, StaticSolver
 from flexwing_ros.errors import UsageError
 
 
@@ -44,12 +51,29 @@ def build_model(cfg: Config, *, root_alpha_deg: float | None = None, elements: i
     if cfg.aero.spanwise_panels not in (None, n):
         raise UsageError("aero.spanwise_panels must be null or equal wing.elements: the lattice strips coincide "
                          "with the beam elements (the paper's mapping)")
-    # the one config-to-beam builder every analysis and node uses (analysis/structure.py)
     structure = build_structure(wing, root_alpha_deg=root_alpha_deg, elements=n)
-    beam, damping = structure.beam, structure.damping
     uvlm = uvlm_config(cfg)
     layout = ChordwiseLayout.uniform(wing.chord, wing.elastic_axis, cfg.aero.chordwise_panels)
-    return AeroelasticModel(beam, layout, uvlm, np.asarray(wing.gravity, float), damping, wing.chord)
+    return AeroelasticModel(structure.beam, layout, uvlm, structure.gravity_vector, structure.damping, wing.chord)
 
 
-__all__ = ["build_model", "uvlm_config"]
+def initial_condition(cfg: Config, model: Structure) -> BeamState:
+    """The state a tunnel run starts from (at rest, t = 0), with consistent accelerations."""
+    beam = model.beam
+    speed = tunnel_speed(cfg.tunnel, 0.0) if cfg.tunnel is not None else 0.0
+    part = model.structure_part()
+    n_nodes = beam.n_elements + 1
+    if cfg.aero is not None and speed > 0.0 and not cfg.wing.rigid:
+        from flexwing_ros.core.aeroelastic.static import solve_static_aero
+
+        eq = solve_static_aero(build_model(cfg), speed)
+        return part.initial_state(eq.q, None, eq.loads, 0.0)
+    gravity = model.gravity
+    if gravity is not None and not cfg.wing.rigid:
+        q = StaticSolver(beam).solve(gravity).q
+    else:
+        q = np.zeros(beam.n_dof)
+    return part.initial_state(q, None, AeroLoads.zero(n_nodes), 0.0)
+
+
+__all__ = ["build_model", "initial_condition", "uvlm_config"]
