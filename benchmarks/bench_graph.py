@@ -28,7 +28,7 @@ import time
 from pathlib import Path
 
 from flexwing_ros.config import load_config
-from flexwing_ros.graph import run_tunnel
+from flexwing_ros.tunnel_graph import run_tunnel
 
 CALLBACKS = {
     "tunnel": ("flexwing_ros.nodes.tunnel", "TunnelNode", "on_state"),

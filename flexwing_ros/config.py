@@ -1017,6 +1017,22 @@ def dump_yaml(cfg: Config) -> str:
     return yaml.dump(to_dict(cfg), Dumper=_Dumper, sort_keys=False, default_flow_style=None, width=100)
 
 
+#: metadata.yaml custom_data key holding the resolved config of a run (replay and compare read it).
+CONFIG_KEY = "flexwing_config"
+
+
+def bag_config(bag: str | Path) -> Config:
+    """The resolved config a bag was recorded with (``flexwing run`` keeps it in the bag's metadata)."""
+    from flexwing_ros.bag import bag_info
+    from flexwing_ros.errors import BagError
+
+    info = bag_info(bag)
+    text = info.custom_data.get(CONFIG_KEY)
+    if not text:
+        raise BagError(f"{bag} was not recorded by flexwing run (no {CONFIG_KEY} in its metadata)")
+    return config_from_dict(parse_yaml(text, f"{bag} metadata"), source=f"{bag} metadata")
+
+
 def schema_lines(cls: type = Config, prefix: str = "") -> list[str]:
     """One line per key of the schema: path, default and documentation."""
     lines = []
@@ -1137,6 +1153,7 @@ def tunnel_speed(tunnel: TunnelConfig, t: float) -> float:
 DEFAULT_CONFIG = Path(__file__).resolve().parent.parent / "config" / "meng2021.yaml"
 
 __all__ = [
+    "CONFIG_KEY",
     "DEFAULT_CONFIG",
     "Adxl345Config",
     "AeroConfig",
@@ -1156,6 +1173,7 @@ __all__ = [
     "SparConfig",
     "TunnelConfig",
     "WingConfig",
+    "bag_config",
     "config_from_dict",
     "dump_yaml",
     "estimate_run",

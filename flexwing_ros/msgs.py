@@ -21,6 +21,20 @@ from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 
 PACKAGE = "flexwing_msgs"
 
+# The message types of the tunnel graph.
+T_CLOCK = "rosgraph_msgs/msg/Clock"
+T_CONDITION = "flexwing_msgs/msg/TunnelCondition"
+T_SERVO = "flexwing_msgs/msg/GustServo"
+T_FIELD = "flexwing_msgs/msg/GustField"
+T_LOADS = "flexwing_msgs/msg/AeroLoads"
+T_STATE = "flexwing_msgs/msg/BeamState"
+T_FBG = "flexwing_msgs/msg/FbgScan"
+T_ADXL = "flexwing_msgs/msg/Adxl345Raw"
+T_IMU = "sensor_msgs/msg/Imu"
+T_SHAPE = "flexwing_msgs/msg/WingShape"
+T_POINT = "geometry_msgs/msg/PointStamped"
+T_MARKERS = "visualization_msgs/msg/MarkerArray"
+
 
 def _msg_dir() -> Path:
     """Locate the msg directory in a source checkout or an installed share/ tree."""
@@ -168,6 +182,18 @@ def msgdef_text(typename: str) -> str:
 
 
 __all__ = [
+    "T_ADXL",
+    "T_CLOCK",
+    "T_CONDITION",
+    "T_FBG",
+    "T_FIELD",
+    "T_IMU",
+    "T_LOADS",
+    "T_MARKERS",
+    "T_POINT",
+    "T_SERVO",
+    "T_SHAPE",
+    "T_STATE",
     "CUSTOM_TYPES",
     "MSG_DIR",
     "PACKAGE",

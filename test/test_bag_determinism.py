@@ -33,7 +33,7 @@ def test_same_seed_runs_give_byte_identical_mcap_files(tmp_path):
     """Two inproc runs of the same config and seed, to bags of different names: the MCAP files are
     identical byte for byte, and metadata.yaml differs only in the file name it lists."""
     from flexwing_ros.config import load_config
-    from flexwing_ros.graph import run_tunnel, with_duration
+    from flexwing_ros.tunnel_graph import run_tunnel, with_duration
 
     cfg = with_duration(load_config(SMALL), 0.1)  # 50 steps, 10 chunk periods
     a, b = tmp_path / "first", tmp_path / "second"

@@ -21,7 +21,7 @@ RANGE = re.compile(r"sim time (\d+\.\d+)-(\d+\.\d+) s")
 def small_bag(tmp_path_factory):
     """One inproc run of the small test config (0.04 s simulated, a few seconds)."""
     from flexwing_ros.config import load_config
-    from flexwing_ros.graph import run_tunnel
+    from flexwing_ros.tunnel_graph import run_tunnel
 
     out = tmp_path_factory.mktemp("integrity") / "small"
     run_tunnel(load_config(SMALL), out, transport="inproc")

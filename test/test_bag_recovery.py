@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parent.parent
 _KILLED_RUN = textwrap.dedent(
     """
     import sys
-    from flexwing_ros import bag, graph
+    from flexwing_ros import bag, tunnel_graph as graph
     from flexwing_ros.config import load_config
 
     class Reporting(bag.BagRecorder):

@@ -68,7 +68,7 @@ def test_inproc_graph_runs_with_the_configured_threads(tmp_path, threads):
     """The whole inproc graph runs under ``run.blas_threads``, whatever the process had before."""
     from blas_probe import BlasProbe  # test/ is on the path (pytest prepends it)
 
-    from flexwing_ros.graph import run_tunnel
+    from flexwing_ros.tunnel_graph import run_tunnel
 
     out = tmp_path / "probe.jsonl"
     with threadpool_limits(limits=3 - threads):  # start from the other value: the run must change it
@@ -84,7 +84,7 @@ def test_every_dds_node_process_has_one_blas_thread(tmp_path, dds_domain):
     """Each dds child limits its own BLAS: the limit is applied after the fork, in the child."""
     from blas_probe import BlasProbe
 
-    from flexwing_ros.graph import run_tunnel
+    from flexwing_ros.tunnel_graph import run_tunnel
 
     out = tmp_path / "probe.jsonl"
     run_tunnel(_small_cfg(1), tmp_path / "bag", transport="dds",

@@ -43,7 +43,7 @@ def test_json_output_is_never_left_half_written(tmp_path, monkeypatch):
 
     import pytest
 
-    from flexwing_ros.commands.common import write_json
+    from flexwing_ros.outputs import write_json
     from flexwing_ros.errors import UsageError
 
     def half_then_full(self, text, *args, **kwargs):

@@ -108,7 +108,7 @@ def compare_bags(ref: Path, new: Path) -> list[str]:
 
 
 def _record(cfg: Any, out: Path) -> Path:
-    from flexwing_ros.graph import run_tunnel
+    from flexwing_ros.tunnel_graph import run_tunnel
 
     run_tunnel(cfg, out, transport="inproc")
     return out

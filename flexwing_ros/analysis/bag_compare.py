@@ -40,8 +40,8 @@ def load_comparison(bag: str | Path) -> ComparisonData:
             (never numbers from damaged data).
     """
     from flexwing_ros.assembly import structural_model
-    from flexwing_ros.graph import bag_config
-    from flexwing_ros.nodes.convert import beam_state_of
+    from flexwing_ros.config import bag_config
+    from flexwing_ros.convert import beam_state_of
 
     cfg = bag_config(bag)
     verify_bag(bag)  # every chunk's CRC first: a damaged chunk is an error naming its topics and times

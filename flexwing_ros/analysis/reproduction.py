@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from flexwing_ros.commands.common import write_json
+from flexwing_ros.outputs import write_json
 from flexwing_ros.config import Config, load_config
 from flexwing_ros.core.aeroelastic.flutter import FlutterSettings, run_probe
 from flexwing_ros.core.beam import BeamLoads, modal_analysis, solve_static

@@ -40,8 +40,8 @@ def gust_case_study(
     from flexwing_ros import assembly as builders
     from flexwing_ros.assembly import structural_model
     from flexwing_ros.bag import read_topic
-    from flexwing_ros.graph import run_tunnel
-    from flexwing_ros.nodes.convert import beam_state_of
+    from flexwing_ros.tunnel_graph import run_tunnel
+    from flexwing_ros.convert import beam_state_of
 
     base = load_config(cfg) if not isinstance(cfg, Config) else cfg
     settle = base.tunnel.settle_time if base.tunnel is not None else 0.0

@@ -405,7 +405,7 @@ def _add_args(p: argparse.ArgumentParser) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from flexwing_ros.commands.common import write_json
+    from flexwing_ros.outputs import write_json
 
     res = run_study(quick=args.quick)
     if not args.no_gust:

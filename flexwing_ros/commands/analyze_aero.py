@@ -14,7 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from flexwing_ros.commands.common import Progress, add_output_args, plots_dir, write_json
+from flexwing_ros.commands.common import Progress, add_output_args
+from flexwing_ros.outputs import plots_dir, write_json
 from flexwing_ros.config import Config, load_config, tunnel_speed
 from flexwing_ros.core.aero import SteadyVLM, UnsteadyVLM, UVLMConfig, rectangular_grid
 from flexwing_ros.errors import ConfigError, UsageError

@@ -22,7 +22,8 @@ from flexwing_ros.config import load_config
 from flexwing_ros.core.aeroelastic.flutter import FlutterSettings
 from flexwing_ros.errors import UsageError
 
-from .common import Progress, add_output_args, plots_dir, write_json
+from flexwing_ros.commands.common import Progress, add_output_args
+from flexwing_ros.outputs import plots_dir, write_json
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]

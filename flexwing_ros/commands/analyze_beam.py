@@ -16,7 +16,8 @@ from typing import Any
 import numpy as np
 
 from flexwing_ros.assembly import Structure, build_structure
-from flexwing_ros.commands.common import Progress, add_output_args, plots_dir, write_json
+from flexwing_ros.commands.common import Progress, add_output_args
+from flexwing_ros.outputs import plots_dir, write_json
 from flexwing_ros.config import load_config
 from flexwing_ros.core.beam import MODE_KINDS, BeamLoads, NewmarkIntegrator, StaticSolver, modal_analysis
 from flexwing_ros.core.beam.so3 import rotation_vector

@@ -16,7 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from flexwing_ros.commands.common import Progress, add_output_args, plots_dir, write_json
+from flexwing_ros.commands.common import Progress, add_output_args
+from flexwing_ros.outputs import plots_dir, write_json
 from flexwing_ros.config import load_config
 from flexwing_ros.errors import UsageError
 

@@ -7,7 +7,7 @@ import dataclasses
 from pathlib import Path
 
 from flexwing_ros.bag import bag_info, format_bag_info, reindex, verify_bag
-from flexwing_ros.commands.common import write_json
+from flexwing_ros.outputs import write_json
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]

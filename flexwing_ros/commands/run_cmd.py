@@ -8,12 +8,13 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from flexwing_ros.commands.common import add_output_args, plots_dir, write_json
+from flexwing_ros.commands.common import add_output_args
+from flexwing_ros.outputs import plots_dir, write_json
 from flexwing_ros.config import load_config
 from flexwing_ros.errors import FlexwingError, UsageError
 
 if TYPE_CHECKING:
-    from flexwing_ros.graph import RunSummary
+    from flexwing_ros.tunnel_graph import RunSummary
 
 TRANSPORT_CHOICES = ("inproc", "dds", "ros")
 
@@ -96,9 +97,9 @@ def _stopped_line(partial: RunSummary, exc: FlexwingError, out: Path) -> str:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from flexwing_ros.graph import run_tunnel
+    from flexwing_ros.tunnel_graph import run_tunnel
 
-    from flexwing_ros.graph import with_duration
+    from flexwing_ros.tunnel_graph import with_duration
 
     cfg = load_config(args.config)
     if args.duration is not None:
@@ -108,7 +109,7 @@ def _run(args: argparse.Namespace) -> int:
     duration = cfg.run.duration
     line = _ProgressLine(duration, not args.quiet)
     transport = args.transport or cfg.run.transport
-    from flexwing_ros.graph import check_transport
+    from flexwing_ros.tunnel_graph import check_transport
 
     check_transport(transport)
     print(f"running {cfg.name} on {transport} for {duration:g} s (dt {cfg.run.dt:g} s), recording to {out}")
@@ -188,11 +189,11 @@ def _replay(args: argparse.Namespace) -> int:
     from flexwing_ros.bag import BagRecorder
     from flexwing_ros.blas import blas_threads
     from flexwing_ros.config import SdtConfig, dump_yaml
-    from flexwing_ros.graph import CONFIG_KEY, bag_config
+    from flexwing_ros.config import CONFIG_KEY, bag_config
     from flexwing_ros.nodes.replay import ReplayNode
     from flexwing_ros.nodes.sdt import SdtNode
     from flexwing_ros.transport.dds import DdsSettings
-    from flexwing_ros.transport.graph import run_graph
+    from flexwing_ros.transport.runner import run_graph
 
     import math
 

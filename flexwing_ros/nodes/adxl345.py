@@ -17,7 +17,7 @@ from flexwing_ros.config import Config
 from flexwing_ros.nodes.common import (
     ADXL_IMU, ADXL_RAW, COUPLING_QOS, SENSOR_QOS, T_ADXL, T_IMU, T_STATE, WING_STATE, node_config,
 )
-from flexwing_ros.nodes.convert import beam_state_of
+from flexwing_ros.convert import beam_state_of
 from flexwing_ros.transport.api import Context, Node
 
 

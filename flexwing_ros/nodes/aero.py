@@ -14,7 +14,7 @@ from flexwing_ros.config import Config, tunnel_speed
 from flexwing_ros.nodes.common import (
     AERO_LOADS, COUPLING_QOS, GUST_FIELD, T_FIELD, T_LOADS, T_STATE, WING_STATE, node_config,
 )
-from flexwing_ros.nodes.convert import ProfileGust, aero_loads_msg, beam_state_of
+from flexwing_ros.convert import ProfileGust, aero_loads_msg, beam_state_of
 from flexwing_ros.transport.api import Context, Node
 from flexwing_ros.transport.sync import ExactTimeSynchronizer
 

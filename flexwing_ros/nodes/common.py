@@ -10,6 +10,20 @@ from __future__ import annotations
 from flexwing_ros.blas import limit_blas_threads
 from flexwing_ros.config import Config, load_config
 from flexwing_ros.errors import ConfigError
+from flexwing_ros.msgs import (  # the message types, defined with the messages
+    T_ADXL,
+    T_CLOCK,
+    T_CONDITION,
+    T_FBG,
+    T_FIELD,
+    T_IMU,
+    T_LOADS,
+    T_MARKERS,
+    T_POINT,
+    T_SERVO,
+    T_SHAPE,
+    T_STATE,
+)
 from flexwing_ros.transport.api import LATCHED, LOCKSTEP, Node, QoSProfile
 
 # Topics (DESIGN.md section 3).
@@ -25,20 +39,6 @@ ADXL_RAW = "/sensors/adxl345/raw"
 ADXL_IMU = "/sensors/adxl345/imu"
 SDT_SHAPE = "/sdt/shape"
 SDT_TIP = "/sdt/tip"
-
-# Types.
-T_CLOCK = "rosgraph_msgs/msg/Clock"
-T_CONDITION = "flexwing_msgs/msg/TunnelCondition"
-T_SERVO = "flexwing_msgs/msg/GustServo"
-T_FIELD = "flexwing_msgs/msg/GustField"
-T_LOADS = "flexwing_msgs/msg/AeroLoads"
-T_STATE = "flexwing_msgs/msg/BeamState"
-T_FBG = "flexwing_msgs/msg/FbgScan"
-T_ADXL = "flexwing_msgs/msg/Adxl345Raw"
-T_IMU = "sensor_msgs/msg/Imu"
-T_SHAPE = "flexwing_msgs/msg/WingShape"
-T_POINT = "geometry_msgs/msg/PointStamped"
-T_MARKERS = "visualization_msgs/msg/MarkerArray"
 
 #: Coupling and sensor topics are all reliable and lossless: the recorded bag must hold every
 #: sample, and the determinism test compares payloads byte for byte.

@@ -19,7 +19,7 @@ from flexwing_ros.errors import ConvergenceError
 from flexwing_ros.nodes.common import (
     AERO_LOADS, CLOCK, COUPLING_QOS, T_CLOCK, T_LOADS, T_STATE, WING_STATE, node_config,
 )
-from flexwing_ros.nodes.convert import aero_loads_of, beam_state_msg
+from flexwing_ros.convert import aero_loads_of, beam_state_msg
 from flexwing_ros.transport.api import Context, Node
 
 

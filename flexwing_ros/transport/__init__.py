@@ -23,7 +23,7 @@ from flexwing_ros.transport.api import (
     Time,
     Timer,
 )
-from flexwing_ros.transport.graph import TRANSPORTS, run_graph
+from flexwing_ros.transport.runner import TRANSPORTS, run_graph
 from flexwing_ros.transport.pacing import RealtimePacer
 from flexwing_ros.transport.result import GraphResult
 from flexwing_ros.transport.sync import ExactTimeSynchronizer

@@ -20,7 +20,7 @@ def small_cfg():
 @pytest.fixture(scope="session")
 def small_run(small_cfg, tmp_path_factory):
     """One inproc run of the small config, shared by the read-only tests."""
-    from flexwing_ros.graph import run_tunnel
+    from flexwing_ros.tunnel_graph import run_tunnel
 
     out = tmp_path_factory.mktemp("runs") / "small"
     summary = run_tunnel(small_cfg, out, transport="inproc")

@@ -7,7 +7,7 @@ import numpy as np
 from flexwing_ros import msgs
 from flexwing_ros.assembly import structural_model
 from flexwing_ros.core.beam import BeamState
-from flexwing_ros.nodes.convert import ProfileGust, aero_loads_msg, aero_loads_of, beam_state_msg, beam_state_of
+from flexwing_ros.convert import ProfileGust, aero_loads_msg, aero_loads_of, beam_state_msg, beam_state_of
 
 
 def test_beam_state_round_trip(small_cfg):

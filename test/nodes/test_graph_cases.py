@@ -9,7 +9,7 @@ import pytest
 
 from flexwing_ros.bag import bag_info, read_topic
 from flexwing_ros.config import ScheduleRow, TunnelConfig, config_from_dict
-from flexwing_ros.graph import run_tunnel
+from flexwing_ros.tunnel_graph import run_tunnel
 from flexwing_ros.msgs import time_to_ns
 
 
@@ -96,8 +96,8 @@ def test_structure_start_delay_holds_the_first_state(small_cfg, tmp_path):
     """The start_delay parameter (for ros2 launch) delays step 0 by that much wall time, nothing else."""
     import time as _time
 
-    from flexwing_ros.transport.graph import run_graph
-    from flexwing_ros.graph import node_factories
+    from flexwing_ros.transport.runner import run_graph
+    from flexwing_ros.tunnel_graph import node_factories
 
     cfg = replace(small_cfg, run=replace(small_cfg.run, duration=0.004))
     rows: list = []

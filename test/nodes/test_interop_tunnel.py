@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_real_rclpy_reads_the_tunnel_graph(ros_python, small_cfg, tmp_path, dds_domain, ros_environment, line_reader):
-    from flexwing_ros.graph import run_tunnel
+    from flexwing_ros.tunnel_graph import run_tunnel
     from flexwing_ros.transport.dds import DdsSettings
 
     domain = dds_domain

@@ -64,7 +64,7 @@ def test_accelerometer_reads_the_specific_force_of_the_truth(small_run, small_cf
     from flexwing_ros import assembly
     from flexwing_ros.assembly import structural_model
     from flexwing_ros.core.rig.adxl345 import specific_force
-    from flexwing_ros.nodes.convert import beam_state_of
+    from flexwing_ros.convert import beam_state_of
 
     bag, _ = small_run
     beam = structural_model(small_cfg).beam
@@ -131,7 +131,7 @@ def test_replay_reruns_sdt_with_another_method(small_run, run_cli, tmp_path):
 
 
 def test_same_seed_same_bag_payloads(small_cfg, small_run, tmp_path):
-    from flexwing_ros.graph import run_tunnel
+    from flexwing_ros.tunnel_graph import run_tunnel
 
     bag, _ = small_run
     run_tunnel(small_cfg, tmp_path / "again", transport="inproc")
@@ -143,7 +143,7 @@ def test_same_seed_same_bag_payloads(small_cfg, small_run, tmp_path):
 def test_other_seed_other_noise(small_cfg, small_run, tmp_path):
     from dataclasses import replace
 
-    from flexwing_ros.graph import run_tunnel
+    from flexwing_ros.tunnel_graph import run_tunnel
 
     bag, _ = small_run
     cfg = replace(small_cfg, run=replace(small_cfg.run, seed=4, duration=0.01))
@@ -158,7 +158,7 @@ def test_other_seed_other_noise(small_cfg, small_run, tmp_path):
 @pytest.mark.slow
 def test_dds_gives_the_same_payloads_as_inproc(small_cfg, small_run, tmp_path):
     """Every node in its own process on Cyclone DDS (loopback only): byte-identical messages."""
-    from flexwing_ros.graph import run_tunnel
+    from flexwing_ros.tunnel_graph import run_tunnel
 
     bag, _ = small_run
     summary = run_tunnel(small_cfg, tmp_path / "dds", transport="dds")

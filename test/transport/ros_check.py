@@ -7,7 +7,7 @@ import json
 import sys
 
 from flexwing_ros.errors import TransportError
-from flexwing_ros.transport.graph import run_graph
+from flexwing_ros.transport.runner import run_graph
 from flexwing_ros.transport.toy import STD_GRAPH, TOY_GRAPH
 
 

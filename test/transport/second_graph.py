@@ -4,7 +4,7 @@ the launcher's one-line refusal, as the CLI does, and exits with the error's sta
 import sys
 
 from flexwing_ros.errors import FlexwingError
-from flexwing_ros.transport.graph import run_graph
+from flexwing_ros.transport.runner import run_graph
 from flexwing_ros.transport.toy import TOY_GRAPH, toy_parameters
 
 

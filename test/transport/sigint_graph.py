@@ -5,7 +5,7 @@ import signal
 import sys
 
 from flexwing_ros.errors import TransportError
-from flexwing_ros.transport.graph import run_graph
+from flexwing_ros.transport.runner import run_graph
 from flexwing_ros.transport.toy import TOY_GRAPH, toy_parameters
 
 

@@ -13,7 +13,7 @@ import pytest
 
 from flexwing_ros import msgs
 from flexwing_ros.errors import TransportError
-from flexwing_ros.transport.graph import run_graph
+from flexwing_ros.transport.runner import run_graph
 from flexwing_ros.transport.toy import STD_GRAPH, TOY_GRAPH, toy_parameters
 
 HERE = Path(__file__).resolve().parent

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from flexwing_ros.errors import TransportError
-from flexwing_ros.transport.graph import run_graph
+from flexwing_ros.transport.runner import run_graph
 from flexwing_ros.transport.toy import TOY_GRAPH, toy_parameters
 
 HERE = Path(__file__).resolve().parent

@@ -22,7 +22,7 @@ import pytest
 
 from flexwing_ros import msgs
 from flexwing_ros.transport.dds import DdsSettings
-from flexwing_ros.transport.graph import run_graph
+from flexwing_ros.transport.runner import run_graph
 from flexwing_ros.transport.toy import TOY_GRAPH, toy_parameters
 
 pytestmark = [pytest.mark.interop, pytest.mark.slow]
@@ -77,7 +77,7 @@ def test_real_rclpy_reads_the_tunnel_graph(ros_python: Path, dds_domain: int, ro
     """The real graph (config/meng2021.yaml, 0.05 s) on dds: /clock and /sensors/adxl345/imu as
     a real rclpy node receives them equal what we record, and the custom topics are listed."""
     from flexwing_ros.config import load_config
-    from flexwing_ros.graph import node_factories
+    from flexwing_ros.tunnel_graph import node_factories
 
     cfg = load_config(ROOT / "config" / "meng2021.yaml")
     imu_topic = "/sensors/adxl345/imu"

@@ -12,7 +12,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from flexwing_ros import msgs
-from flexwing_ros.nodes.common import T_LOADS, T_STATE
+from flexwing_ros.msgs import T_LOADS, T_STATE
 
 
 def beam_state_msg(beam: Any, state: Any, step: int, *, iterations: int = 0, residual: float = 0.0,

@@ -19,27 +19,11 @@ from typing import Any
 
 from flexwing_ros.bag import BagRecorder
 from flexwing_ros.blas import blas_threads
-from flexwing_ros.config import Config, config_from_dict, dump_yaml, parse_yaml, to_dict
+from flexwing_ros.config import CONFIG_KEY, Config, config_from_dict, dump_yaml, to_dict
 from flexwing_ros.errors import FlexwingError, TransportError, UsageError
 from flexwing_ros.stopping import shield
 
 log = logging.getLogger(__name__)
-
-#: metadata.yaml custom_data key holding the resolved config of the run (replay and compare read it).
-CONFIG_KEY = "flexwing_config"
-
-
-def bag_config(bag: str | Path) -> Config:
-    """The resolved config a bag was recorded with."""
-
-    from flexwing_ros.bag import bag_info
-    from flexwing_ros.errors import BagError
-
-    info = bag_info(bag)
-    text = info.custom_data.get(CONFIG_KEY)
-    if not text:
-        raise BagError(f"{bag} was not recorded by flexwing run (no {CONFIG_KEY} in its metadata)")
-    return config_from_dict(parse_yaml(text, f"{bag} metadata"), source=f"{bag} metadata")
 
 
 def node_classes(cfg: Config) -> list[type]:
@@ -71,7 +55,7 @@ def node_factories(cfg: Config) -> list[Callable[[Any], Any]]:
 
 def check_transport(transport: str) -> None:
     """A user error (exit 2) for a transport that does not exist or cannot run here."""
-    from flexwing_ros.transport.graph import TRANSPORTS
+    from flexwing_ros.transport.runner import TRANSPORTS
 
     if transport not in TRANSPORTS:
         raise UsageError(f"unknown transport {transport!r}; expected one of {', '.join(TRANSPORTS)}")
@@ -163,7 +147,7 @@ def run_tunnel(
         FlexwingError: after closing the bag, when the run failed (a node raised, the solver
             diverged, a process died, SIGINT); the message names the node and the sim time.
     """
-    from flexwing_ros.transport.graph import run_graph
+    from flexwing_ros.transport.runner import run_graph
 
     if duration is not None:
         cfg = with_duration(cfg, duration)
@@ -227,4 +211,4 @@ def run_tunnel(
     return summary
 
 
-__all__ = ["CONFIG_KEY", "RunSummary", "with_duration", "bag_config", "node_classes", "node_factories", "run_tunnel"]
+__all__ = ["RunSummary", "with_duration", "node_classes", "node_factories", "run_tunnel"]
