@@ -31,6 +31,7 @@ from typing import Any, Union
 import yaml
 
 from flexwing_ros.errors import ConfigError
+from flexwing_ros.names import TRANSPORTS
 
 Check = Callable[[Any], "str | None"]
 
@@ -242,6 +243,13 @@ class DampingConfig:
     modal_ratio: float | None = opt(None, "damping ratio applied to every mode (e.g. 0.01)", between(0.0, 1.0))
     rayleigh: tuple[float, ...] | None = opt(None, "[alpha (1/s), beta (s)]: C = alpha M + beta K", length(2))
 
+    def _validate(self, path: str) -> None:
+        """Checks that involve several fields of this section (``path``: where it sits in the file)."""
+        if self.modal_ratio is not None and self.rayleigh is not None:
+            raise ConfigError("give modal_ratio or rayleigh, not both", path)
+        if self.rayleigh is not None and any(c < 0 for c in self.rayleigh):
+            raise ConfigError(f"expected non-negative coefficients, got {_shown(self.rayleigh)}", _at(path, "rayleigh"))
+
 
 @dataclass(frozen=True)
 class WingConfig:
@@ -258,6 +266,16 @@ class WingConfig:
     gravity: tuple[float, ...] = opt((0.0, 0.0, 0.0), "m/s^2, gravity in frame B (the tunnel wing hangs along +X)", length(3))
     damping: DampingConfig = opt(DampingConfig(), "structural damping")
     rigid: bool = opt(False, "true: the wing does not deform (aerodynamics-only case)")
+
+    def _validate(self, path: str) -> None:
+        """Checks that involve several fields of this section (``path``: where it sits in the file)."""
+        rows = self.section
+        if len(rows) > 1 or rows[0].s != 0.0:
+            if rows[0].s != 0.0:
+                raise ConfigError("the first section row must start at s: 0", _at(path, "section[0].s"))
+            for i in range(1, len(rows)):
+                if rows[i].s <= rows[i - 1].s:
+                    raise ConfigError("section rows must have strictly increasing s", _at(path, f"section[{i}].s"))
 
 
 @dataclass(frozen=True)
@@ -290,6 +308,19 @@ class TunnelConfig:
     schedule: tuple[ScheduleRow, ...] | None = opt(None, "list of {t, speed} rows, t increasing from 0", at_most_items(SCHEDULE_ROWS_MAX, _ROWS))
     settle_time: float = opt(0.0, "s, time before the gust generator starts (the test phase)", non_negative)
 
+    def _validate(self, path: str) -> None:
+        """Checks that involve several fields of this section (``path``: where it sits in the file)."""
+        if (self.speed is None) == (self.schedule is None):
+            raise ConfigError("give exactly one of 'speed' or 'schedule'", path)
+        if self.schedule is not None:
+            if not self.schedule:
+                raise ConfigError("expected a non-empty list of {t, speed} rows", _at(path, "schedule"))
+            if self.schedule[0].t != 0.0:
+                raise ConfigError("the first schedule row must have t: 0", _at(path, "schedule[0].t"))
+            for i in range(1, len(self.schedule)):
+                if self.schedule[i].t <= self.schedule[i - 1].t:
+                    raise ConfigError("schedule times must increase strictly", _at(path, f"schedule[{i}].t"))
+
 
 @dataclass(frozen=True)
 class ServoConfig:
@@ -317,11 +348,24 @@ class GustConfig:
     blade_spacing: float = opt(0.6, "m, distance between the two blades", positive)
     blade_pivot: float = opt(0.25, "chord fraction of the blade pivot from its leading edge", fraction)
     finite_span: bool = opt(True, "apply the blades' lifting-line factor AR / (AR + 2) in the gust model")
+    model: str = opt("vortex", "the rig's blade model when coefficient is null: vortex (2-D discrete-vortex simulation of both blades, interference included) or theodorsen (closed form, one blade doubled, interference neglected: about 12 % high at the paper's spacing)", one_of("vortex", "theodorsen"))
     ramp_cycles: float = opt(0.0, "cycles over which the blade amplitude ramps up (0 = a step)", non_negative)
     length: float = opt(1.0, "m, gust length of a one_minus_cosine gust", positive)
     amplitude: float = opt(0.5, "m/s, peak of a one_minus_cosine gust", non_negative)
     samples: tuple[tuple[float, ...], ...] = opt((), "[[t, w], ...] for a sampled gust (m/s at the wing)", at_most_items(GUST_SAMPLES_MAX, _ROWS))
     servo: ServoConfig = opt(ServoConfig(), "servo model")
+
+    def _validate(self, path: str) -> None:
+        """Checks that involve several fields of this section (``path``: where it sits in the file)."""
+        for i, row in enumerate(self.samples):  # every kind: rows that are not pairs are a mistake, not data
+            if len(row) != 2:
+                raise ConfigError("expected a [t, w] pair", _at(path, f"samples[{i}]"))
+        if self.kind == "sampled":
+            if len(self.samples) < 2:
+                raise ConfigError("a sampled gust needs at least two [t, w] rows", _at(path, "samples"))
+            ts = [row[0] for row in self.samples]
+            if any(b <= a for a, b in zip(ts, ts[1:])):
+                raise ConfigError("sample times must increase strictly", _at(path, "samples"))
 
 
 @dataclass(frozen=True)
@@ -344,6 +388,16 @@ class FbgConfig:
     # 1.9 % with "linear")
     strain_field: str = opt("linear", "what a grating reads: strains interpolated linearly between element centres (the continuous spar), or the constant strain of its element", one_of("linear", "element"))
     dropout_probability: float = opt(0.0, "probability that a grating drops out of a scan", fraction)
+
+    def _validate(self, path: str) -> None:
+        """Checks that involve several fields of this section (``path``: where it sits in the file)."""
+        for i, face in enumerate(self.faces):
+            if face not in _FACES:
+                raise ConfigError(f"expected one of {', '.join(_FACES)}, got {_describe(face)}", _at(path, f"faces[{i}]"))
+        if len({_FACE_ALIASES.get(f, f) for f in self.faces}) != len(self.faces):
+            raise ConfigError("faces must not repeat", _at(path, "faces"))
+        if len(set(self.stations)) != len(self.stations):
+            raise ConfigError("stations must not repeat", _at(path, "stations"))
 
 
 @dataclass(frozen=True)
@@ -393,7 +447,7 @@ class RunConfig:
     duration: float = opt(10.0, "s, simulated time", positive, at_most(DURATION_MAX, "11.6 simulated days; the run is also bounded to %d steps" % STEPS_MAX))
     dt: float = opt(0.002, "s, coupled time step", positive, no_less_than(DT_MIN, "bag stamps are integer nanoseconds"))
     seed: int = opt(0, "seed of every random number stream (sensor noise, dropouts)", non_negative)
-    transport: str = opt("inproc", "node transport", one_of("inproc", "dds", "ros"))
+    transport: str = opt("inproc", "node transport", one_of(*TRANSPORTS))
     realtime_factor: float = opt(0.0, "pace the run at this real-time factor; 0 = as fast as possible", non_negative)
     blas_threads: int = opt(1, "BLAS/OpenMP threads per solver process (1: small dense solves thrash with more on a shared machine)", at_least(1), at_most(BLAS_THREADS_MAX, "threads per process"))
     dds: DdsConfig = opt(DdsConfig(), "dds transport settings")
@@ -416,6 +470,27 @@ class Config:
     def structural_only(self) -> bool:
         """True when the config has no aerodynamics."""
         return self.aero is None
+
+    def _validate(self, path: str) -> None:
+        """Checks that involve several fields of this section (``path``: where it sits in the file)."""
+        wing = self.wing
+        if self.run.dt >= self.run.duration:
+            raise ConfigError(f"expected dt smaller than run.duration ({self.run.duration} s)", "run.dt")
+        steps = self.run.duration / self.run.dt
+        if steps > STEPS_MAX:  # before rounding: a huge ratio must not overflow
+            raise ConfigError(f"expected at most {STEPS_MAX} steps of run.dt = {self.run.dt} s, got {steps:.3g} steps",
+                              "run.duration")
+        if abs(steps - round(steps)) > 1e-6 * steps:  # a run is a whole number of coupled steps
+            raise ConfigError(f"expected a whole number of run.dt = {self.run.dt} s steps, got {steps:.6g} steps",
+                              "run.duration")
+        if wing.rigid and self.aero is None:
+            raise ConfigError("a rigid wing needs an 'aero' section (aerodynamics-only case)", "wing.rigid")
+        spar = wing.spar
+        if spar.width > wing.chord:
+            raise ConfigError(f"the spar ({spar.width} m wide) does not fit in the chord ({wing.chord} m)", "wing.spar.width")
+        if self.aero is not None and self.tunnel is None:
+            raise ConfigError("an aerodynamic case needs a 'tunnel' section (speed)", "tunnel")
+        _check_estimate(self)
 
 
 # --------------------------------------------------------------------------------------------
@@ -543,70 +618,16 @@ _FACES = ("flap", "flap+", "flap-", "edge", "edge+", "edge-")
 _FACE_ALIASES = {"flap": "flap+", "edge": "edge+"}
 
 
+def _at(path: str, key: str) -> str:
+    """The dotted path of ``key`` inside the section at ``path``."""
+    return f"{path}.{key}" if path else key
+
+
 def _cross_check(obj: Any, path: str) -> None:
-    """Checks that involve several fields of one section."""
-    p = (lambda k: f"{path}.{k}" if path else k)
-    if isinstance(obj, WingConfig):
-        rows = obj.section
-        if len(rows) > 1 or rows[0].s != 0.0:
-            if rows[0].s != 0.0:
-                raise ConfigError("the first section row must start at s: 0", p("section[0].s"))
-            for i in range(1, len(rows)):
-                if rows[i].s <= rows[i - 1].s:
-                    raise ConfigError("section rows must have strictly increasing s", p(f"section[{i}].s"))
-    elif isinstance(obj, DampingConfig):
-        if obj.modal_ratio is not None and obj.rayleigh is not None:
-            raise ConfigError("give modal_ratio or rayleigh, not both", path)
-        if obj.rayleigh is not None and any(c < 0 for c in obj.rayleigh):
-            raise ConfigError(f"expected non-negative coefficients, got {_shown(obj.rayleigh)}", p("rayleigh"))
-    elif isinstance(obj, TunnelConfig):
-        if (obj.speed is None) == (obj.schedule is None):
-            raise ConfigError("give exactly one of 'speed' or 'schedule'", path)
-        if obj.schedule is not None:
-            if not obj.schedule:
-                raise ConfigError("expected a non-empty list of {t, speed} rows", p("schedule"))
-            if obj.schedule[0].t != 0.0:
-                raise ConfigError("the first schedule row must have t: 0", p("schedule[0].t"))
-            for i in range(1, len(obj.schedule)):
-                if obj.schedule[i].t <= obj.schedule[i - 1].t:
-                    raise ConfigError("schedule times must increase strictly", p(f"schedule[{i}].t"))
-    elif isinstance(obj, FbgConfig):
-        for i, face in enumerate(obj.faces):
-            if face not in _FACES:
-                raise ConfigError(f"expected one of {', '.join(_FACES)}, got {_describe(face)}", p(f"faces[{i}]"))
-        if len({_FACE_ALIASES.get(f, f) for f in obj.faces}) != len(obj.faces):
-            raise ConfigError("faces must not repeat", p("faces"))
-        if len(set(obj.stations)) != len(obj.stations):
-            raise ConfigError("stations must not repeat", p("stations"))
-    elif isinstance(obj, GustConfig):
-        for i, row in enumerate(obj.samples):  # every kind: rows that are not pairs are a mistake, not data
-            if len(row) != 2:
-                raise ConfigError("expected a [t, w] pair", p(f"samples[{i}]"))
-        if obj.kind == "sampled":
-            if len(obj.samples) < 2:
-                raise ConfigError("a sampled gust needs at least two [t, w] rows", p("samples"))
-            ts = [row[0] for row in obj.samples]
-            if any(b <= a for a, b in zip(ts, ts[1:])):
-                raise ConfigError("sample times must increase strictly", p("samples"))
-    elif isinstance(obj, Config):
-        wing = obj.wing
-        if obj.run.dt >= obj.run.duration:
-            raise ConfigError(f"expected dt smaller than run.duration ({obj.run.duration} s)", "run.dt")
-        steps = obj.run.duration / obj.run.dt
-        if steps > STEPS_MAX:  # before rounding: a huge ratio must not overflow
-            raise ConfigError(f"expected at most {STEPS_MAX} steps of run.dt = {obj.run.dt} s, got {steps:.3g} steps",
-                              "run.duration")
-        if abs(steps - round(steps)) > 1e-6 * steps:  # a run is a whole number of coupled steps
-            raise ConfigError(f"expected a whole number of run.dt = {obj.run.dt} s steps, got {steps:.6g} steps",
-                              "run.duration")
-        if wing.rigid and obj.aero is None:
-            raise ConfigError("a rigid wing needs an 'aero' section (aerodynamics-only case)", "wing.rigid")
-        spar = wing.spar
-        if spar.width > wing.chord:
-            raise ConfigError(f"the spar ({spar.width} m wide) does not fit in the chord ({wing.chord} m)", "wing.spar.width")
-        if obj.aero is not None and obj.tunnel is None:
-            raise ConfigError("an aerodynamic case needs a 'tunnel' section (speed)", "tunnel")
-        _check_estimate(obj)
+    """Checks that involve several fields of one section: the section's own ``_validate``."""
+    validate = getattr(obj, "_validate", None)
+    if validate is not None:
+        validate(path)
 
 
 # --------------------------------------------------------------------------------------------

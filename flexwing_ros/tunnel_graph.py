@@ -21,6 +21,7 @@ from flexwing_ros.bag import BagRecorder
 from flexwing_ros.blas import blas_threads
 from flexwing_ros.config import CONFIG_KEY, Config, config_from_dict, dump_yaml, to_dict
 from flexwing_ros.errors import FlexwingError, TransportError, UsageError
+from flexwing_ros.names import TRANSPORTS
 from flexwing_ros.stopping import shield
 
 log = logging.getLogger(__name__)
@@ -55,8 +56,6 @@ def node_factories(cfg: Config) -> list[Callable[[Any], Any]]:
 
 def check_transport(transport: str) -> None:
     """A user error (exit 2) for a transport that does not exist or cannot run here."""
-    from flexwing_ros.transport.runner import TRANSPORTS
-
     if transport not in TRANSPORTS:
         raise UsageError(f"unknown transport {transport!r}; expected one of {', '.join(TRANSPORTS)}")
     if transport == "ros":

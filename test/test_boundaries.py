@@ -5,7 +5,8 @@ The order (each layer may import the layers to its left, never one to its right)
     core <- config <- assembly <- {nodes, analysis} <- tunnel_graph <- campaign <- commands, cli
 
 ``nodes`` and ``analysis`` sit side by side and import neither each other. Infrastructure
-(transport, msgs, convert, bag, errors, blas, stopping, outputs, the package's ``__init__``) may be
+(transport, msgs, convert, bag, errors, blas, stopping, outputs, names, the package's
+``__init__``) may be
 used by every layer above the core, imports only the core and other infrastructure, and the core
 never imports it. The core imports no middleware or bag library either.
 """
@@ -31,7 +32,9 @@ LAYERS = {
     "campaign": 5,
     "commands": 6, "cli": 6,
 }
-INFRASTRUCTURE = {"transport", "msgs", "convert", "bag", "errors", "blas", "stopping", "outputs", "__init__"}
+INFRASTRUCTURE = {
+    "transport", "msgs", "convert", "bag", "errors", "blas", "stopping", "outputs", "names", "__init__",
+}
 
 #: the core raises the package's error types: ``errors`` is a leaf (it imports nothing of the
 #: package, checked below), so the core still depends on no other part of the house.

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from flexwing_ros.assembly.fields import shared_fields
 from flexwing_ros.assembly.structure import Structure, build_structure
 from flexwing_ros.config import Config, tunnel_speed
 from flexwing_ros.core.aero import UVLMConfig
@@ -31,11 +32,7 @@ def uvlm_config(cfg: Config) -> UVLMConfig:
     aero, wing = cfg.aero, cfg.wing
     if aero is None:
         raise UsageError("this analysis needs an `aero` section in the config")
-    return UVLMConfig(
-        density=aero.density, wake_length_chords=aero.wake_length_chords, mirror_root=aero.mirror_root,
-        core_radius=aero.core_radius, far_wake=aero.far_wake, wake_merge_ratio=aero.wake_merge_ratio,
-        reference_chord=wing.chord, reference_area=wing.chord * wing.span,
-    )
+    return UVLMConfig(**shared_fields(aero, UVLMConfig), reference_chord=wing.chord, reference_area=wing.chord * wing.span)
 
 
 def build_model(cfg: Config, *, root_alpha_deg: float | None = None, elements: int | None = None) -> AeroelasticModel:

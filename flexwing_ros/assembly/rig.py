@@ -1,7 +1,9 @@
 """Config -> core objects for the test rig (gust generator, FBG, ADXL345, SDT).
 
 The nodes and the CLI analyses both build their instruments here, so a config means the same rig
-everywhere. Core settings classes keep their own defaults; what the config names overrides them.
+everywhere. Each core settings object is built from the fields it shares with its config section
+(:func:`flexwing_ros.assembly.fields.shared_fields`), and the two agree on every default
+(``test/test_config_defaults.py``).
 """
 
 from __future__ import annotations
@@ -10,10 +12,11 @@ import math
 
 import numpy as np
 
+from flexwing_ros.assembly.fields import shared_fields
+from flexwing_ros.assembly.structure import root_rotation
 from flexwing_ros.config import Config, tunnel_speed
 from flexwing_ros.core.rig.adxl345 import Adxl345, Adxl345Settings
 from flexwing_ros.core.rig.fbg import FbgInterrogator, FbgSettings
-from flexwing_ros.assembly.structure import root_rotation
 from flexwing_ros.core.rig.gust_generator import GustGenerator, GustSettings, ServoSettings, gust_coefficient
 from flexwing_ros.core.sdt import SdtSettings, ShapeSensing
 from flexwing_ros.errors import ConfigError, UsageError
@@ -29,33 +32,15 @@ def gust_settings(cfg: Config) -> GustSettings:
     g = cfg.gust
     if g is None:
         return GustSettings(kind="none", reference_y=leading_edge_y(cfg))
-    return GustSettings(
-        kind=g.kind,
-        frequency_hz=g.frequency_hz,
-        blade_amplitude_deg=g.blade_amplitude_deg,
-        coefficient=g.coefficient,  # m/s per rad of blade angle in both
-        distance=g.distance,
-        blade_chord=g.blade_chord,
-        blade_span=g.blade_span,
-        blade_spacing=g.blade_spacing,
-        blade_pivot=g.blade_pivot,
-        finite_span=g.finite_span,
-        start_time=cfg.tunnel.settle_time if cfg.tunnel is not None else 0.0,
-        ramp_cycles=g.ramp_cycles,
-        amplitude=g.amplitude,
-        length=g.length,
+    values = shared_fields(g, GustSettings)
+    values.update(
         samples=tuple((float(row[0]), float(row[1])) for row in g.samples),
+        servo=ServoSettings(**shared_fields(g.servo, ServoSettings)),
+        start_time=cfg.tunnel.settle_time if cfg.tunnel is not None else 0.0,
         reference_y=leading_edge_y(cfg),
         profile_extent=1.5 * cfg.wing.chord,
-        servo=ServoSettings(
-            bandwidth_hz=g.servo.bandwidth_hz,
-            damping_ratio=g.servo.damping_ratio,
-            rate_limit_deg_s=g.servo.rate_limit_deg_s,
-            travel_deg=g.servo.travel_deg,
-            linkage_gain=g.servo.linkage_gain,
-            backlash_deg=g.servo.backlash_deg,
-        ),
     )
+    return GustSettings(**values)
 
 
 def gust_generator(cfg: Config) -> GustGenerator:
@@ -71,7 +56,7 @@ def gust_amplitude(cfg: Config, speed: float, frequency_hz: float) -> float:
     """Gust velocity amplitude at the wing, m/s: ``A_g a_m`` (the paper's section 3.4).
 
     ``A_g`` is ``gust.coefficient`` (m/s per rad) when given, else the rig's blade model
-    (:func:`flexwing_ros.core.rig.gust_generator.gust_coefficient`, two-blade discrete-vortex model).
+    (:func:`flexwing_ros.core.rig.gust_generator.gust_coefficient` with ``gust.model``).
 
     Raises:
         UsageError: no gust section of kind sinusoidal.
@@ -83,7 +68,7 @@ def gust_amplitude(cfg: Config, speed: float, frequency_hz: float) -> float:
     if g.coefficient is not None:
         return float(g.coefficient) * a_m
     A = gust_coefficient(speed, frequency_hz, distance=g.distance, chord=g.blade_chord, separation=g.blade_spacing,
-                         pivot=g.blade_pivot, blade_span=g.blade_span, finite_span=g.finite_span, model="vortex")
+                         pivot=g.blade_pivot, blade_span=g.blade_span, finite_span=g.finite_span, model=g.model)
     return abs(A) * a_m
 
 
@@ -92,23 +77,8 @@ def fbg_settings(cfg: Config) -> FbgSettings:
     if cfg.sensors is None or cfg.sensors.fbg is None:
         raise ConfigError("this command needs FBG gratings (sensors.fbg)", "sensors.fbg")
     f = cfg.sensors.fbg
-    return FbgSettings(
-        stations=f.stations,
-        faces=f.faces,
-        rate_hz=f.rate_hz,
-        thickness=cfg.wing.spar.thickness,
-        width=cfg.wing.spar.width,
-        grating_length=f.grating_length,
-        photoelastic=f.photoelastic,
-        temperature_offset=f.temperature_offset,
-        noise_pm=f.noise_pm,
-        resolution_pm=f.resolution_pm,
-        dropout_probability=f.dropout_probability,
-        strain_range=f.strain_range,
-        strain_field=f.strain_field,
-        channels=f.channels,
-        seed=_stream_seed(cfg.run.seed, 1),
-    )
+    return FbgSettings(**shared_fields(f, FbgSettings), thickness=cfg.wing.spar.thickness,
+                       width=cfg.wing.spar.width, seed=_stream_seed(cfg.run.seed, 1))
 
 
 def fbg_interrogator(cfg: Config) -> FbgInterrogator:
@@ -123,18 +93,7 @@ def adxl345_settings(cfg: Config) -> Adxl345Settings:
     """The accelerometer of ``cfg.sensors.adxl345``; seeded from ``run.seed``."""
     if cfg.sensors is None or cfg.sensors.adxl345 is None:
         raise ConfigError("this command needs the accelerometer (sensors.adxl345)", "sensors.adxl345")
-    a = cfg.sensors.adxl345
-    return Adxl345Settings(
-        station=a.station,
-        range_g=a.range_g,
-        odr_hz=a.odr_hz,
-        full_resolution=a.full_resolution,
-        chord_offset=a.chord_offset,
-        mount_rpy_deg=tuple(a.mount_rpy_deg),
-        noise_mg=tuple(a.noise_mg),
-        offset_mg=tuple(a.offset_mg),
-        seed=_stream_seed(cfg.run.seed, 2),
-    )
+    return Adxl345Settings(**shared_fields(cfg.sensors.adxl345, Adxl345Settings), seed=_stream_seed(cfg.run.seed, 2))
 
 
 def adxl345(cfg: Config) -> Adxl345:
@@ -149,7 +108,7 @@ def shape_sensing(cfg: Config) -> ShapeSensing:
     """The SDT for the config's grating layout."""
     interrogator = fbg_interrogator(cfg)
     sdt = cfg.sdt
-    settings = SdtSettings() if sdt is None else SdtSettings(method=sdt.method, output_stations=sdt.output_stations)
+    settings = SdtSettings() if sdt is None else SdtSettings(**shared_fields(sdt, SdtSettings))
     lay = interrogator.layout
     try:
         return ShapeSensing(settings, cfg.wing.span, lay.stations, lay.y_face, lay.z_face,

@@ -12,18 +12,18 @@ from flexwing_ros.commands.common import add_output_args
 from flexwing_ros.outputs import plots_dir, write_json
 from flexwing_ros.config import load_config
 from flexwing_ros.errors import FlexwingError, UsageError
+from flexwing_ros.names import TRANSPORTS
 
 if TYPE_CHECKING:
     from flexwing_ros.tunnel_graph import RunSummary
 
-TRANSPORT_CHOICES = ("inproc", "dds", "ros")
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add ``run``, ``replay`` and ``compare``."""
     run = sub.add_parser("run", help="run the tunnel test of a config as a node graph and record a bag")
     run.add_argument("config", metavar="CONFIG", help="YAML config file")
-    run.add_argument("--transport", choices=TRANSPORT_CHOICES, help="override run.transport")
+    run.add_argument("--transport", choices=TRANSPORTS, help="override run.transport")
     run.add_argument("--duration", type=float, metavar="S", help="override run.duration (simulated seconds)")
     run.add_argument("--out", type=Path, metavar="DIR", help="bag directory (default bags/<name>-<time>)")
     run.add_argument("--json", type=Path, metavar="FILE", help="write the run summary as JSON")
@@ -173,7 +173,7 @@ def register_replay(sub: argparse._SubParsersAction) -> None:  # type: ignore[ty
     rep.add_argument("bag", metavar="BAG", type=Path, help="bag directory recorded by flexwing run")
     rep.add_argument("--rate", type=float, default=1.0, metavar="X",
                      help="timing scale: 1 = as recorded (simulated seconds per wall second), 0 = as fast as possible")
-    rep.add_argument("--transport", choices=TRANSPORT_CHOICES, default="inproc")
+    rep.add_argument("--transport", choices=TRANSPORTS, default="inproc")
     rep.add_argument("--rerun", choices=sorted(RERUNNABLE), help="run this node again on the recorded inputs")
     rep.add_argument("--sdt-method", choices=("curvature", "curvature_linear", "ko"),
                      help="with --rerun sdt: the SDT method (default the recorded config's)")

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from typing import Any, Sequence
 
+from flexwing_ros.names import TRANSPORTS
 from flexwing_ros.transport.api import NodeFactory, Recorder, StopPredicate
 from flexwing_ros.transport.result import GraphResult, Progress
 
-TRANSPORTS = ("inproc", "dds", "ros")
 
 
 def run_graph(

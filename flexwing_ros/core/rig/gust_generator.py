@@ -68,7 +68,7 @@ class ServoSettings:
         backlash_deg: total free play of the linkage, deg (0 = none).
     """
 
-    bandwidth_hz: float = 15.0
+    bandwidth_hz: float = 12.0
     damping_ratio: float = 0.7
     rate_limit_deg_s: float = 400.0
     travel_deg: float = 7.0

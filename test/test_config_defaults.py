@@ -1,0 +1,84 @@
+"""One definition per setting: a config section and the core settings it becomes agree.
+
+The assembly layer builds each core settings object from the fields it shares with its config
+section (same name, same meaning), so a setting the config names reaches the core, and the core's
+own default for it equals the config's: a run and a direct use of the core mean the same rig.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+
+from flexwing_ros import assembly, config
+from flexwing_ros.config import config_from_dict, load_config, to_dict
+from flexwing_ros.core.aero import UVLMConfig
+from flexwing_ros.core.rig.adxl345 import Adxl345Settings
+from flexwing_ros.core.rig.fbg import FbgSettings
+from flexwing_ros.core.rig.gust_generator import GustSettings, ServoSettings
+
+PAIRS = [
+    (config.ServoConfig, ServoSettings),
+    (config.GustConfig, GustSettings),
+    (config.FbgConfig, FbgSettings),
+    (config.Adxl345Config, Adxl345Settings),
+    (config.AeroConfig, UVLMConfig),
+]
+#: shared fields whose defaults differ on purpose, with the reason.
+DELIBERATE = {
+    ("FbgConfig", "faces"): "'flap' is the config's spelling of the core's 'flap+' (an alias)",
+    ("FbgConfig", "strain_field"): "the config reads the continuous spar (linear); the core keeps the brief's element rule",
+}
+
+
+def _default(f: dataclasses.Field) -> object:
+    if f.default is not dataclasses.MISSING:
+        return f.default
+    return f.default_factory()  # type: ignore[misc]
+
+
+@pytest.mark.parametrize(("section", "settings"), PAIRS, ids=[s.__name__ for s, _ in PAIRS])
+def test_a_config_section_and_its_core_settings_share_their_defaults(section, settings):
+    core = {f.name: f for f in dataclasses.fields(settings)}
+    differ = []
+    for f in dataclasses.fields(section):
+        if f.name not in core or (section.__name__, f.name) in DELIBERATE:
+            continue
+        mine, theirs = _default(f), _default(core[f.name])
+        if dataclasses.is_dataclass(mine):  # a nested section: compared on its own line of PAIRS
+            continue
+        if mine != theirs:
+            differ.append(f"{section.__name__}.{f.name}: {mine!r} against {settings.__name__}.{f.name}: {theirs!r}")
+    assert differ == []
+
+
+def test_the_servo_bandwidth_is_the_configs():
+    assert ServoSettings().bandwidth_hz == config.ServoConfig().bandwidth_hz == 12.0
+
+
+def _cfg(**gust):
+    data = to_dict(load_config(config.DEFAULT_CONFIG))
+    data["gust"].update(gust)
+    return config_from_dict(data)
+
+
+def test_every_gust_setting_of_the_config_reaches_the_core():
+    cfg = _cfg(blade_pivot=0.3, finite_span=False, ramp_cycles=2.0, model="theodorsen",
+               servo={"bandwidth_hz": 9.0, "backlash_deg": 0.5})
+    s = assembly.gust_settings(cfg)
+    for f in dataclasses.fields(config.GustConfig):
+        if f.name not in ("servo", "samples"):
+            assert getattr(s, f.name) == getattr(cfg.gust, f.name), f.name
+    for f in dataclasses.fields(config.ServoConfig):
+        assert getattr(s.servo, f.name) == getattr(cfg.gust.servo, f.name), f.name
+
+
+def test_the_gust_model_is_a_config_setting():
+    """gust.model picks the blade model of the gust amplitude (theodorsen: about 12 % higher)."""
+    vortex = assembly.gust_amplitude(_cfg(model="vortex"), 14.0, 4.0)
+    theodorsen = assembly.gust_amplitude(_cfg(model="theodorsen"), 14.0, 4.0)
+    assert vortex > 0 and theodorsen > 0
+    assert not math.isclose(vortex, theodorsen, rel_tol=1e-3)  # two different models, not round-off
+    assert load_config(config.DEFAULT_CONFIG).gust.model == GustSettings().model == "vortex"
