@@ -25,8 +25,8 @@ from typing import Any
 import numpy as np
 
 from flexwing_ros.analysis.aeroelastic import boundary_from_records, flutter_search, gust_campaign, static_sweep
-from flexwing_ros.analysis.wing import build_model
-from flexwing_ros.commands.common import write_json
+from flexwing_ros.assembly import build_model
+from flexwing_ros.outputs import write_json
 from flexwing_ros.config import Config, config_from_dict, load_config, to_dict
 from flexwing_ros.core.aeroelastic.flutter import FlutterSettings, run_probe
 from flexwing_ros.core.beam import BeamLoads, modal_analysis, solve_static

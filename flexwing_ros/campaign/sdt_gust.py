@@ -37,11 +37,11 @@ def gust_case_study(
     tip_max_error_mm, peak_truth_mm, amplitude_mm, phase_lag_ms}`` (the error over the gust phase,
     after the tunnel's settling time).
     """
-    from flexwing_ros import builders
-    from flexwing_ros.analysis.tunnel import structural_model
+    from flexwing_ros import assembly
+    from flexwing_ros.assembly import structural_model
     from flexwing_ros.bag import read_topic
-    from flexwing_ros.graph import run_tunnel
-    from flexwing_ros.nodes.convert import beam_state_of
+    from flexwing_ros.tunnel_graph import run_tunnel
+    from flexwing_ros.convert import beam_state_of
 
     base = load_config(cfg) if not isinstance(cfg, Config) else cfg
     settle = base.tunnel.settle_time if base.tunnel is not None else 0.0
@@ -66,11 +66,11 @@ def gust_case_study(
             strains = [beam.full_strains(st.q) for st in keep]
             for noise in noise_pm:
                 fbg_cfg = replace(cfg_f, sensors=replace(cfg_f.sensors, fbg=replace(cfg_f.sensors.fbg, noise_pm=noise)))
-                fbg = builders.fbg_interrogator(fbg_cfg)
+                fbg = assembly.fbg_interrogator(fbg_cfg)
                 measured = np.array([fbg.measure(k, tk, fbg.surface_strains(e, s_edges)).strains
                                      for k, (tk, e) in enumerate(zip(t, strains))])
                 for method in METHODS:
-                    sdt = builders.shape_sensing(replace(cfg_f, sdt=replace(cfg_f.sdt, method=method)))
+                    sdt = assembly.shape_sensing(replace(cfg_f, sdt=replace(cfg_f.sdt, method=method)))
                     rec = np.array([sdt.reconstruct(row).displacements for row in measured])
                     m = compare_run(t, truth[:, :, 2], rec[:, :, 2])
                     rows.append({

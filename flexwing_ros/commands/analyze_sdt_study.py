@@ -11,7 +11,7 @@ import argparse
 import time
 from pathlib import Path
 
-from flexwing_ros.commands.common import write_json
+from flexwing_ros.outputs import write_json
 from flexwing_ros.config import DEFAULT_CONFIG, load_config
 
 

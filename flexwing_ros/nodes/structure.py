@@ -19,7 +19,7 @@ from flexwing_ros.errors import ConvergenceError
 from flexwing_ros.nodes.common import (
     AERO_LOADS, CLOCK, COUPLING_QOS, T_CLOCK, T_LOADS, T_STATE, WING_STATE, node_config,
 )
-from flexwing_ros.nodes.convert import aero_loads_of, beam_state_msg
+from flexwing_ros.convert import aero_loads_of, beam_state_msg
 from flexwing_ros.transport.api import Context, Node
 
 
@@ -28,7 +28,7 @@ class StructureNode(Node):
 
     def __init__(self, context: Context, cfg: Config | None = None) -> None:
         super().__init__("structure", context)
-        from flexwing_ros.analysis.tunnel import initial_condition, structural_model
+        from flexwing_ros.assembly import initial_condition, structural_model
 
         self.cfg = node_config(self, cfg)
         self.dt = self.cfg.run.dt

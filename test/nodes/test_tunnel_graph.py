@@ -69,14 +69,14 @@ def test_the_gust_reaches_the_wing_and_moves_it(small_run):
 
 def test_accelerometer_reads_the_specific_force_of_the_truth(small_run, small_cfg):
     """Every ADXL345 sample against the exact specific force of the recorded state at that time."""
-    from flexwing_ros import builders
-    from flexwing_ros.analysis.tunnel import structural_model
+    from flexwing_ros import assembly
+    from flexwing_ros.assembly import structural_model
     from flexwing_ros.core.rig.adxl345 import specific_force
-    from flexwing_ros.nodes.convert import beam_state_of
+    from flexwing_ros.convert import beam_state_of
 
     bag, _ = small_run
     beam = structural_model(small_cfg).beam
-    sensor = builders.adxl345(small_cfg)
+    sensor = assembly.adxl345(small_cfg)
     states = {time_to_ns(m.header.stamp): m for m in read_topic(bag, "/wing/state")}
     imu = read_topic(bag, "/sensors/adxl345/imu")
     stamps = [time_to_ns(m.header.stamp) for m in imu]
@@ -139,7 +139,7 @@ def test_replay_reruns_sdt_with_another_method(small_run, run_cli, tmp_path):
 
 
 def test_same_seed_same_bag_payloads(small_cfg, small_run, tmp_path):
-    from flexwing_ros.graph import run_tunnel
+    from flexwing_ros.tunnel_graph import run_tunnel
 
     bag, _ = small_run
     run_tunnel(small_cfg, tmp_path / "again", transport="inproc")
@@ -151,7 +151,7 @@ def test_same_seed_same_bag_payloads(small_cfg, small_run, tmp_path):
 def test_other_seed_other_noise(small_cfg, small_run, tmp_path):
     from dataclasses import replace
 
-    from flexwing_ros.graph import run_tunnel
+    from flexwing_ros.tunnel_graph import run_tunnel
 
     bag, _ = small_run
     cfg = replace(small_cfg, run=replace(small_cfg.run, seed=4, duration=0.01))
@@ -166,7 +166,7 @@ def test_other_seed_other_noise(small_cfg, small_run, tmp_path):
 @pytest.mark.slow
 def test_dds_gives_the_same_payloads_as_inproc(small_cfg, small_run, tmp_path):
     """Every node in its own process on Cyclone DDS (loopback only): byte-identical messages."""
-    from flexwing_ros.graph import run_tunnel
+    from flexwing_ros.tunnel_graph import run_tunnel
 
     bag, _ = small_run
     summary = run_tunnel(small_cfg, tmp_path / "dds", transport="dds")

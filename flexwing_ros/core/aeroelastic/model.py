@@ -1,7 +1,7 @@
 """The coupled aeroelastic model: beam, lattice layout, UVLM settings, gravity, damping.
 
 A plain container of the pieces the static, time-domain and flutter solvers share. It is built from
-flat parameters here (the core knows nothing of the config file); ``flexwing_ros.analysis.wing``
+flat parameters here (the core knows nothing of the config file); ``flexwing_ros.assembly``
 builds it from a :class:`flexwing_ros.config.Config`.
 """
 

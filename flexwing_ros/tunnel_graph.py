@@ -19,27 +19,12 @@ from typing import Any
 
 from flexwing_ros.bag import BagRecorder
 from flexwing_ros.blas import blas_threads
-from flexwing_ros.config import Config, config_from_dict, dump_yaml, parse_yaml, to_dict
+from flexwing_ros.config import CONFIG_KEY, Config, config_from_dict, dump_yaml, to_dict
 from flexwing_ros.errors import FlexwingError, TransportError, UsageError
+from flexwing_ros.names import TRANSPORTS
 from flexwing_ros.stopping import shield
 
 log = logging.getLogger(__name__)
-
-#: metadata.yaml custom_data key holding the resolved config of the run (replay and compare read it).
-CONFIG_KEY = "flexwing_config"
-
-
-def bag_config(bag: str | Path) -> Config:
-    """The resolved config a bag was recorded with."""
-
-    from flexwing_ros.bag import bag_info
-    from flexwing_ros.errors import BagError
-
-    info = bag_info(bag)
-    text = info.custom_data.get(CONFIG_KEY)
-    if not text:
-        raise BagError(f"{bag} was not recorded by flexwing run (no {CONFIG_KEY} in its metadata)")
-    return config_from_dict(parse_yaml(text, f"{bag} metadata"), source=f"{bag} metadata")
 
 
 def node_classes(cfg: Config) -> list[type]:
@@ -71,8 +56,6 @@ def node_factories(cfg: Config) -> list[Callable[[Any], Any]]:
 
 def check_transport(transport: str) -> None:
     """A user error (exit 2) for a transport that does not exist or cannot run here."""
-    from flexwing_ros.transport.graph import TRANSPORTS
-
     if transport not in TRANSPORTS:
         raise UsageError(f"unknown transport {transport!r}; expected one of {', '.join(TRANSPORTS)}")
     if transport == "ros":
@@ -84,8 +67,7 @@ def check_transport(transport: str) -> None:
 
 def preflight(cfg: Config) -> None:
     """Build what the nodes will build, so a config the core rejects fails before a bag is opened."""
-    from flexwing_ros import builders
-    from flexwing_ros.analysis.tunnel import structural_model
+    from flexwing_ros import assembly
     from flexwing_ros.errors import ConfigError
 
     if not cfg.wing.rigid:
@@ -94,16 +76,14 @@ def preflight(cfg: Config) -> None:
                 where = "wing.section.inertia" if len(cfg.wing.section) == 1 else f"wing.section[{i}].inertia"
                 raise ConfigError("expected a positive torsional inertia for a time-domain run (with none, the "
                                   "twist degree of freedom has no mass and the step cannot be solved)", where)
-    structural_model(cfg)
+    assembly.structural_model(cfg)
     if cfg.aero is not None:
-        from flexwing_ros.analysis.wing import build_model
-
-        build_model(cfg)
-        builders.gust_generator(cfg)
+        assembly.build_model(cfg)
+        assembly.gust_generator(cfg)
     if cfg.sensors is not None and cfg.sensors.fbg is not None:
-        builders.shape_sensing(cfg)
+        assembly.shape_sensing(cfg)
     if cfg.sensors is not None and cfg.sensors.adxl345 is not None:
-        builders.adxl345(cfg)
+        assembly.adxl345(cfg)
 
 
 def offered_qos(topic: str) -> Any:
@@ -166,7 +146,7 @@ def run_tunnel(
         FlexwingError: after closing the bag, when the run failed (a node raised, the solver
             diverged, a process died, SIGINT); the message names the node and the sim time.
     """
-    from flexwing_ros.transport.graph import run_graph
+    from flexwing_ros.transport.runner import run_graph
 
     if duration is not None:
         cfg = with_duration(cfg, duration)
@@ -174,11 +154,9 @@ def run_tunnel(
     check_transport(transport)
     preflight(cfg)
     if dds_settings is None and transport == "dds":
-        from flexwing_ros.transport.dds import DdsSettings
+        from flexwing_ros.assembly import dds_settings as settings_of
 
-        d = cfg.run.dds
-        dds_settings = DdsSettings(domain_id=d.domain_id, peers=tuple(d.peers), interface=d.interface,
-                                   node_timeout=d.node_timeout, blas_threads=cfg.run.blas_threads)
+        dds_settings = settings_of(cfg)
     factories = node_factories(cfg) + list(extra_factories or [])
     custom = {"config": cfg.name, "seed": str(cfg.run.seed), "transport": transport, "dt": repr(cfg.run.dt),
               CONFIG_KEY: dump_yaml(cfg)}
@@ -232,4 +210,4 @@ def run_tunnel(
     return summary
 
 
-__all__ = ["CONFIG_KEY", "RunSummary", "with_duration", "bag_config", "node_classes", "node_factories", "run_tunnel"]
+__all__ = ["RunSummary", "with_duration", "node_classes", "node_factories", "run_tunnel"]
