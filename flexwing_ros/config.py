@@ -1,4 +1,4 @@
-"""Configuration: the schema of DESIGN.md section 5 as frozen, documented dataclasses.
+"""Configuration: the config schema as frozen, documented dataclasses.
 
 A config is YAML 1.2 (the YAML of ROS 2 parameter files: ``1e7`` is a number), read from a
 regular file of bounded size and node count (:func:`read_config_text`, :func:`parse_yaml`).

@@ -1,7 +1,7 @@
 """Build the tunnel's node graph from a config and run it on a transport, recording a bag.
 
 ``run_tunnel(cfg, out=..., transport=...)`` is what ``flexwing run`` and ``make run`` call: the
-nodes of DESIGN.md section 3, each built from the same config, run in lock step on the chosen
+nodes of docs/architecture.md, each built from the same config, run in lock step on the chosen
 transport while every published message goes into a rosbag2 (MCAP) bag. Whatever happens (a node
 raising, a solver diverging, SIGINT) the bag is closed and valid, holding everything up to the stop.
 """

@@ -1,4 +1,4 @@
-"""From a config to the coupled aeroelastic model (DESIGN.md section 5) and a tunnel run's
+"""From a config to the coupled aeroelastic model and a tunnel run's
 initial condition.
 
 The beam comes from ``wing`` through :func:`flexwing_ros.assembly.structure.build_structure`

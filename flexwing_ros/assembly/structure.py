@@ -1,4 +1,4 @@
-"""From a config's ``wing:`` section to the strain-based beam (DESIGN.md section 5).
+"""From a config's ``wing:`` section to the strain-based beam.
 
 The mapping, in the beam's conventions (frame B, local frame G, strains
 [gamma1, gamma2, gamma3, kappa1, kappa2, kappa3]):

@@ -26,7 +26,7 @@ from flexwing_ros.msgs import (  # the message types, defined with the messages
 )
 from flexwing_ros.transport.api import LATCHED, LOCKSTEP, Node, QoSProfile
 
-# Topics (DESIGN.md section 3).
+# Topics (docs/architecture.md, the node graph).
 CLOCK = "/clock"
 CONDITION = "/tunnel/condition"
 GUST_SERVO = "/gust/servo"
