@@ -202,7 +202,7 @@ class Launcher:
                 raise rt.timed_out(self.timeout, self.sim_ns)
             for item in ready:
                 if item in by_conn:
-                    self._read_reports(by_conn[item])
+                    _read_reports(by_conn[item])
                 else:
                     self._died(by_sentinel[item])
             meter.update(self.sim_ns)
@@ -233,21 +233,10 @@ class Launcher:
                     stop = "until"
         return stop
 
-    def _read_reports(self, child: _Child) -> None:
-        """Every report waiting in the child's pipe, so none lags a round; its error fails the run."""
-        try:
-            while child.conn.poll():
-                message = child.conn.recv()
-                if isinstance(message, Error):
-                    raise TransportError(message.text)
-                child.take(message)
-        except EOFError:
-            pass  # its sentinel reports the exit
-
     def _died(self, child: _Child) -> None:
         """A node process exited while the graph ran: fail the run with the sim time it reached."""
         child.proc.join(0.1)
-        _drain_errors(child)
+        _read_reports(child)
         # The sim time it died at: what the graph had reached. Let samples in flight land (they
         # are recorded too), and take the others' final reports.
         time.sleep(self.settings.poll)
@@ -335,7 +324,7 @@ def _gather(children: list[_Child], kind: type[Hello] | type[Ready], settings: D
             if item in sentinels:
                 child = sentinels[item]
                 child.proc.join(0.5)
-                _drain_errors(child)
+                _read_reports(child)
                 raise TransportError(
                     f"node '{child.name or '#%d' % child.index}' died during start-up "
                     f"(exit code {child.proc.exitcode})"
@@ -353,11 +342,10 @@ def _gather(children: list[_Child], kind: type[Hello] | type[Ready], settings: D
                 del pending[item]
 
 
-def _drain_errors(child: _Child) -> None:
-    """A child that died after reporting its error: raise that error rather than 'died'.
-
-    Status reports still in the pipe are consumed too, so the caller sees the latest clock.
-    """
+def _read_reports(child: _Child) -> None:
+    """Take every report waiting in the child's pipe, so none lags a round and the caller sees
+    the latest clock; a reported error fails the run (also for a child that died after reporting
+    it: that error rather than 'died'). A closed pipe ends the reading: the sentinel reports the exit."""
     try:
         while child.conn.poll():
             message = child.conn.recv()
