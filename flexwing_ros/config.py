@@ -30,6 +30,8 @@ from typing import Any, Union
 
 import yaml
 
+from flexwing_ros.core.aero.settings import UVLMConfig
+from flexwing_ros.core.rig.settings import Adxl345Settings, FbgSettings, GustSettings, SdtSettings, ServoSettings
 from flexwing_ros.errors import ConfigError
 from flexwing_ros.names import TRANSPORTS
 
@@ -190,6 +192,21 @@ def opt(default: Any, doc: str, *checks: Check, many: bool = False) -> Any:
     return field(default=default, metadata=meta)
 
 
+def core_default(settings: type, name: str) -> Any:
+    """The default of field ``name`` of the core settings class ``settings``.
+
+    A config field that the core settings share takes its default from there, so the number is
+    written once, in the core (the light modules ``core/rig/settings.py`` and
+    ``core/aero/settings.py``: importing them loads neither scipy nor numba).
+    """
+    f = {f.name: f for f in dataclasses.fields(settings)}[name]
+    if f.default is not dataclasses.MISSING:
+        return f.default
+    if f.default_factory is not dataclasses.MISSING:
+        return f.default_factory()
+    raise TypeError(f"{settings.__name__}.{name} has no default")
+
+
 def req(doc: str, *checks: Check, many: bool = False) -> Any:
     """A required config field."""
     return field(metadata={"doc": doc, "checks": checks, "many": many, "required": True})
@@ -282,14 +299,14 @@ class WingConfig:
 class AeroConfig:
     """Unsteady vortex lattice settings and the air."""
 
-    density: float = opt(1.225, "kg/m^3, air density", positive)
+    density: float = opt(core_default(UVLMConfig, "density"), "kg/m^3, air density", positive)
     chordwise_panels: int = opt(4, "vortex rings along the chord", at_least(1), at_most(CHORDWISE_MAX, _UVLM))
     spanwise_panels: int | None = opt(None, "vortex rings along the span; null = one strip per beam element", at_least(1), at_most(ELEMENTS_MAX, _UVLM))
-    wake_length_chords: float = opt(20.0, "length of the fixed wake in chords", positive, at_most(WAKE_CHORDS_MAX, _WAKE))
-    mirror_root: bool = opt(False, "add the image wing about the root plane (half model on a wall)")
-    core_radius: float = opt(1e-3, "vortex core cut-off as a fraction of the chord", non_negative)
-    far_wake: str = opt("horseshoe", "behind the fixed wake's last row: a horseshoe carrying the shed circulation on, or none (it leaves)", one_of("horseshoe", "none"))
-    wake_merge_ratio: float = opt(0.25, "far-wake rows merged for the velocity evaluation (0 = every row; docs/uvlm.md: < 0.1 % on Theodorsen lift)", between(0.0, 1.0))
+    wake_length_chords: float = opt(core_default(UVLMConfig, "wake_length_chords"), "length of the fixed wake in chords", positive, at_most(WAKE_CHORDS_MAX, _WAKE))
+    mirror_root: bool = opt(core_default(UVLMConfig, "mirror_root"), "add the image wing about the root plane (half model on a wall)")
+    core_radius: float = opt(core_default(UVLMConfig, "core_radius"), "vortex core cut-off as a fraction of the chord", non_negative)
+    far_wake: str = opt(core_default(UVLMConfig, "far_wake"), "behind the fixed wake's last row: a horseshoe carrying the shed circulation on, or none (it leaves)", one_of("horseshoe", "none"))
+    wake_merge_ratio: float = opt(core_default(UVLMConfig, "wake_merge_ratio"), "far-wake rows merged for the velocity evaluation (0 = every row; docs/uvlm.md: < 0.1 % on Theodorsen lift)", between(0.0, 1.0))
 
 
 @dataclass(frozen=True)
@@ -326,33 +343,33 @@ class TunnelConfig:
 class ServoConfig:
     """The gust generator's servo and linkage."""
 
-    bandwidth_hz: float = opt(12.0, "Hz, natural frequency of the second-order servo response (first estimate)", positive)
-    damping_ratio: float = opt(0.7, "damping ratio of the servo response", positive)
-    rate_limit_deg_s: float = opt(400.0, "deg/s, blade rate limit (first estimate)", positive)
-    travel_deg: float = opt(7.0, "deg, blade travel limit (+-)", positive)
-    linkage_gain: float = opt(1.0, "blade angle per servo angle of the planar linkage", positive)
-    backlash_deg: float = opt(0.0, "deg, total free play of the linkage", non_negative)
+    bandwidth_hz: float = opt(core_default(ServoSettings, "bandwidth_hz"), "Hz, natural frequency of the second-order servo response (first estimate)", positive)
+    damping_ratio: float = opt(core_default(ServoSettings, "damping_ratio"), "damping ratio of the servo response", positive)
+    rate_limit_deg_s: float = opt(core_default(ServoSettings, "rate_limit_deg_s"), "deg/s, blade rate limit (first estimate)", positive)
+    travel_deg: float = opt(core_default(ServoSettings, "travel_deg"), "deg, blade travel limit (+-)", positive)
+    linkage_gain: float = opt(core_default(ServoSettings, "linkage_gain"), "blade angle per servo angle of the planar linkage", positive)
+    backlash_deg: float = opt(core_default(ServoSettings, "backlash_deg"), "deg, total free play of the linkage", non_negative)
 
 
 @dataclass(frozen=True)
 class GustConfig:
     """The gust generator (two NACA0015 blades) and the gust it sends to the wing."""
 
-    kind: str = opt("sinusoidal", "gust shape", one_of("sinusoidal", "one_minus_cosine", "sampled", "none"))
-    frequency_hz: float = opt(2.0, "Hz, blade oscillation frequency", positive)
-    blade_amplitude_deg: float = opt(5.0, "deg, blade deflection amplitude a_m", non_negative)
-    coefficient: float | None = opt(None, "A_g in w_g = A_g a_m sin(2 pi f t), m/s per rad; null = the rig's blade model", non_negative)
-    distance: float = opt(2.0, "m, gust generator to wing", positive)
-    blade_chord: float = opt(0.3, "m, chord of each blade", positive)
-    blade_span: float = opt(2.0, "m, span of each blade", positive)
-    blade_spacing: float = opt(0.6, "m, distance between the two blades", positive)
-    blade_pivot: float = opt(0.25, "chord fraction of the blade pivot from its leading edge", fraction)
-    finite_span: bool = opt(True, "apply the blades' lifting-line factor AR / (AR + 2) in the gust model")
-    model: str = opt("vortex", "the rig's blade model when coefficient is null: vortex (2-D discrete-vortex simulation of both blades, interference included) or theodorsen (closed form, one blade doubled, interference neglected: about 12 % high at the paper's spacing)", one_of("vortex", "theodorsen"))
-    ramp_cycles: float = opt(0.0, "cycles over which the blade amplitude ramps up (0 = a step)", non_negative)
-    length: float = opt(1.0, "m, gust length of a one_minus_cosine gust", positive)
-    amplitude: float = opt(0.5, "m/s, peak of a one_minus_cosine gust", non_negative)
-    samples: tuple[tuple[float, ...], ...] = opt((), "[[t, w], ...] for a sampled gust (m/s at the wing)", at_most_items(GUST_SAMPLES_MAX, _ROWS))
+    kind: str = opt(core_default(GustSettings, "kind"), "gust shape", one_of("sinusoidal", "one_minus_cosine", "sampled", "none"))
+    frequency_hz: float = opt(core_default(GustSettings, "frequency_hz"), "Hz, blade oscillation frequency", positive)
+    blade_amplitude_deg: float = opt(core_default(GustSettings, "blade_amplitude_deg"), "deg, blade deflection amplitude a_m", non_negative)
+    coefficient: float | None = opt(core_default(GustSettings, "coefficient"), "A_g in w_g = A_g a_m sin(2 pi f t), m/s per rad; null = the rig's blade model", non_negative)
+    distance: float = opt(core_default(GustSettings, "distance"), "m, gust generator to wing", positive)
+    blade_chord: float = opt(core_default(GustSettings, "blade_chord"), "m, chord of each blade", positive)
+    blade_span: float = opt(core_default(GustSettings, "blade_span"), "m, span of each blade", positive)
+    blade_spacing: float = opt(core_default(GustSettings, "blade_spacing"), "m, distance between the two blades", positive)
+    blade_pivot: float = opt(core_default(GustSettings, "blade_pivot"), "chord fraction of the blade pivot from its leading edge", fraction)
+    finite_span: bool = opt(core_default(GustSettings, "finite_span"), "apply the blades' lifting-line factor AR / (AR + 2) in the gust model")
+    model: str = opt(core_default(GustSettings, "model"), "the rig's blade model when coefficient is null: vortex (2-D discrete-vortex simulation of both blades, interference included) or theodorsen (closed form, one blade doubled, interference neglected: about 12 % high at the paper's spacing)", one_of("vortex", "theodorsen"))
+    ramp_cycles: float = opt(core_default(GustSettings, "ramp_cycles"), "cycles over which the blade amplitude ramps up (0 = a step)", non_negative)
+    length: float = opt(core_default(GustSettings, "length"), "m, gust length of a one_minus_cosine gust", positive)
+    amplitude: float = opt(core_default(GustSettings, "amplitude"), "m/s, peak of a one_minus_cosine gust", non_negative)
+    samples: tuple[tuple[float, ...], ...] = opt(core_default(GustSettings, "samples"), "[[t, w], ...] for a sampled gust (m/s at the wing)", at_most_items(GUST_SAMPLES_MAX, _ROWS))
     servo: ServoConfig = opt(ServoConfig(), "servo model")
 
     def _validate(self, path: str) -> None:
@@ -372,22 +389,22 @@ class GustConfig:
 class FbgConfig:
     """The FBG interrogator and its gratings on the spar."""
 
-    stations: tuple[float, ...] = opt((0.1, 0.3, 0.5, 0.7, 0.9), "fractions of span of the gratings", non_empty, fractions, at_most_items(FBG_STATIONS_MAX, _SCAN))
+    stations: tuple[float, ...] = opt(core_default(FbgSettings, "stations"), "fractions of span of the gratings", non_empty, fractions, at_most_items(FBG_STATIONS_MAX, _SCAN))
     faces: tuple[str, ...] = opt(("flap",), "spar faces carrying a grating at every station: flap (= flap+), flap-, edge (= edge+), edge-", non_empty)
-    rate_hz: float = opt(500.0, "Hz, interrogator scan rate", positive, at_most(FBG_RATE_MAX, _SCAN + "; interrogators scan at up to a few tens of kHz"))
-    noise_pm: float = opt(1.0, "pm, wavelength noise (1 sigma)", non_negative)
-    resolution_pm: float = opt(1.0, "pm, wavelength resolution (quantization step)", non_negative)
-    photoelastic: float = opt(0.22, "effective photo-elastic coefficient p_e", between(0.0, 0.99))
-    grating_length: float = opt(0.01, "m, gauge length of a grating (strain averaged over it)", positive)
-    temperature_offset: float = opt(0.0, "K, actual minus reference temperature (uncompensated thermal shift)")
-    strain_range: float = opt(2000e-6, "largest |strain| the wavelength plan must fit without spectra overlapping", positive)
-    channels: int = opt(1, "interrogator channels (fibres); gratings are dealt round-robin", at_least(1), at_most(FBG_CHANNELS_MAX, "one fibre per channel"))
+    rate_hz: float = opt(core_default(FbgSettings, "rate_hz"), "Hz, interrogator scan rate", positive, at_most(FBG_RATE_MAX, _SCAN + "; interrogators scan at up to a few tens of kHz"))
+    noise_pm: float = opt(core_default(FbgSettings, "noise_pm"), "pm, wavelength noise (1 sigma)", non_negative)
+    resolution_pm: float = opt(core_default(FbgSettings, "resolution_pm"), "pm, wavelength resolution (quantization step)", non_negative)
+    photoelastic: float = opt(core_default(FbgSettings, "photoelastic"), "effective photo-elastic coefficient p_e", between(0.0, 0.99))
+    grating_length: float = opt(core_default(FbgSettings, "grating_length"), "m, gauge length of a grating (strain averaged over it)", positive)
+    temperature_offset: float = opt(core_default(FbgSettings, "temperature_offset"), "K, actual minus reference temperature (uncompensated thermal shift)")
+    strain_range: float = opt(core_default(FbgSettings, "strain_range"), "largest |strain| the wavelength plan must fit without spectra overlapping", positive)
+    channels: int = opt(core_default(FbgSettings, "channels"), "interrogator channels (fibres); gratings are dealt round-robin", at_least(1), at_most(FBG_CHANNELS_MAX, "one fibre per channel"))
     # "linear" by default: the real spar's strain is continuous, and the constant-strain element
     # value is the FE's estimate of it at the element centre; reading the element value itself
     # puts a staircase under the gratings (an 8 % tip bias through the SDT on an 8-element wing,
     # 1.9 % with "linear")
     strain_field: str = opt("linear", "what a grating reads: strains interpolated linearly between element centres (the continuous spar), or the constant strain of its element", one_of("linear", "element"))
-    dropout_probability: float = opt(0.0, "probability that a grating drops out of a scan", fraction)
+    dropout_probability: float = opt(core_default(FbgSettings, "dropout_probability"), "probability that a grating drops out of a scan", fraction)
 
     def _validate(self, path: str) -> None:
         """Checks that involve several fields of this section (``path``: where it sits in the file)."""
@@ -404,14 +421,14 @@ class FbgConfig:
 class Adxl345Config:
     """The ADXL345 accelerometer on the wing."""
 
-    station: float = opt(0.667, "fraction of span of the sensor", fraction)
-    chord_offset: float = opt(0.0, "m, sensor offset along +Y from the elastic axis")
-    range_g: int = opt(4, "g, full-scale range", one_of(2, 4, 8, 16))
-    odr_hz: float = opt(400.0, "Hz, output data rate", one_of(6.25, 12.5, 25.0, 50.0, 100.0, 200.0, 400.0, 800.0, 1600.0, 3200.0))
-    full_resolution: bool = opt(True, "true: 3.9 mg/LSB at every range; false: 10-bit")
-    noise_mg: tuple[float, ...] = opt((2.9, 2.9, 4.3), "mg rms noise per axis [X, Y, Z] at 100 Hz ODR (datasheet: 0.75, 0.75, 1.1 LSB)", length(3))
-    mount_rpy_deg: tuple[float, ...] = opt((0.0, 0.0, 0.0), "deg, sensor axes relative to the section frame G as roll, pitch, yaw (X-Y-Z fixed axes)", length(3))
-    offset_mg: tuple[float, ...] = opt((0.0, 0.0, 0.0), "mg zero-g offset per axis", length(3))
+    station: float = opt(core_default(Adxl345Settings, "station"), "fraction of span of the sensor", fraction)
+    chord_offset: float = opt(core_default(Adxl345Settings, "chord_offset"), "m, sensor offset along +Y from the elastic axis")
+    range_g: int = opt(core_default(Adxl345Settings, "range_g"), "g, full-scale range", one_of(2, 4, 8, 16))
+    odr_hz: float = opt(core_default(Adxl345Settings, "odr_hz"), "Hz, output data rate", one_of(6.25, 12.5, 25.0, 50.0, 100.0, 200.0, 400.0, 800.0, 1600.0, 3200.0))
+    full_resolution: bool = opt(core_default(Adxl345Settings, "full_resolution"), "true: 3.9 mg/LSB at every range; false: 10-bit")
+    noise_mg: tuple[float, ...] = opt(core_default(Adxl345Settings, "noise_mg"), "mg rms noise per axis [X, Y, Z] at 100 Hz ODR (datasheet: 0.75, 0.75, 1.1 LSB)", length(3))
+    mount_rpy_deg: tuple[float, ...] = opt(core_default(Adxl345Settings, "mount_rpy_deg"), "deg, sensor axes relative to the section frame G as roll, pitch, yaw (X-Y-Z fixed axes)", length(3))
+    offset_mg: tuple[float, ...] = opt(core_default(Adxl345Settings, "offset_mg"), "mg zero-g offset per axis", length(3))
 
 
 @dataclass(frozen=True)
@@ -426,8 +443,8 @@ class SensorsConfig:
 class SdtConfig:
     """Strain-displacement transformation."""
 
-    method: str = opt("curvature", "reconstruction method: cubic curvature spline with nonlinear integration, its piecewise-linear variant, or Ko's displacement transfer functions", one_of("curvature", "curvature_linear", "ko"))
-    output_stations: int = opt(20, "number of equally spaced output stations root to tip", at_least(2), at_most(SDT_STATIONS_MAX, "every /sdt/shape message (one per FBG scan) carries 8 float64 per station"))
+    method: str = opt(core_default(SdtSettings, "method"), "reconstruction method: cubic curvature spline with nonlinear integration, its piecewise-linear variant, or Ko's displacement transfer functions", one_of("curvature", "curvature_linear", "ko"))
+    output_stations: int = opt(core_default(SdtSettings, "output_stations"), "number of equally spaced output stations root to tip", at_least(2), at_most(SDT_STATIONS_MAX, "every /sdt/shape message (one per FBG scan) carries 8 float64 per station"))
 
 
 @dataclass(frozen=True)

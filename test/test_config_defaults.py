@@ -3,12 +3,17 @@
 The assembly layer builds each core settings object from the fields it shares with its config
 section (same name, same meaning), so a setting the config names reaches the core, and the core's
 own default for it equals the config's: a run and a direct use of the core mean the same rig.
+The config takes those defaults from the core settings classes (``config.core_default``), which
+live in light modules (``core/rig/settings.py``, ``core/aero/settings.py``) so that importing the
+config, which every command does, does not load the numerics (scipy, numba).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import os
+import subprocess
 
 import pytest
 
@@ -18,6 +23,7 @@ from flexwing_ros.core.aero import UVLMConfig
 from flexwing_ros.core.rig.adxl345 import Adxl345Settings
 from flexwing_ros.core.rig.fbg import FbgSettings
 from flexwing_ros.core.rig.gust_generator import GustSettings, ServoSettings
+from flexwing_ros.core.rig.sdt import SdtSettings
 
 PAIRS = [
     (config.ServoConfig, ServoSettings),
@@ -25,6 +31,7 @@ PAIRS = [
     (config.FbgConfig, FbgSettings),
     (config.Adxl345Config, Adxl345Settings),
     (config.AeroConfig, UVLMConfig),
+    (config.SdtConfig, SdtSettings),
 ]
 #: shared fields whose defaults differ on purpose, with the reason.
 DELIBERATE = {
@@ -82,3 +89,24 @@ def test_the_gust_model_is_a_config_setting():
     assert vortex > 0 and theodorsen > 0
     assert not math.isclose(vortex, theodorsen, rel_tol=1e-3)  # two different models, not round-off
     assert load_config(config.DEFAULT_CONFIG).gust.model == GustSettings().model == "vortex"
+
+
+#: what the config must not load: the numerics of the core (seconds of import, against a fraction
+#: of a second for the config, which every command imports)
+HEAVY = ("numba", "scipy")
+
+
+def _loaded_by(module: str, python: str) -> list[str]:
+    code = f"import sys, {module}\nprint(' '.join(m for m in {HEAVY!r} if m in sys.modules))"
+    env = {k: v for k, v in os.environ.items() if k != "FLEXWING_NO_NUMBA"}  # numba loads when it may
+    out = subprocess.run([python, "-c", code], check=True, capture_output=True, text=True, env=env).stdout
+    return out.split()
+
+
+def test_the_config_takes_its_defaults_from_the_core_without_loading_the_numerics(python):
+    assert _loaded_by("flexwing_ros.config", python) == []
+
+
+def test_the_numerics_guard_sees_a_heavy_core_module(python):
+    """The guard above can fail: the solver (what the config must not import) loads both."""
+    assert _loaded_by("flexwing_ros.core.aero.solver", python) == list(HEAVY)

@@ -6,63 +6,65 @@ Lattice geometry (:class:`VortexLattice`), Biot-Savart kernels on flat arrays, t
 fields. See docs/uvlm.md.
 """
 
-from flexwing_ros.core.aero.biot_savart import (
-    HAVE_NUMBA,
-    ring_influence,
-    segment_influence,
-    segment_influence_numba,
-    segment_influence_numpy,
-    segment_velocity,
-    segment_velocity_numba,
-    segment_velocity_numpy,
-)
-from flexwing_ros.core.aero.gust import (
-    GustField,
-    OneMinusCosineGust,
-    SampledGust,
-    SharpEdgedGust,
-    SinusoidalGust,
-)
-from flexwing_ros.core.aero.lattice import Mirror, VortexLattice, grid_influence, grid_velocity_sum
-from flexwing_ros.core.aero.solver import (
-    AeroResult,
-    AeroState,
-    AeroStep,
-    SteadyVLM,
-    UnsteadyVLM,
-    UVLMConfig,
-    mean_chord,
-    merge_starts,
-    trefftz_drag,
-)
-from flexwing_ros.core.aero.wing import rectangular_grid
+from __future__ import annotations
 
-__all__ = [
-    "HAVE_NUMBA",
-    "AeroResult",
-    "AeroState",
-    "AeroStep",
-    "GustField",
-    "Mirror",
-    "OneMinusCosineGust",
-    "SampledGust",
-    "SharpEdgedGust",
-    "SinusoidalGust",
-    "SteadyVLM",
-    "UVLMConfig",
-    "UnsteadyVLM",
-    "VortexLattice",
-    "grid_influence",
-    "grid_velocity_sum",
-    "mean_chord",
-    "merge_starts",
-    "trefftz_drag",
-    "rectangular_grid",
-    "ring_influence",
-    "segment_influence",
-    "segment_influence_numba",
-    "segment_influence_numpy",
-    "segment_velocity",
-    "segment_velocity_numba",
-    "segment_velocity_numpy",
-]
+from typing import Any
+
+#: where each public name lives; imported on first use, so that importing a light module of
+#: this package (its settings) does not load the numerics (scipy, numba) of the others
+_WHERE = {
+    "HAVE_NUMBA": "biot_savart",
+    "AeroResult": "solver",
+    "AeroState": "solver",
+    "AeroStep": "solver",
+    "GustField": "gust",
+    "Mirror": "settings",
+    "OneMinusCosineGust": "gust",
+    "SampledGust": "gust",
+    "SharpEdgedGust": "gust",
+    "SinusoidalGust": "gust",
+    "SteadyVLM": "solver",
+    "UVLMConfig": "settings",
+    "UnsteadyVLM": "solver",
+    "VortexLattice": "lattice",
+    "grid_influence": "lattice",
+    "grid_velocity_sum": "lattice",
+    "mean_chord": "settings",
+    "merge_starts": "solver",
+    "trefftz_drag": "solver",
+    "rectangular_grid": "wing",
+    "ring_influence": "biot_savart",
+    "segment_influence": "biot_savart",
+    "segment_influence_numba": "biot_savart",
+    "segment_influence_numpy": "biot_savart",
+    "segment_velocity": "biot_savart",
+    "segment_velocity_numba": "biot_savart",
+    "segment_velocity_numpy": "biot_savart",
+}
+
+__all__ = sorted(_WHERE)
+
+
+def _load(module: str) -> Any:
+    """The submodule ``module`` of this package, imported (the import system's own call: the rig's
+    core imports numerics and the standard library's basics only, test/rig/test_rig_boundaries.py)."""
+    return __import__(f"{__name__}.{module}", fromlist=["__name__"])
+
+
+def __getattr__(name: str) -> Any:
+    module = _WHERE.get(name)
+    if module is None:  # a submodule (``import flexwing_ros.core.X`` used to load them all) or nothing
+        if not name.startswith("__"):
+            try:
+                return _load(name)
+            except ModuleNotFoundError as exc:
+                if exc.name != f"{__name__}.{name}":
+                    raise
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(_load(module), name)
+    globals()[name] = value  # the next access is a plain attribute
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_WHERE))

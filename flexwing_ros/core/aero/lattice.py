@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flexwing_ros.core.aero.biot_savart import segment_influence, segment_velocity
+from flexwing_ros.core.aero.settings import Mirror
 
 FloatArray = NDArray[np.float64]
 
@@ -169,30 +170,6 @@ def rings_from_segments(seg: FloatArray, r: int, n: int) -> FloatArray:
     sp = seg[:, :n_span].reshape(p, r + 1, n, *tail)
     ch = seg[:, n_span:].reshape(p, r, n + 1, *tail)
     return sp[:, :-1] - sp[:, 1:] + ch[:, :, :-1] - ch[:, :, 1:]
-
-
-@dataclass(frozen=True)
-class Mirror:
-    """A symmetry plane (through ``point`` with unit ``normal``) whose image lattice is added.
-
-    The image of a vortex filament under a reflection carries the opposite circulation, so the
-    image field at x is ``R v(R x)`` with R the reflection: influences are evaluated at the
-    reflected points and the vectors reflected back.
-    """
-
-    normal: tuple[float, float, float] = (1.0, 0.0, 0.0)
-    point: tuple[float, float, float] = (0.0, 0.0, 0.0)
-
-    def matrix(self) -> FloatArray:
-        """(3, 3) reflection matrix."""
-        m = np.asarray(self.normal, dtype=np.float64)
-        m = m / np.linalg.norm(m)
-        return np.eye(3) - 2.0 * np.outer(m, m)
-
-    def reflect_points(self, x: FloatArray) -> FloatArray:
-        """Reflect points (..., 3) about the plane."""
-        o = np.asarray(self.point, dtype=np.float64)
-        return (x - o) @ self.matrix() + o
 
 
 def grid_influence(

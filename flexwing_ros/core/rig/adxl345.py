@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flexwing_ros.core.beam import so3
+from flexwing_ros.core.rig.settings import Adxl345Settings
 
 logger = logging.getLogger(__name__)
 
@@ -37,40 +38,6 @@ G0 = 9.80665  # m/s^2, standard gravity (counts are in units of g)
 RANGES_G = (2, 4, 8, 16)
 ODRS_HZ = (0.10, 0.20, 0.39, 0.78, 1.56, 3.13, 6.25, 12.5, 25.0, 50.0, 100.0, 200.0, 400.0, 800.0, 1600.0, 3200.0)
 FULL_RES_LSB_PER_G = 256.0  # datasheet: 3.9 mg/LSB typical
-
-
-@dataclass(frozen=True)
-class Adxl345Settings:
-    """Configuration of the accelerometer (config key ``sensors.adxl345``).
-
-    Attributes:
-        station: mounting station, fraction of span (paper: about two thirds).
-        range_g: full scale, one of 2, 4, 8, 16 g.
-        odr_hz: output data rate, Hz (6.25 .. 3200; bandwidth odr/2).
-        full_resolution: True for 3.9 mg/LSB at every range, False for 10-bit mode.
-        chord_offset: sensor offset along +G2 (chordwise) from the elastic axis, m.
-        mount_rpy_deg: sensor axes relative to G as roll, pitch, yaw about fixed X-Y-Z axes,
-            deg: ``C_GS = Rz(yaw) Ry(pitch) Rx(roll)``; zeros = X_S spanwise, Y_S chordwise, Z_S out of plane.
-        offset_G: any further offset of the proof mass in G, m (added to chord_offset along G2).
-        noise_mg: rms noise per axis at 100 Hz ODR, mg.
-        offset_mg: zero-g offset per axis, mg.
-        sensitivity_error: relative scale-factor error per axis, -.
-        anti_alias: model the internal low-pass at ODR/2 (False = ideal sampling, pure aliasing).
-        seed: noise seed.
-    """
-
-    station: float = 0.667
-    range_g: int = 4
-    odr_hz: float = 400.0
-    full_resolution: bool = True
-    chord_offset: float = 0.0
-    mount_rpy_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    offset_G: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    noise_mg: tuple[float, float, float] = (2.9, 2.9, 4.3)
-    offset_mg: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    sensitivity_error: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    anti_alias: bool = True
-    seed: int = 0
 
 
 @dataclass(frozen=True)

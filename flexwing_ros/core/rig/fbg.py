@@ -36,6 +36,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from flexwing_ros.core.rig.settings import FbgSettings
+
 logger = logging.getLogger(__name__)
 
 FloatArray = NDArray[np.float64]
@@ -59,59 +61,6 @@ def canonical_face(name: str) -> str:
     if face not in FACES:
         raise ValueError(f"`faces`: unknown face {name!r}; expected one of {sorted(FACES) + sorted(FACE_ALIASES)}")
     return face
-
-
-@dataclass(frozen=True)
-class FbgSettings:
-    """Configuration of the FBG array and its interrogator (config key ``sensors.fbg``).
-
-    Attributes:
-        stations: grating centres, fraction of span (0 root .. 1 tip). Paper: 0.1, 0.3, 0.5, 0.7, 0.9.
-        faces: faces carrying a grating at every station: any of ``flap+``, ``flap-``, ``edge+``,
-            ``edge-`` (``flap`` = ``flap+``, ``edge`` = ``edge+``). One grating per (station, face).
-        rate_hz: interrogator scan rate, Hz.
-        thickness: spar thickness h, m (flap faces at z = +-h/2). Paper section 3.1: 1.5 mm.
-        width: spar width b, m (edge faces at y = +-b/2). Paper section 3.1: 35 mm.
-        grating_length: gauge length of one grating, m; strain is averaged over it.
-        photoelastic: effective photo-elastic constant p_e, -.
-        thermal_sensitivity: xi_T in Eq. (2), 1/K (6.7e-6 thermo-optic + 0.78 * 12e-6 steel).
-        temperature_offset: actual minus reference temperature, K (interrogator assumes 0).
-        reference_temperature_c: the temperature the interrogator's compensation assumes, degC.
-        noise_pm: standard deviation of the wavelength noise per scan, pm.
-        resolution_pm: wavelength quantization step, pm (0 = none).
-        dropout_probability: probability that a grating's peak is lost in a scan.
-        strain_range: largest |strain| the layout must accommodate without spectra overlapping, -.
-        spectral_width_nm: full width of a grating's reflection peak, nm.
-        strain_field: ``element`` (the brief's rule: a grating reads the constant strain of the
-            element under it, gauge-averaged across element edges) or ``linear`` (the element
-            strains taken as samples at element midpoints and interpolated linearly, which
-            removes the O(h dkappa/ds) bias of a grating sitting off an element centre).
-        channels: fibres (interrogator channels); gratings are dealt round-robin over them and
-            each fibre has the whole C-band.
-        nominal_wavelengths_nm: lambda_0 per grating, nm; empty = evenly spaced across the C-band
-            on each channel.
-        seed: noise seed.
-    """
-
-    stations: tuple[float, ...] = (0.1, 0.3, 0.5, 0.7, 0.9)
-    faces: tuple[str, ...] = ("flap+",)
-    rate_hz: float = 500.0
-    thickness: float = 1.5e-3
-    width: float = 35e-3
-    grating_length: float = 10e-3
-    photoelastic: float = 0.22
-    thermal_sensitivity: float = 6.7e-6 + 0.78 * 12e-6
-    temperature_offset: float = 0.0
-    reference_temperature_c: float = 20.0
-    noise_pm: float = 1.0
-    resolution_pm: float = 1.0
-    dropout_probability: float = 0.0
-    strain_range: float = 2000e-6
-    spectral_width_nm: float = 0.3
-    strain_field: str = "element"
-    channels: int = 1
-    nominal_wavelengths_nm: tuple[float, ...] = ()
-    seed: int = 0
 
 
 @dataclass(frozen=True)

@@ -49,79 +49,12 @@ from scipy.integrate import quad
 from scipy.linalg import expm
 from scipy.special import hankel2
 
+from flexwing_ros.core.rig.settings import GustSettings, ServoSettings
+
 logger = logging.getLogger(__name__)
 
 FloatArray = NDArray[np.float64]
 KINDS = ("none", "sinusoidal", "one_minus_cosine", "sampled")
-
-
-@dataclass(frozen=True)
-class ServoSettings:
-    """Servo + linkage (config key ``gust.servo``).
-
-    Attributes:
-        bandwidth_hz: natural frequency of the second-order position loop, Hz.
-        damping_ratio: damping ratio of the position loop, -.
-        rate_limit_deg_s: largest blade rate, deg/s.
-        travel_deg: blade travel limit, +-deg (paper: 7).
-        linkage_gain: blade angle per servo angle, -.
-        backlash_deg: total free play of the linkage, deg (0 = none).
-    """
-
-    bandwidth_hz: float = 12.0
-    damping_ratio: float = 0.7
-    rate_limit_deg_s: float = 400.0
-    travel_deg: float = 7.0
-    linkage_gain: float = 1.0
-    backlash_deg: float = 0.0
-
-
-@dataclass(frozen=True)
-class GustSettings:
-    """Gust generator (config key ``gust``). Lengths m, speeds m/s.
-
-    Attributes:
-        kind: ``sinusoidal`` (the blades), ``one_minus_cosine``, ``sampled`` or ``none``.
-        frequency_hz: blade oscillation frequency f, Hz.
-        blade_amplitude_deg: a_m, deg (commanded).
-        coefficient: calibrated |A_g| in m/s per rad of blade angle, or None to use the model.
-        distance: blade pivots to the wing's leading edge, m (paper: 2.0).
-        blade_chord, blade_span, blade_spacing: blade chord, span and lateral spacing, m (paper: 0.3, 2.0, 0.6).
-        blade_pivot: blade pivot, chord fraction from the leading edge.
-        model: ``vortex`` (2-D discrete-vortex simulation of both blades, interference included;
-            computed once per speed and frequency, about 0.3 s) or ``theodorsen`` (the closed form,
-            one blade doubled, interference neglected: about 12 % high at the paper's spacing).
-        finite_span: apply the lifting-line factor AR/(AR+2).
-        start_time: the command (or the 1-cos gust) starts at this time, s (config: tunnel.settle_time).
-        ramp_cycles: the command amplitude ramps up over this many cycles (0 = a step).
-        amplitude: 1-cos peak velocity, m/s.
-        length: 1-cos gust length, m (its duration is length / U).
-        samples: a sampled gust at the leading edge, ((t s, w m/s), ...) (linear interpolation, 0 outside).
-        reference_y: y in B of the wing's leading edge (the field's reference point), m.
-        profile_extent: stream-wise length downstream of the reference over which ``field_at``
-            must work (the history kept covers it), m.
-        servo: servo and linkage.
-    """
-
-    kind: str = "sinusoidal"
-    frequency_hz: float = 2.0
-    blade_amplitude_deg: float = 5.0
-    coefficient: float | None = None
-    distance: float = 2.0
-    blade_chord: float = 0.3
-    blade_span: float = 2.0
-    blade_spacing: float = 0.6
-    blade_pivot: float = 0.25
-    model: str = "vortex"
-    finite_span: bool = True
-    start_time: float = 0.0
-    ramp_cycles: float = 0.0
-    amplitude: float = 0.5
-    length: float = 1.0
-    samples: tuple[tuple[float, float], ...] = ()
-    reference_y: float = -0.05
-    profile_extent: float = 0.5
-    servo: ServoSettings = field(default_factory=ServoSettings)
 
 
 @dataclass(frozen=True)

@@ -48,33 +48,13 @@ from scipy.interpolate import make_interp_spline
 from flexwing_ros.core import _backend
 from flexwing_ros.core._backend import HAVE_NUMBA
 from flexwing_ros.core.beam import so3
+from flexwing_ros.core.rig.settings import SdtSettings
 
 logger = logging.getLogger(__name__)
 
 FloatArray = NDArray[np.float64]
 
 METHODS = ("curvature", "curvature_linear", "ko")
-
-
-@dataclass(frozen=True)
-class SdtSettings:
-    """Configuration of the shape reconstruction (config key ``sdt``).
-
-    Attributes:
-        method: ``curvature`` (cubic curvature spline, exact nonlinear integration),
-            ``curvature_linear`` (piecewise-linear curvature, exact nonlinear integration) or
-            ``ko`` (Ko's linear displacement transfer functions).
-        output_stations: an int n (n stations evenly spaced from span/n to the tip) or a tuple of
-            span fractions where the shape is reported.
-        tip_moment_free: add a zero-curvature knot at the tip (free end).
-        segments: constant-curvature segments of the nonlinear integration (a circle is exact at
-            any number; 200 puts the discretization error below 1e-6 of the deflection).
-    """
-
-    method: str = "curvature"
-    output_stations: int | tuple[float, ...] = 20
-    tip_moment_free: bool = True
-    segments: int = 200
 
 
 @dataclass(frozen=True)
