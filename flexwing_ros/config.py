@@ -390,6 +390,9 @@ class FbgConfig:
     """The FBG interrogator and its gratings on the spar."""
 
     stations: tuple[float, ...] = opt(core_default(FbgSettings, "stations"), "fractions of span of the gratings", non_empty, fractions, at_most_items(FBG_STATIONS_MAX, _SCAN))
+    # faces and strain_field are the two shared fields with a default of the config's own (on purpose,
+    # test/test_config_defaults.py): "flap" is the config's spelling of the core's "flap+" (the core
+    # accepts both), and strain_field: see below (the core keeps the element rule for its studies)
     faces: tuple[str, ...] = opt(("flap",), "spar faces carrying a grating at every station: flap (= flap+), flap-, edge (= edge+), edge-", non_empty)
     rate_hz: float = opt(core_default(FbgSettings, "rate_hz"), "Hz, interrogator scan rate", positive, at_most(FBG_RATE_MAX, _SCAN + "; interrogators scan at up to a few tens of kHz"))
     noise_pm: float = opt(core_default(FbgSettings, "noise_pm"), "pm, wavelength noise (1 sigma)", non_negative)
