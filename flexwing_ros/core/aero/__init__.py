@@ -8,7 +8,7 @@ fields. See docs/uvlm.md.
 
 from __future__ import annotations
 
-from typing import Any
+from flexwing_ros.core._lazy import lazy_exports
 
 #: where each public name lives; imported on first use, so that importing a light module of
 #: this package (its settings) does not load the numerics (scipy, numba) of the others
@@ -43,28 +43,4 @@ _WHERE = {
 }
 
 __all__ = sorted(_WHERE)
-
-
-def _load(module: str) -> Any:
-    """The submodule ``module`` of this package, imported (the import system's own call: the rig's
-    core imports numerics and the standard library's basics only, test/rig/test_rig_boundaries.py)."""
-    return __import__(f"{__name__}.{module}", fromlist=["__name__"])
-
-
-def __getattr__(name: str) -> Any:
-    module = _WHERE.get(name)
-    if module is None:  # a submodule (``import flexwing_ros.core.X`` used to load them all) or nothing
-        if not name.startswith("__"):
-            try:
-                return _load(name)
-            except ModuleNotFoundError as exc:
-                if exc.name != f"{__name__}.{name}":
-                    raise
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(_load(module), name)
-    globals()[name] = value  # the next access is a plain attribute
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_WHERE))
+__getattr__, __dir__ = lazy_exports(__name__, _WHERE, globals())
