@@ -40,7 +40,7 @@ def main() -> None:
     edges = np.linspace(0.0, span, n + 1)
     strains = np.zeros((n, 6))
     strains[:, 4] = -0.5 * (span - 0.5 * (edges[1:] + edges[:-1]))
-    fbg = FbgInterrogator(FbgSettings(), span)
+    fbg = FbgInterrogator(FbgSettings(strain_field="element"), span)
     st = fbg.initial_state()
     row("FBG surface strains + scan (16 elements, 5 gratings)", median_time(lambda: fbg.step(st, 0.0, strains, edges)))
     fbg_lin = FbgInterrogator(FbgSettings(strain_field="linear"), span)
@@ -61,7 +61,7 @@ def main() -> None:
     for m in METHODS:
         sdt = ShapeSensing(SdtSettings(method=m, output_stations=20), span, lay.stations, lay.y_face, lay.z_face)
         row(f"SDT reconstruct, {m} (5 gratings, 20 outputs)", median_time(lambda sdt=sdt: sdt.reconstruct(eps)))
-    lay2 = FbgInterrogator(FbgSettings(faces=("flap+", "edge+"), channels=2), span).layout
+    lay2 = FbgInterrogator(FbgSettings(strain_field="element", faces=("flap+", "edge+"), channels=2), span).layout
     sdt3 = ShapeSensing(SdtSettings(output_stations=20), span, lay2.stations, lay2.y_face, lay2.z_face)
     eps3 = lay2.z_face * -0.3 - lay2.y_face * 0.01
     row("SDT reconstruct, curvature, flap + edge (3-D)", median_time(lambda: sdt3.reconstruct(eps3), 50))

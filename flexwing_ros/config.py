@@ -390,9 +390,9 @@ class FbgConfig:
     """The FBG interrogator and its gratings on the spar."""
 
     stations: tuple[float, ...] = opt(core_default(FbgSettings, "stations"), "fractions of span of the gratings", non_empty, fractions, at_most_items(FBG_STATIONS_MAX, _SCAN))
-    # faces and strain_field are the two shared fields with a default of the config's own (on purpose,
+    # faces is the one shared field with a default of the config's own (on purpose,
     # test/test_config_defaults.py): "flap" is the config's spelling of the core's "flap+" (the core
-    # accepts both), and strain_field: see below (the core keeps the element rule for its studies)
+    # accepts both)
     faces: tuple[str, ...] = opt(("flap",), "spar faces carrying a grating at every station: flap (= flap+), flap-, edge (= edge+), edge-", non_empty)
     rate_hz: float = opt(core_default(FbgSettings, "rate_hz"), "Hz, interrogator scan rate", positive, at_most(FBG_RATE_MAX, _SCAN + "; interrogators scan at up to a few tens of kHz"))
     noise_pm: float = opt(core_default(FbgSettings, "noise_pm"), "pm, wavelength noise (1 sigma)", non_negative)
@@ -402,11 +402,7 @@ class FbgConfig:
     temperature_offset: float = opt(core_default(FbgSettings, "temperature_offset"), "K, actual minus reference temperature (uncompensated thermal shift)")
     strain_range: float = opt(core_default(FbgSettings, "strain_range"), "largest |strain| the wavelength plan must fit without spectra overlapping", positive)
     channels: int = opt(core_default(FbgSettings, "channels"), "interrogator channels (fibres); gratings are dealt round-robin", at_least(1), at_most(FBG_CHANNELS_MAX, "one fibre per channel"))
-    # "linear" by default: the real spar's strain is continuous, and the constant-strain element
-    # value is the FE's estimate of it at the element centre; reading the element value itself
-    # puts a staircase under the gratings (an 8 % tip bias through the SDT on an 8-element wing,
-    # 1.9 % with "linear")
-    strain_field: str = opt("linear", "what a grating reads: strains interpolated linearly between element centres (the continuous spar), or the constant strain of its element", one_of("linear", "element"))
+    strain_field: str = opt(core_default(FbgSettings, "strain_field"), "what a grating reads: strains interpolated linearly between element centres (the continuous spar), or the constant strain of its element", one_of("linear", "element"))
     dropout_probability: float = opt(core_default(FbgSettings, "dropout_probability"), "probability that a grating drops out of a scan", fraction)
 
     def _validate(self, path: str) -> None:

@@ -36,7 +36,6 @@ PAIRS = [
 #: shared fields whose defaults differ on purpose, with the reason.
 DELIBERATE = {
     ("FbgConfig", "faces"): "'flap' is the config's spelling of the core's 'flap+' (an alias)",
-    ("FbgConfig", "strain_field"): "the config reads the continuous spar (linear); the core keeps the brief's element rule",
 }
 
 

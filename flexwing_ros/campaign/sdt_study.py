@@ -112,7 +112,7 @@ def root_clustered_layout(n: int) -> tuple[float, ...]:
 
 def fbg_for(span: float, stations: tuple[float, ...], noise_pm: float, resolution_pm: float = 1.0) -> FbgInterrogator:
     """An interrogator for the layout, with enough fibres for the spectra (5 gratings per fibre)."""
-    st = FbgSettings(stations=stations, noise_pm=noise_pm, resolution_pm=resolution_pm, channels=max(1, math.ceil(len(stations) / 5)))
+    st = FbgSettings(strain_field="element", stations=stations, noise_pm=noise_pm, resolution_pm=resolution_pm, channels=max(1, math.ceil(len(stations) / 5)))
     return FbgInterrogator(st, span)
 
 

@@ -31,7 +31,7 @@ def tip_load_strains(n: int, p_over_ei: float = 0.5) -> tuple[np.ndarray, np.nda
 def test_surface_strain_converges_to_analytic_curvature() -> None:
     # Point gratings (no gauge length) read the element containing them: the error is bounded by
     # |kappa'| * h/2 * z and halves when the elements halve.
-    st = FbgSettings(stations=(0.1, 0.37, 0.5, 0.83), faces=("flap+", "flap-"), grating_length=0.0, channels=2)
+    st = FbgSettings(strain_field="element", stations=(0.1, 0.37, 0.5, 0.83), faces=("flap+", "flap-"), grating_length=0.0, channels=2)
     errs = []
     for n in (16, 32, 64, 128):
         strains, s = tip_load_strains(n)
@@ -49,7 +49,7 @@ def test_gauge_average_of_linear_strain_is_exact_at_any_refinement() -> None:
     # For a linear strain field the average over the gauge equals the centre value; the
     # element-mean representation keeps that exactly only in the limit, so refine and compare.
     strains, s = tip_load_strains(400)
-    fbg = FbgInterrogator(FbgSettings(stations=(0.3,), grating_length=0.02), SPAN)
+    fbg = FbgInterrogator(FbgSettings(strain_field="element", stations=(0.3,), grating_length=0.02), SPAN)
     exact = -0.5 * (SPAN - 0.3 * SPAN) * (H / 2)
     # Elements are 2.25 mm, the gauge 20 mm: the partial end elements bias the mean by at most
     # |kappa'| z h^2 / (4 gauge) ~ 2e-8 relative to 3e-4: use that bound.
@@ -63,7 +63,7 @@ def test_face_signs_extension_and_edge_bending() -> None:
     s = np.linspace(0.0, SPAN, n + 1)
     strains = np.zeros((n, 6))
     strains[:, 0], strains[:, 4], strains[:, 5] = 2e-5, 0.3, 0.01
-    fbg = FbgInterrogator(FbgSettings(stations=(0.5,), faces=("flap+", "flap-", "edge+", "edge-"), channels=4), SPAN)
+    fbg = FbgInterrogator(FbgSettings(strain_field="element", stations=(0.5,), faces=("flap+", "flap-", "edge+", "edge-"), channels=4), SPAN)
     got = fbg.surface_strains(strains, s)
     # Eq. (1): eps = gamma1 + kappa2 z - kappa3 y.
     np.testing.assert_allclose(got, [2e-5 + 0.3 * H / 2, 2e-5 - 0.3 * H / 2, 2e-5 - 0.01 * B / 2, 2e-5 + 0.01 * B / 2], rtol=1e-13)
@@ -81,20 +81,20 @@ def test_bragg_formula_and_inversion() -> None:
 
 
 def test_wavelengths_in_c_band_and_overlap_is_an_error() -> None:
-    lay = build_layout(FbgSettings())
+    lay = build_layout(FbgSettings(strain_field="element"))
     assert np.all((lay.nominal_wavelengths > 1530) & (lay.nominal_wavelengths < 1565))
     assert np.all(np.diff(lay.nominal_wavelengths) > 0)
     many = tuple(np.linspace(0.05, 0.95, 15))
     with pytest.raises(ValueError, match="overlap"):
-        build_layout(FbgSettings(stations=many))
-    build_layout(FbgSettings(stations=many, channels=4))  # 4 fibres: 3.75 gratings each, fits
+        build_layout(FbgSettings(strain_field="element", stations=many))
+    build_layout(FbgSettings(strain_field="element", stations=many, channels=4))  # 4 fibres: 3.75 gratings each, fits
     with pytest.raises(ValueError, match="unknown face"):
-        build_layout(FbgSettings(faces=("top",)))
+        build_layout(FbgSettings(strain_field="element", faces=("top",)))
 
 
 def test_noise_statistics_match_configured_levels() -> None:
     noise_pm, res_pm, n = 5.0, 1.0, 4000
-    st = FbgSettings(noise_pm=noise_pm, resolution_pm=res_pm, seed=3)
+    st = FbgSettings(strain_field="element", noise_pm=noise_pm, resolution_pm=res_pm, seed=3)
     fbg = FbgInterrogator(st, SPAN)
     true = np.full(5, 2e-4)
     eps = np.array([fbg.measure(k, 0.0, true).strains for k in range(n)])
@@ -111,7 +111,7 @@ def test_noise_statistics_match_configured_levels() -> None:
 
 
 def test_quantization_without_noise() -> None:
-    st = FbgSettings(noise_pm=0.0, resolution_pm=2.0)
+    st = FbgSettings(strain_field="element", noise_pm=0.0, resolution_pm=2.0)
     fbg = FbgInterrogator(st, SPAN)
     true = np.array([1e-4, -3e-4, 0.0, 7e-5, 4.4e-4])
     smp = fbg.measure(0, 0.0, true)
@@ -122,9 +122,9 @@ def test_quantization_without_noise() -> None:
 
 
 def test_determinism_dropouts_and_scan_timing() -> None:
-    st = FbgSettings(noise_pm=2.0, dropout_probability=0.1, seed=11)
+    st = FbgSettings(strain_field="element", noise_pm=2.0, dropout_probability=0.1, seed=11)
     a, b = FbgInterrogator(st, SPAN), FbgInterrogator(st, SPAN)
-    c = FbgInterrogator(FbgSettings(noise_pm=2.0, dropout_probability=0.1, seed=12), SPAN)
+    c = FbgInterrogator(FbgSettings(strain_field="element", noise_pm=2.0, dropout_probability=0.1, seed=12), SPAN)
     strains, s = tip_load_strains(16)
     sa, sb, sc = a.initial_state(), b.initial_state(), c.initial_state()
     outs_a, outs_b, outs_c = [], [], []

@@ -38,7 +38,7 @@ def test_constant_3d_curvature_matches_rod_ode() -> None:
     # Flap and chord curvature together (gratings on a flap and an edge face): the rod ODE
     # dC/ds = C K~, dR/ds = C e1 integrated with DOP853 at rtol 1e-12 is the reference.
     k2, k3 = -1.7, 0.9
-    lay = build_layout(FbgSettings(faces=("flap+", "edge+"), channels=2))
+    lay = build_layout(FbgSettings(strain_field="element", faces=("flap+", "edge+"), channels=2))
     eps = lay.z_face * k2 - lay.y_face * k3
     sh = reconstruct(SdtSettings(output_stations=9, tip_moment_free=False, segments=3), SPAN, lay.stations, lay.y_face, lay.z_face, eps)
     K = np.array([[0, -k3, k2], [k3, 0, 0], [-k2, 0, 0]])
@@ -79,7 +79,7 @@ def test_ko_equals_linear_beam_for_a_linear_curvature() -> None:
 
 
 def test_station_fit_extension_bending_and_dropouts() -> None:
-    lay = build_layout(FbgSettings(stations=(0.2, 0.6), faces=("flap+", "flap-", "edge+"), channels=3))
+    lay = build_layout(FbgSettings(strain_field="element", stations=(0.2, 0.6), faces=("flap+", "flap-", "edge+"), channels=3))
     g1, k2, k3 = 3e-5, -0.4, 0.02
     eps = g1 + lay.z_face * k2 - lay.y_face * k3
     s, gg, kk2, kk3 = station_curvatures(lay.stations, lay.y_face, lay.z_face, eps)
@@ -127,7 +127,7 @@ def test_compiled_rotation_chain_equals_the_numpy_reference() -> None:
 def test_linear_maps_reproduce_the_spline_path(method: str) -> None:
     """With every grating present, reconstruct() applies precomputed linear maps; they must give
     what the per-scan splines give, for flap and edge gratings and a non-planar load."""
-    lay = build_layout(FbgSettings(faces=("flap+", "edge+", "flap-"), channels=3))
+    lay = build_layout(FbgSettings(strain_field="element", faces=("flap+", "edge+", "flap-"), channels=3))
     rng = np.random.default_rng(2)
     sdt_ = ShapeSensing(SdtSettings(method=method, output_stations=20), SPAN, lay.stations, lay.y_face, lay.z_face)
     spline = ShapeSensing(SdtSettings(method=method, output_stations=20), SPAN, lay.stations, lay.y_face, lay.z_face)

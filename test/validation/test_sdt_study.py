@@ -19,7 +19,7 @@ def test_series_study_plumbing_reports_zero_error_when_the_truth_is_the_reconstr
     # The truth history is itself Ko's reconstruction of the strains (scaled in time), so the
     # series path must report zero error and zero lag, and return the shapes it built.
     shape, _ = scaled_to_tip_deflection(SPAR.span, SPAR.ei, 0.1, "tip")
-    lay = build_layout(FbgSettings())
+    lay = build_layout(FbgSettings(strain_field="element"))
     t = np.arange(0.0, 1.0, 0.01)
     scale = 1.0 + 0.2 * np.sin(2 * np.pi * 2.0 * t)  # small deflection: shapes scale ~linearly
     out = np.array([0.5, 1.0])
