@@ -33,6 +33,14 @@ SMALL = HERE / "nodes" / "small.yaml"
 RTOL = 1e-9
 ATOL_SCALE = 1e-9
 
+# Solver diagnostics whose value is round-off itself, not physics: the Newton residual left after
+# convergence (BeamState.residual, 1e-11 to 5e-9 here, below the solver's tol 1e-10 x the force
+# scale) is what the last correction could not remove, so another BLAS kernel changes it in its
+# leading digits (seen: 5e-16 to 5e-15 under Prescott). It is judged against the size it takes in
+# the reference (atol = 1 x the field's largest magnitude: the same converged order); the Newton
+# iteration count, compared exactly, and every state field pin the solver's path.
+DIAGNOSTICS = {("/wing/state", "residual")}
+
 
 def _leaves(msg: Any, prefix: str = "") -> list[tuple[str, Any]]:
     """(field path, value) of every leaf of a decoded message, in field order."""
@@ -93,9 +101,10 @@ def compare_bags(ref: Path, new: Path) -> list[str]:
             for (path, va), (_, vb) in zip(la, lb):
                 if _is_float(va) or _is_float(vb):
                     xa, xb = np.asarray(va, float), np.asarray(vb, float)
-                    atol = ATOL_SCALE * scale.get(path, 0.0)
+                    diagnostic = (topic, path) in DIAGNOSTICS
+                    atol = (1.0 if diagnostic else ATOL_SCALE) * scale.get(path, 0.0)
                     ok = xa.shape == xb.shape and bool(np.all(np.isnan(xa) == np.isnan(xb))) and np.allclose(
-                        xa, xb, rtol=RTOL, atol=atol, equal_nan=True)
+                        xa, xb, rtol=0.0 if diagnostic else RTOL, atol=atol, equal_nan=True)
                     if not ok:
                         worst = float(np.max(np.abs(xa - xb))) if xa.shape == xb.shape else math.inf
                         problems.append(f"{topic}[{i}].{path}: differs by {worst:.3g} (atol {atol:.3g})")
