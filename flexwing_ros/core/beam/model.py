@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from . import _kernels, so3
+from . import _kernels, _step, so3
 from . import kinematics as kin_mod
 from .kinematics import (
     BeamKinematics,
@@ -317,7 +317,12 @@ class StrainBeam:
         loads: BeamLoads | None,
         mass_matrix: bool = False,
     ) -> Evaluation:
-        """Generalized inertial and applied forces (and optionally M(q)) in one kinematic pass."""
+        """Generalized inertial and applied forces (and optionally M(q)) in one kinematic pass.
+
+        With the compiled kernels on, one call of :func:`._step.evaluate_kernel` does it all.
+        """
+        if kin_mod.USE_COMPILED:
+            return self._evaluate_compiled(q, qd, qdd, loads, mass_matrix)
         st = self._stations
         n = self.n_elements
         eps = self.full_strains(q)
@@ -412,6 +417,60 @@ class StrainBeam:
         )
         return Evaluation(inertial, applied, M, node_kin)
 
+    # ----------------------------------------------------------------------------- compiled path
+    def workspace(self) -> _step.Workspace:
+        """The compiled evaluation's constant arrays and scratch, built on first use."""
+        ws = self.__dict__.get("_workspace")
+        if ws is None:
+            st = self._stations
+            sec = self.sections
+            ws = _step.Workspace(
+                sec.lengths, sec.initial_curvature, sec.root_position, sec.root_rotation, st.elem, st.sigma,
+                st.n_nodes, st.mass, st.offset, st.inertia, st.quad_weight, np.flatnonzero(self.active.reshape(-1)),
+            )
+            self._workspace = ws
+        return ws
+
+    def pack_loads(self, loads: BeamLoads | None) -> bool:
+        """Copy ``loads`` into the workspace's load arrays (validating shapes); False if None."""
+        ws = self.workspace()
+        ws.lflag[:] = False
+        if loads is None:
+            return False
+        nn, n = self.n_elements + 1, self.n_elements
+        for i, (name, shape) in enumerate((
+            ("nodal_forces", (nn, 3)), ("nodal_moments", (nn, 3)), ("follower_forces", (nn, 3)),
+            ("follower_moments", (nn, 3)), ("distributed_forces", (n, 3)), ("distributed_moments", (n, 3)),
+            ("gravity", (3,)),
+        )):
+            x = getattr(loads, name)
+            if x is None:
+                continue
+            x = _shape(x, shape, name)
+            if i < 4:
+                ws.lnode[i] = x
+            elif i < 6:
+                ws.ldist[i - 4] = x
+            else:
+                ws.lgrav[:] = x
+            ws.lflag[i] = True
+        return True
+
+    def _evaluate_compiled(
+        self, q: FloatArray, qd: FloatArray | None, qdd: FloatArray | None, loads: BeamLoads | None,
+        mass_matrix: bool,
+    ) -> Evaluation:
+        ws = self.workspace()
+        q = _dofs(q, self.n_dof, "q")
+        moving = qd is not None or qdd is not None
+        qd = None if qd is None else _dofs(qd, self.n_dof, "qd")
+        qdd = None if qdd is None else _dofs(qdd, self.n_dof, "qdd")
+        have_loads = self.pack_loads(loads)
+        ws.evaluate(q, qd, qdd, moving, mass_matrix, have_loads)
+        return Evaluation(
+            ws.inertial.copy(), ws.applied.copy(), ws.M.copy() if mass_matrix else None, ws.node_kinematics(),
+        )
+
     def mass_matrix(self, q: FloatArray) -> FloatArray:
         """(n, n) mass matrix M(q), symmetric positive definite."""
         M = self.evaluate(q, None, None, None, mass_matrix=True).mass
@@ -496,6 +555,13 @@ class StrainBeam:
     def total_mass(self) -> float:
         """kg, distributed plus point masses."""
         return float(self._stations.mass.sum())
+
+
+def _dofs(x: FloatArray, n: int, name: str) -> FloatArray:
+    a = np.ascontiguousarray(x, dtype=float)
+    if a.shape != (n,):
+        raise ValueError(f"`{name}` must have shape ({n},), got {a.shape}")
+    return a
 
 
 def _shape(x: FloatArray, shape: tuple[int, ...], name: str) -> FloatArray:

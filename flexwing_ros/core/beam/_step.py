@@ -1,0 +1,626 @@
+"""The beam's evaluation and Newmark-Newton step compiled whole (numba; issue 12).
+
+:func:`evaluate_kernel` does in one pass what :meth:`StrainBeam.evaluate` does with ~100 numpy
+operations: the root-to-tip node recursion, the station states (nodes, quadrature points, point
+masses), the inertial forces, the applied loads (dead and follower nodal loads, distributed loads,
+gravity), their projection ``J^T`` and, when asked, the mass matrix. :func:`newmark_kernel` runs
+the whole modified-Newton loop of :meth:`NewmarkIntegrator._attempt` around it, with its own
+Cholesky factorization (no BLAS: the result does not depend on the BLAS kernel).
+
+All scratch lives in one flat buffer per beam (:class:`Workspace`), carved into views inside the
+kernels, so a step allocates nothing but its outputs. The numpy reference is
+:meth:`StrainBeam.evaluate` with ``kinematics.USE_COMPILED`` off and ``NewmarkIntegrator._attempt``'s
+Python loop; ``test/beam/test_beam_compiled_step.py`` holds them equal to round-off.
+
+The mass matrix is built by composite sums instead of forming the station Jacobians: for element
+blocks ``i < j`` every mass station past element j moves with ``Jc,i = A'_i - [p] B_i`` (with
+``A'_i = A_i + [R_(i+1)] B_i`` and p the absolute mass centre), so
+``M_ij = A'_i^T Z_j[:3] + B_i^T Z_j[3:]`` with ``Z_j`` the inertial wrench (force, moment about
+the origin) of unit strain accelerations of element j: O(N^2) 6x6 products instead of O(N^3).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from flexwing_ros.core._backend import njit
+
+from ._kernels import combine_kernel, element_local_kernel, inertia_kernel, project_kernel, recursion_kernel
+
+
+def buffer_size(N: int, K: int, Km: int) -> int:
+    """Length of the flat scratch buffer carved by :func:`_views` (N elements, K stations, Km masses)."""
+    elem = 3 * 6 + 9 + 3 + 2 * 18 + 4 * 3 + 2 * 18 + 2 * 36 + 1 + 3 + 9 + 18 + 6
+    node = 9 + 5 * 3
+    station = 3 * 6 + 3 + 9 + 3 + 2 * 18 + 4 * 3 + 9 + 15 + 9 + 15 + 2 * 18 + 2 * 3
+    masses = 3 + 9 + 2 * 3
+    return N * elem + (N + 1) * node + K * station + Km * masses + 36 * N * N
+
+
+@njit(cache=True)
+def _take(buf, o, shape):  # type: ignore[no-untyped-def]
+    size = 1
+    for s in shape:
+        size *= s
+    return buf[o:o + size], o + size
+
+
+@njit(cache=True)
+def _views(buf, N, K, Km):  # type: ignore[no-untyped-def]
+    """Carve the scratch arrays out of ``buf`` (layout fixed by N, K, Km)."""
+    o = 0
+    x, o = _take(buf, o, (N * 6,))
+    eps = x.reshape((N, 6))
+    x, o = _take(buf, o, (N * 6,))
+    epsd = x.reshape((N, 6))
+    x, o = _take(buf, o, (N * 6,))
+    epsdd = x.reshape((N, 6))
+    # element-end locals
+    x, o = _take(buf, o, (N * 9,))
+    nE = x.reshape((N, 3, 3))
+    x, o = _take(buf, o, (N * 3,))
+    npp = x.reshape((N, 3))
+    x, o = _take(buf, o, (N * 18,))
+    na = x.reshape((N, 3, 6))
+    x, o = _take(buf, o, (N * 18,))
+    nb = x.reshape((N, 3, 6))
+    x, o = _take(buf, o, (N * 3,))
+    nw = x.reshape((N, 3))
+    x, o = _take(buf, o, (N * 3,))
+    npd = x.reshape((N, 3))
+    x, o = _take(buf, o, (N * 3,))
+    nwd = x.reshape((N, 3))
+    x, o = _take(buf, o, (N * 3,))
+    npdd = x.reshape((N, 3))
+    # node recursion
+    x, o = _take(buf, o, ((N + 1) * 9,))
+    C = x.reshape((N + 1, 3, 3))
+    x, o = _take(buf, o, ((N + 1) * 3,))
+    R = x.reshape((N + 1, 3))
+    x, o = _take(buf, o, ((N + 1) * 3,))
+    w = x.reshape((N + 1, 3))
+    x, o = _take(buf, o, ((N + 1) * 3,))
+    v = x.reshape((N + 1, 3))
+    x, o = _take(buf, o, ((N + 1) * 3,))
+    al = x.reshape((N + 1, 3))
+    x, o = _take(buf, o, ((N + 1) * 3,))
+    ac = x.reshape((N + 1, 3))
+    x, o = _take(buf, o, (N * 18,))
+    A = x.reshape((N, 3, 6))
+    x, o = _take(buf, o, (N * 18,))
+    B = x.reshape((N, 3, 6))
+    # stations: gathered strains and node states, locals, results, partial blocks
+    x, o = _take(buf, o, (K * 6,))
+    seps = x.reshape((K, 6))
+    x, o = _take(buf, o, (K * 6,))
+    sepsd = x.reshape((K, 6))
+    x, o = _take(buf, o, (K * 6,))
+    sepsdd = x.reshape((K, 6))
+    x, o = _take(buf, o, (K * 3,))
+    sk0 = x.reshape((K, 3))
+    x, o = _take(buf, o, (K * 9,))
+    sE = x.reshape((K, 3, 3))
+    x, o = _take(buf, o, (K * 3,))
+    sp = x.reshape((K, 3))
+    x, o = _take(buf, o, (K * 18,))
+    sa = x.reshape((K, 3, 6))
+    x, o = _take(buf, o, (K * 18,))
+    sb = x.reshape((K, 3, 6))
+    x, o = _take(buf, o, (K * 3,))
+    sw = x.reshape((K, 3))
+    x, o = _take(buf, o, (K * 3,))
+    spd = x.reshape((K, 3))
+    x, o = _take(buf, o, (K * 3,))
+    swd = x.reshape((K, 3))
+    x, o = _take(buf, o, (K * 3,))
+    spdd = x.reshape((K, 3))
+    x, o = _take(buf, o, (K * 9,))
+    gC = x.reshape((K, 3, 3))
+    x, o = _take(buf, o, (K * 15,))
+    g5 = x.reshape((5, K, 3))
+    x, o = _take(buf, o, (K * 9,))
+    kC = x.reshape((K, 3, 3))
+    x, o = _take(buf, o, (K * 15,))
+    k5 = x.reshape((5, K, 3))
+    x, o = _take(buf, o, (K * 18,))
+    Ak = x.reshape((K, 3, 6))
+    x, o = _take(buf, o, (K * 18,))
+    Bk = x.reshape((K, 3, 6))
+    x, o = _take(buf, o, (K * 3,))
+    F = x.reshape((K, 3))
+    x, o = _take(buf, o, (K * 3,))
+    Mo = x.reshape((K, 3))
+    # mass stations
+    x, o = _take(buf, o, (Km * 3,))
+    rc = x.reshape((Km, 3))
+    x, o = _take(buf, o, (Km * 9,))
+    IB = x.reshape((Km, 3, 3))
+    x, o = _take(buf, o, (Km * 3,))
+    fin = x.reshape((Km, 3))
+    x, o = _take(buf, o, (Km * 3,))
+    min_ = x.reshape((Km, 3))
+    # mass-matrix composites and the generalized force per element strain
+    x, o = _take(buf, o, (N * 36,))
+    Zown = x.reshape((N, 6, 6))
+    x, o = _take(buf, o, (N * 36,))
+    Mdiag = x.reshape((N, 6, 6))
+    x, o = _take(buf, o, (N,))
+    cm = x
+    x, o = _take(buf, o, (N * 3,))
+    cs = x.reshape((N, 3))
+    x, o = _take(buf, o, (N * 9,))
+    cJ = x.reshape((N, 3, 3))
+    x, o = _take(buf, o, (N * 18,))
+    Ap = x.reshape((N, 3, 6))
+    x, o = _take(buf, o, (N * 6,))
+    out6 = x.reshape((N, 6))
+    x, o = _take(buf, o, (36 * N * N,))
+    Mfull = x.reshape((6 * N, 6 * N))
+    return (eps, epsd, epsdd, nE, npp, na, nb, nw, npd, nwd, npdd, C, R, w, v, al, ac, A, B,
+            seps, sepsd, sepsdd, sk0, sE, sp, sa, sb, sw, spd, swd, spdd, gC, g5, kC, k5, Ak, Bk, F, Mo,
+            rc, IB, fin, min_, Zown, Mdiag, cm, cs, cJ, Ap, out6, Mfull)
+
+
+@njit(cache=True, nogil=True)
+def evaluate_kernel(  # type: ignore[no-untyped-def]
+    q, qd, qdd, moving, want_mass, want_applied,
+    lengths, k0, R0, C0, elem, sigma, n_nodes, mass, offset, inertia, qw, cols,
+    lnode, ldist, lgrav, lflag, buf, inertial, applied, Mout, nodes_out, rot_out,
+):
+    """One evaluation at (q, qd, qdd) (generalized DOFs; qd, qdd ignored unless ``moving``).
+
+    Fills ``inertial`` (n,) (zero unless moving), ``applied`` (n,) (zero unless ``want_applied``),
+    ``Mout`` (n, n) when ``want_mass``, ``nodes_out`` (5, N+1, 3): positions, velocities, angular
+    velocities, accelerations, angular accelerations at the nodes, and ``rot_out`` (N+1, 3, 3) their
+    C_BG.
+
+    Loads: ``lnode`` (4, N+1, 3) nodal forces, nodal moments, follower forces, follower moments;
+    ``ldist`` (2, N, 3) distributed forces and moments; ``lgrav`` (3,); ``lflag`` (7,) which are on.
+    """
+    N = lengths.shape[0]
+    K = elem.shape[0]
+    Km = mass.shape[0]
+    n = cols.shape[0]
+    (eps, epsd, epsdd, nE, npp, na, nb, nw, npd, nwd, npdd, C, R, w, v, al, ac, A, B,
+     seps, sepsd, sepsdd, sk0, sE, sp, sa, sb, sw, spd, swd, spdd, gC, g5, kC, k5, Ak, Bk, F, Mo,
+     rc, IB, fin, min_, Zown, Mdiag, cm, cs, cJ, Ap, out6, Mfull) = _views(buf, N, K, Km)
+    level = 2 if moving else 0
+    # full strains (rigid ones zero)
+    for e in range(N):
+        for j in range(6):
+            eps[e, j] = 0.0
+            epsd[e, j] = 0.0
+            epsdd[e, j] = 0.0
+    for a in range(n):
+        c = cols[a]
+        e = c // 6
+        j = c - 6 * e
+        eps[e, j] = q[a]
+        if moving:
+            epsd[e, j] = qd[a]
+            epsdd[e, j] = qdd[a]
+    # element ends and the recursion from the root
+    element_local_kernel(eps, k0, lengths, epsd, epsdd, level, True, nE, npp, na, nb, nw, npd, nwd, npdd)
+    recursion_kernel(C0, R0, nE, npp, nw, npd, nwd, npdd, level, C, R, w, v, al, ac)
+    for e in range(N):
+        for i in range(3):
+            for j in range(6):
+                sA = 0.0
+                sB = 0.0
+                for m in range(3):
+                    sA += C[e, i, m] * na[e, m, j]
+                    sB += C[e, i, m] * nb[e, m, j]
+                A[e, i, j] = sA
+                B[e, i, j] = sB
+    # stations: own element's local motion composed with its start node's state
+    for k in range(K):
+        e = elem[k]
+        for j in range(6):
+            seps[k, j] = eps[e, j]
+            sepsd[k, j] = epsd[e, j]
+            sepsdd[k, j] = epsdd[e, j]
+        for i in range(3):
+            sk0[k, i] = k0[e, i]
+            g5[0, k, i] = R[e, i]
+            g5[1, k, i] = w[e, i]
+            g5[2, k, i] = v[e, i]
+            g5[3, k, i] = al[e, i]
+            g5[4, k, i] = ac[e, i]
+            for j in range(3):
+                gC[k, i, j] = C[e, i, j]
+    element_local_kernel(seps, sk0, sigma, sepsd, sepsdd, level, True, sE, sp, sa, sb, sw, spd, swd, spdd)
+    kR = k5[0]
+    kw = k5[1]
+    kv = k5[2]
+    kal = k5[3]
+    ka = k5[4]
+    combine_kernel(gC, g5[0], g5[1], g5[2], g5[3], g5[4], sE, sp, sw, spd, swd, spdd, level,
+                   kC, kR, kw, kv, kal, ka)
+    for k in range(K):
+        for i in range(3):
+            for j in range(6):
+                sA = 0.0
+                sB = 0.0
+                for m in range(3):
+                    sA += gC[k, i, m] * sa[k, m, j]
+                    sB += gC[k, i, m] * sb[k, m, j]
+                Ak[k, i, j] = sA
+                Bk[k, i, j] = sB
+    nn = n_nodes
+    inertia_kernel(kC[nn:], offset, inertia, mass, kw[nn:], kal[nn:], ka[nn:], moving, rc, IB, fin, min_)
+    # inertial forces
+    if moving:
+        for k in range(K):
+            for i in range(3):
+                F[k, i] = 0.0
+                Mo[k, i] = 0.0
+        for m in range(Km):
+            for i in range(3):
+                F[nn + m, i] = fin[m, i]
+                Mo[nn + m, i] = min_[m, i]
+        project_kernel(A, B, R, kR, Ak, Bk, elem, F, Mo, out6)
+        for a in range(n):
+            c = cols[a]
+            inertial[a] = out6[c // 6, c % 6]
+    else:
+        for a in range(n):
+            inertial[a] = 0.0
+    # applied loads
+    if want_applied:
+        for k in range(K):
+            for i in range(3):
+                F[k, i] = 0.0
+                Mo[k, i] = 0.0
+        for k in range(nn):
+            for i in range(3):
+                if lflag[0]:
+                    F[k, i] += lnode[0, k, i]
+                if lflag[1]:
+                    Mo[k, i] += lnode[1, k, i]
+                if lflag[2]:
+                    F[k, i] += kC[k, i, 0] * lnode[2, k, 0] + kC[k, i, 1] * lnode[2, k, 1] + kC[k, i, 2] * lnode[2, k, 2]
+                if lflag[3]:
+                    Mo[k, i] += kC[k, i, 0] * lnode[3, k, 0] + kC[k, i, 1] * lnode[3, k, 1] + kC[k, i, 2] * lnode[3, k, 2]
+        nq = qw.shape[0]
+        for j in range(nq):
+            k = nn + j
+            e = elem[k]
+            for i in range(3):
+                if lflag[4]:
+                    F[k, i] += ldist[0, e, i] * qw[j]
+                if lflag[5]:
+                    Mo[k, i] += ldist[1, e, i] * qw[j]
+        if lflag[6]:
+            for m in range(Km):
+                k = nn + m
+                f0 = mass[m] * lgrav[0]
+                f1 = mass[m] * lgrav[1]
+                f2 = mass[m] * lgrav[2]
+                F[k, 0] += f0
+                F[k, 1] += f1
+                F[k, 2] += f2
+                Mo[k, 0] += rc[m, 1] * f2 - rc[m, 2] * f1
+                Mo[k, 1] += rc[m, 2] * f0 - rc[m, 0] * f2
+                Mo[k, 2] += rc[m, 0] * f1 - rc[m, 1] * f0
+        project_kernel(A, B, R, kR, Ak, Bk, elem, F, Mo, out6)
+        for a in range(n):
+            c = cols[a]
+            applied[a] = out6[c // 6, c % 6]
+    else:
+        for a in range(n):
+            applied[a] = 0.0
+    if want_mass:
+        _mass_matrix(N, nn, R, A, B, kR, Ak, Bk, elem, mass, rc, IB, Zown, Mdiag, cm, cs, cJ, Ap, Mfull)
+        for a in range(n):
+            for b in range(n):
+                Mout[a, b] = Mfull[cols[a], cols[b]]
+    for k in range(nn):
+        for i in range(3):
+            nodes_out[0, k, i] = kR[k, i]
+            nodes_out[1, k, i] = kv[k, i]
+            nodes_out[2, k, i] = kw[k, i]
+            nodes_out[3, k, i] = ka[k, i]
+            nodes_out[4, k, i] = kal[k, i]
+            for j in range(3):
+                rot_out[k, i, j] = kC[k, i, j]
+
+
+@njit(cache=True)
+def _mass_matrix(N, nn, R, A, B, kR, Ak, Bk, elem, mass, rc, IB, Zown, Mdiag, cm, cs, cJ, Ap, Mfull):  # type: ignore[no-untyped-def]
+    """Full (6N, 6N) mass matrix by composite sums (module docstring)."""
+    Km = mass.shape[0]
+    Jc = np.empty((3, 6))
+    p = np.empty(3)
+    Z = np.empty((6, 6))
+    mS = 0.0
+    sS = np.zeros(3)
+    JS = np.zeros((3, 3))
+    for e in range(N):
+        cm[e] = 0.0
+        for i in range(3):
+            cs[e, i] = 0.0
+            for j in range(3):
+                cJ[e, i, j] = 0.0
+        for i in range(6):
+            for j in range(6):
+                Zown[e, i, j] = 0.0
+                Mdiag[e, i, j] = 0.0
+        # A' = A + [R_(e+1)] B
+        r = R[e + 1]
+        for j in range(6):
+            b0, b1, b2 = B[e, 0, j], B[e, 1, j], B[e, 2, j]
+            Ap[e, 0, j] = A[e, 0, j] + (r[1] * b2 - r[2] * b1)
+            Ap[e, 1, j] = A[e, 1, j] + (r[2] * b0 - r[0] * b2)
+            Ap[e, 2, j] = A[e, 2, j] + (r[0] * b1 - r[1] * b0)
+    for m in range(Km):
+        k = nn + m
+        e = elem[k]
+        mk = mass[m]
+        for i in range(3):
+            p[i] = kR[k, i] + rc[m, i]
+        # own-element mass-centre Jacobian Jc = Ak - [rc] Bk
+        for j in range(6):
+            b0, b1, b2 = Bk[k, 0, j], Bk[k, 1, j], Bk[k, 2, j]
+            Jc[0, j] = Ak[k, 0, j] - (rc[m, 1] * b2 - rc[m, 2] * b1)
+            Jc[1, j] = Ak[k, 1, j] - (rc[m, 2] * b0 - rc[m, 0] * b2)
+            Jc[2, j] = Ak[k, 2, j] - (rc[m, 0] * b1 - rc[m, 1] * b0)
+        for j in range(6):
+            f0, f1, f2 = mk * Jc[0, j], mk * Jc[1, j], mk * Jc[2, j]
+            Zown[e, 0, j] += f0
+            Zown[e, 1, j] += f1
+            Zown[e, 2, j] += f2
+            Zown[e, 3, j] += p[1] * f2 - p[2] * f1 + IB[m, 0, 0] * Bk[k, 0, j] + IB[m, 0, 1] * Bk[k, 1, j] + IB[m, 0, 2] * Bk[k, 2, j]
+            Zown[e, 4, j] += p[2] * f0 - p[0] * f2 + IB[m, 1, 0] * Bk[k, 0, j] + IB[m, 1, 1] * Bk[k, 1, j] + IB[m, 1, 2] * Bk[k, 2, j]
+            Zown[e, 5, j] += p[0] * f1 - p[1] * f0 + IB[m, 2, 0] * Bk[k, 0, j] + IB[m, 2, 1] * Bk[k, 1, j] + IB[m, 2, 2] * Bk[k, 2, j]
+        for i in range(6):
+            for j in range(6):
+                acc = mk * (Jc[0, i] * Jc[0, j] + Jc[1, i] * Jc[1, j] + Jc[2, i] * Jc[2, j])
+                for s in range(3):
+                    acc += Bk[k, s, i] * (IB[m, s, 0] * Bk[k, 0, j] + IB[m, s, 1] * Bk[k, 1, j] + IB[m, s, 2] * Bk[k, 2, j])
+                Mdiag[e, i, j] += acc
+        cm[e] += mk
+        pp = p[0] * p[0] + p[1] * p[1] + p[2] * p[2]
+        for i in range(3):
+            cs[e, i] += mk * p[i]
+            # IB - m [p]^2 = IB + m (|p|^2 I - p p^T)
+            for j in range(3):
+                cJ[e, i, j] += IB[m, i, j] + mk * ((pp if i == j else 0.0) - p[i] * p[j])
+    for e in range(N - 1, -1, -1):
+        # Z = composite of the stations past element e, then those inside it.
+        for j in range(6):
+            a0, a1, a2 = Ap[e, 0, j], Ap[e, 1, j], Ap[e, 2, j]
+            b0, b1, b2 = B[e, 0, j], B[e, 1, j], B[e, 2, j]
+            Z[0, j] = mS * a0 - (sS[1] * b2 - sS[2] * b1)
+            Z[1, j] = mS * a1 - (sS[2] * b0 - sS[0] * b2)
+            Z[2, j] = mS * a2 - (sS[0] * b1 - sS[1] * b0)
+            Z[3, j] = (sS[1] * a2 - sS[2] * a1) + JS[0, 0] * b0 + JS[0, 1] * b1 + JS[0, 2] * b2
+            Z[4, j] = (sS[2] * a0 - sS[0] * a2) + JS[1, 0] * b0 + JS[1, 1] * b1 + JS[1, 2] * b2
+            Z[5, j] = (sS[0] * a1 - sS[1] * a0) + JS[2, 0] * b0 + JS[2, 1] * b1 + JS[2, 2] * b2
+        o = 6 * e
+        for i in range(6):
+            for j in range(6):
+                Mfull[o + i, o + j] = (Ap[e, 0, i] * Z[0, j] + Ap[e, 1, i] * Z[1, j] + Ap[e, 2, i] * Z[2, j]
+                                       + B[e, 0, i] * Z[3, j] + B[e, 1, i] * Z[4, j] + B[e, 2, i] * Z[5, j]
+                                       + Mdiag[e, i, j])
+        for i in range(6):
+            for j in range(i + 1, 6):
+                s = 0.5 * (Mfull[o + i, o + j] + Mfull[o + j, o + i])
+                Mfull[o + i, o + j] = s
+                Mfull[o + j, o + i] = s
+        for i in range(6):
+            for j in range(6):
+                Z[i, j] += Zown[e, i, j]
+        for u in range(e):
+            ou = 6 * u
+            for i in range(6):
+                for j in range(6):
+                    s = (Ap[u, 0, i] * Z[0, j] + Ap[u, 1, i] * Z[1, j] + Ap[u, 2, i] * Z[2, j]
+                         + B[u, 0, i] * Z[3, j] + B[u, 1, i] * Z[4, j] + B[u, 2, i] * Z[5, j])
+                    Mfull[ou + i, o + j] = s
+                    Mfull[o + j, ou + i] = s
+        mS += cm[e]
+        for i in range(3):
+            sS[i] += cs[e, i]
+            for j in range(3):
+                JS[i, j] += cJ[e, i, j]
+
+
+@njit(cache=True)
+def _matvec_add(Mx, x, out):  # type: ignore[no-untyped-def]
+    """out += Mx @ x."""
+    n = x.shape[0]
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += Mx[i, j] * x[j]
+        out[i] += acc
+
+
+@njit(cache=True)
+def cholesky_inplace(S):  # type: ignore[no-untyped-def]
+    """Lower Cholesky factor of the SPD matrix S, in place (lower triangle); False if not SPD."""
+    n = S.shape[0]
+    for j in range(n):
+        d = S[j, j]
+        for k in range(j):
+            d -= S[j, k] * S[j, k]
+        if not d > 0.0:
+            return False
+        d = math.sqrt(d)
+        S[j, j] = d
+        inv = 1.0 / d
+        for i in range(j + 1, n):
+            s = S[i, j]
+            for k in range(j):
+                s -= S[i, k] * S[j, k]
+            S[i, j] = s * inv
+    return True
+
+
+@njit(cache=True)
+def cholesky_solve(L, b, x):  # type: ignore[no-untyped-def]
+    """x = (L L^T)^-1 b."""
+    n = b.shape[0]
+    for i in range(n):
+        s = b[i]
+        for k in range(i):
+            s -= L[i, k] * x[k]
+        x[i] = s / L[i, i]
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        for k in range(i + 1, n):
+            s -= L[k, i] * x[k]
+        x[i] = s / L[i, i]
+
+
+@njit(cache=True)
+def _norm(x):  # type: ignore[no-untyped-def]
+    s = 0.0
+    for i in range(x.shape[0]):
+        s += x[i] * x[i]
+    return math.sqrt(s)
+
+
+@njit(cache=True, nogil=True)
+def newmark_kernel(  # type: ignore[no-untyped-def]
+    q0, qd0, qdd0, dt, alpha, beta, gamma, Kmat, Cmat, D, old, tol, max_iterations, refresh_after,
+    lengths, k0, R0, C0, elem, sigma, n_nodes, mass, offset, inertia, qw, cols,
+    lnode, ldist, lgrav, lflag, have_loads, buf, inertial, applied, Mm, S, vec, nodes_out, rot_out, q, qd, qdd, info,
+):
+    """One Newmark attempt with modified Newton (NewmarkIntegrator._attempt, same semantics).
+
+    ``old`` (n,) is the HHT term at t_n (zeros when alpha = 0). Writes the final iterate to q, qd,
+    qdd, the nodal kinematics of the last evaluation to ``nodes_out`` and ``info`` =
+    [converged, iterations, residual]. ``vec`` is (3, n) scratch; ``S`` (n, n) holds the factor.
+    """
+    n = q0.shape[0]
+    a, b, g = alpha, beta, gamma
+    elastic = vec[0]
+    r = vec[1]
+    x = vec[2]
+    for i in range(n):
+        qdd[i] = qdd0[i]
+        q[i] = q0[i] + dt * qd0[i] + dt * dt * ((0.5 - b) * qdd0[i] + b * qdd[i])
+        qd[i] = qd0[i] + dt * ((1.0 - g) * qdd0[i] + g * qdd[i])
+    have_chol = False
+    res = np.inf
+    cq = g / (b * dt)
+    ca = 1.0 / (b * dt * dt)
+    for it in range(1, max_iterations + 1):
+        refresh = (not have_chol) or it == refresh_after + 1
+        evaluate_kernel(q, qd, qdd, True, refresh, have_loads, lengths, k0, R0, C0, elem, sigma, n_nodes,
+                        mass, offset, inertia, qw, cols, lnode, ldist, lgrav, lflag, buf, inertial, applied,
+                        Mm, nodes_out, rot_out)
+        for i in range(n):
+            elastic[i] = 0.0
+        _matvec_add(Cmat, qd, elastic)
+        _matvec_add(Kmat, q, elastic)
+        for i in range(n):
+            r[i] = D[i] * (inertial[i] + (1.0 + a) * (elastic[i] - applied[i]) - a * old[i])
+        res = _norm(r)
+        if not math.isfinite(res):
+            break
+        ni = 0.0
+        ne = 0.0
+        na_ = 0.0
+        for i in range(n):
+            ni += (D[i] * inertial[i]) ** 2
+            ne += (D[i] * elastic[i]) ** 2
+            na_ += (D[i] * applied[i]) ** 2
+        ref = max(math.sqrt(ni), math.sqrt(ne), math.sqrt(na_))
+        if res <= tol * ref + tol * 1e-8:
+            info[0] = 1.0
+            info[1] = it - 1
+            info[2] = res
+            return
+        if refresh:
+            for i in range(n):
+                for j in range(n):
+                    S[i, j] = D[i] * (Mm[i, j] * ca + (1.0 + a) * (cq * Cmat[i, j] + Kmat[i, j])) * D[j]
+            if not cholesky_inplace(S):
+                break
+            have_chol = True
+        cholesky_solve(S, r, x)
+        for i in range(n):
+            dq = -D[i] * x[i]
+            q[i] += dq
+            qd[i] += cq * dq
+            qdd[i] += dq * ca
+    info[0] = 0.0
+    info[1] = max_iterations
+    info[2] = res
+
+
+class Workspace:
+    """The constant arrays of one beam and the scratch of its compiled evaluation and step.
+
+    Built once per :class:`~flexwing_ros.core.beam.model.StrainBeam` (lazily); not thread-safe:
+    one beam evaluates on one thread at a time (as the nodes and analyses use it).
+    """
+
+    def __init__(self, lengths, k0, root_position, root_rotation, elem, sigma, n_nodes, mass, offset,  # type: ignore[no-untyped-def]
+                 inertia, quad_weight, cols) -> None:
+        c = np.ascontiguousarray
+        self.lengths = c(lengths, dtype=float)
+        self.k0 = c(k0, dtype=float)
+        self.R0 = c(root_position, dtype=float)
+        self.C0 = c(root_rotation, dtype=float)
+        self.elem = c(elem, dtype=np.intp)
+        self.sigma = c(sigma, dtype=float)
+        self.n_nodes = int(n_nodes)
+        self.mass = c(mass, dtype=float)
+        self.offset = c(offset, dtype=float)
+        self.inertia = c(inertia, dtype=float)
+        self.qw = c(quad_weight, dtype=float)
+        self.cols = c(cols, dtype=np.intp)
+        N, K, Km, n = self.lengths.size, self.elem.size, self.mass.size, self.cols.size
+        self.buf = np.zeros(buffer_size(N, K, Km))
+        self.inertial = np.zeros(n)
+        self.applied = np.zeros(n)
+        self.M = np.zeros((n, n))
+        self.S = np.zeros((n, n))
+        self.vec = np.zeros((3, n))
+        self.nodes = np.zeros((5, N + 1, 3))
+        self.rot = np.zeros((N + 1, 3, 3))
+        self.info = np.zeros(3)
+        self.zero = np.zeros(n)
+        # the loads of the current call (packed once per step)
+        self.lnode = np.zeros((4, N + 1, 3))
+        self.ldist = np.zeros((2, N, 3))
+        self.lgrav = np.zeros(3)
+        self.lflag = np.zeros(7, dtype=np.bool_)
+
+    def geometry(self) -> tuple:  # type: ignore[type-arg]
+        return (self.lengths, self.k0, self.R0, self.C0, self.elem, self.sigma, self.n_nodes, self.mass,
+                self.offset, self.inertia, self.qw, self.cols)
+
+    def evaluate(self, q, qd, qdd, moving: bool, want_mass: bool, want_applied: bool) -> None:  # type: ignore[no-untyped-def]
+        """Fill self.inertial, self.applied, self.M (if want_mass), self.nodes, self.rot."""
+        z = self.zero
+        evaluate_kernel(
+            q, z if qd is None else qd, z if qdd is None else qdd, moving, want_mass, want_applied,
+            *self.geometry(), self.lnode, self.ldist, self.lgrav, self.lflag, self.buf,
+            self.inertial, self.applied, self.M, self.nodes, self.rot,
+        )
+
+    def newmark(self, q0, qd0, qdd0, dt, alpha, beta, gamma, K, C, D, old, tol, max_iterations,  # type: ignore[no-untyped-def]
+                refresh_after, have_loads):
+        """One Newmark attempt: returns (q, qd, qdd, converged, iterations, residual)."""
+        n = q0.size
+        q, qd, qdd = np.empty(n), np.empty(n), np.empty(n)
+        newmark_kernel(
+            q0, qd0, qdd0, float(dt), float(alpha), float(beta), float(gamma), K, C, D, old, float(tol),
+            int(max_iterations), int(refresh_after), *self.geometry(), self.lnode, self.ldist, self.lgrav,
+            self.lflag, bool(have_loads), self.buf, self.inertial, self.applied, self.M, self.S, self.vec,
+            self.nodes, self.rot, q, qd, qdd, self.info,
+        )
+        return q, qd, qdd, bool(self.info[0] > 0.5), int(self.info[1]), float(self.info[2])
+
+    def node_kinematics(self):  # type: ignore[no-untyped-def]
+        """Copies of the last evaluation's nodal kinematics, as a BeamKinematics."""
+        from .kinematics import BeamKinematics
+
+        nd = self.nodes
+        return BeamKinematics(nd[0].copy(), self.rot.copy(), nd[1].copy(), nd[2].copy(), nd[3].copy(), nd[4].copy())
