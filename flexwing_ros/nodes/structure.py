@@ -66,7 +66,10 @@ class StructureNode(Node):
                                    step=self.step_index, iterations=result.iterations, residual=result.residual)
         self.state = result.state
         self.step_index += 1
-        kin = self.beam.kinematics(self.state.q, self.state.qd, self.state.qdd)
+        # the step's last evaluation is at the converged state: its nodal kinematics are the state's
+        kin = result.kinematics
+        if kin is None:
+            kin = self.beam.kinematics(self.state.q, self.state.qd, self.state.qdd)
         self._rotations = kin.rotations  # the follower loads of the next step turn with these
         self.pub.publish(beam_state_msg(self.beam, self.state, self.step_index, iterations=result.iterations,
                                         residual=result.residual, kinematics=kin))

@@ -202,7 +202,7 @@ class StructurePart:
             log.debug("Newmark step at t = %.6g s failed; retrying as two half steps", state.t)
             a = self.step(state, loads, 0.5 * dt, _depth=_depth + 1)
             b = self.step(a.state, loads, 0.5 * dt, _depth=_depth + 1)
-            return BeamStepResult(b.state, b.converged, a.iterations + b.iterations, b.residual)
+            return BeamStepResult(b.state, b.converged, a.iterations + b.iterations, b.residual, b.kinematics)
 
 
 __all__ = ["AeroLoads", "AeroPart", "StructurePart", "WingKinematics"]

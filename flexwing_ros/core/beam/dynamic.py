@@ -31,6 +31,8 @@ from numpy.typing import NDArray
 
 from flexwing_ros.errors import ConvergenceError
 
+from . import kinematics as kin_mod
+from .kinematics import BeamKinematics
 from .model import BeamLoads, StrainBeam
 
 FloatArray = NDArray[np.float64]
@@ -60,12 +62,17 @@ class BeamState:
 @dataclass(frozen=True)
 class StepResult:
     """Outcome of one time step: the new state, whether Newton converged, its iterations and the
-    final scaled residual norm."""
+    final scaled residual norm.
+
+    ``kinematics``: the nodal kinematics at the returned state (from the converged iterate's own
+    evaluation, so callers need not recompute them), or None when not converged.
+    """
 
     state: BeamState
     converged: bool
     iterations: int
     residual: float
+    kinematics: BeamKinematics | None = None
 
 
 class NewmarkIntegrator:
@@ -165,10 +172,12 @@ class NewmarkIntegrator:
             return StepResult(first.state, False, res.iterations + first.iterations, first.residual)
         second = self._subdivided(first.state, 0.5 * dt, loads, depth + 1)
         return StepResult(second.state, second.converged, res.iterations + first.iterations + second.iterations,
-                          second.residual)
+                          second.residual, second.kinematics)
 
     def _attempt(self, state: BeamState, dt: float, loads: BeamLoads | None) -> StepResult:
         """One Newmark step with modified Newton; never raises."""
+        if kin_mod.USE_COMPILED:
+            return self._attempt_compiled(state, dt, loads)
         beam = self.beam
         K, C = beam.stiffness, self.damping
         D = beam.dof_scale
@@ -198,7 +207,7 @@ class NewmarkIntegrator:
             ref = max(float(np.linalg.norm(D * ev.inertial)), float(np.linalg.norm(D * elastic)),
                       float(np.linalg.norm(D * ev.applied)))
             if res <= self.tol * ref + self.tol * 1e-8:
-                return StepResult(BeamState(q, qd, qdd, state.t + dt), True, it - 1, res)
+                return StepResult(BeamState(q, qd, qdd, state.t + dt), True, it - 1, res, ev.nodes)
             if refresh:
                 assert ev.mass is not None
                 S = ev.mass / (b * dt * dt) + (1.0 + a) * (g / (b * dt) * C + K)
@@ -211,3 +220,23 @@ class NewmarkIntegrator:
             qd = qd + g / (b * dt) * dq
             qdd = qdd + dq / (b * dt * dt)
         return StepResult(BeamState(q, qd, qdd, state.t + dt), False, self.max_iterations, res)
+
+    def _attempt_compiled(self, state: BeamState, dt: float, loads: BeamLoads | None) -> StepResult:
+        """:meth:`_attempt` as one compiled call (:func:`._step.newmark_kernel`), same semantics."""
+        beam = self.beam
+        ws = beam.workspace()
+        K, C = beam.stiffness, np.ascontiguousarray(self.damping)
+        q0, qd0, qdd0 = (np.ascontiguousarray(x, dtype=float) for x in (state.q, state.qd, state.qdd))
+        have_loads = beam.pack_loads(loads)
+        old = ws.zero
+        if self.alpha != 0.0:
+            old = C @ qd0 + K @ q0
+            if have_loads:
+                ws.evaluate(q0, None, None, False, False, True)
+                old = old - ws.applied
+        q, qd, qdd, converged, iterations, res = ws.newmark(
+            q0, qd0, qdd0, dt, self.alpha, self.beta, self.gamma, K, C, beam.dof_scale, old, self.tol,
+            self.max_iterations, self.refresh_after, have_loads,
+        )
+        kin = ws.node_kinematics() if converged else None
+        return StepResult(BeamState(q, qd, qdd, state.t + dt), converged, iterations, res, kin)
