@@ -4,7 +4,12 @@
   time per level and iterations;
 * one dynamic step (Newmark + Newton) at 16 and 25 elements: iterations and time;
 * scaling of one model evaluation and one dynamic step with the element count 8..128, with the
-  fitted exponent t ~ N^p.
+  fitted exponent t ~ N^p;
+* the structure node's half of a coupled step (issue 12): ``StructurePart.step`` on the
+  config/meng2021.yaml beam (64 DOFs) and on SHARPy's flexible wing (32 elements, six strains,
+  192 DOFs) under held follower loads and gravity, the whole step compiled (``core/beam/_step.py``)
+  against the numpy reference, with the nodal kinematics the node publishes, and one evaluation
+  with and without the mass matrix.
 
 Targets on the 2-core machine: < 5 ms per static load level at 25 elements, < 2 ms per dynamic
 step at 16 elements. Times are process CPU times (``time.process_time``, BLAS single-threaded), so
@@ -129,10 +134,87 @@ def compiled_vs_numpy() -> None:
           f"(x{out[False][1] / out[True][1]:.1f})")
 
 
+def _meng_part():  # type: ignore[no-untyped-def]
+    from pathlib import Path
+
+    from flexwing_ros.assembly.structure import structural_model
+    from flexwing_ros.config import load_config
+
+    s = structural_model(load_config(Path(__file__).resolve().parents[1] / "config" / "meng2021.yaml"))
+    return s.beam, s.structure_part()
+
+
+def _sharpy_part():  # type: ignore[no-untyped-def]
+    from flexwing_ros.core.aeroelastic.coupling import StructurePart
+    from flexwing_ros.core.beam import PointMass
+
+    m = 0.5569
+    beam = StrainBeam(BeamSections.uniform(
+        0.9, 32, EA=1.1025e7, GA2=3.544e6, GA3=3.544e6, GJ=3.103, EI2=2.067, EI3=1125.5, mass=m,
+        inertia=(m * 0.1**2 / 12, 1e-6, m * 0.1**2 / 12), point_masses=(PointMass(0.9, 0.062),),
+    ))
+    return beam, StructurePart(beam, None, np.array([0.0, 0.0, -9.81]))
+
+
+def structure_step() -> None:
+    """StructurePart.step (+ the nodal kinematics to publish) compiled whole vs the numpy reference."""
+    from flexwing_ros.core.aeroelastic.coupling import AeroLoads
+
+    print("structure node's half of a coupled step, held follower loads + gravity (issue 12, target <= 0.30 ms on meng2021):")
+    flags = (True, False) if kin._kernels.AVAILABLE else (False,)
+    for name, make, dt in (("meng2021 (16 el, 64 DOFs)", _meng_part, 0.002),
+                           ("SHARPy wing (32 el, 192 DOFs)", _sharpy_part, 0.9 / 32 / 14.0)):
+        beam, part = make()
+        nn = beam.n_elements + 1
+        # The tunnel's regime: from the static equilibrium under lift and gravity, loads varying
+        # by 10 % at 2 Hz (a gust), so that most steps take one Newton iteration.
+        lift = np.zeros((nn, 3))
+        lift[:, 2] = 0.5 / nn  # 0.5 N of lift spread over the nodes, following the sections
+        gravity = BeamLoads(gravity=part.gravity)
+        q_eq = StaticSolver(beam).solve(BeamLoads(follower_forces=lift) + gravity, steps=4).q
+        rot = beam.kinematics(q_eq).rotations
+
+        def loads_at(t: float) -> AeroLoads:
+            f = lift * (1.0 + 0.1 * np.sin(4 * np.pi * t))
+            return AeroLoads(t, np.einsum("kij,kj->ki", rot, f), np.zeros((nn, 3)), rot, 0.0, 0.0, np.zeros(3))
+
+        row = []
+        for flag in flags:
+            kin.USE_COMPILED = flag
+            st = part.initial_state(q_eq, None, loads_at(0.0))
+            for _ in range(5):  # warm-up (compilation)
+                st = part.step(st, loads_at(st.t), dt).state
+            its: list[int] = []
+            state = [st]
+            loads = loads_at(st.t)
+
+            def one() -> None:
+                r = part.step(state[0], loads_at(state[0].t), dt)
+                k = r.kinematics if r.kinematics is not None else beam.kinematics(r.state.q, r.state.qd, r.state.qdd)
+                assert k is not None
+                state[0] = r.state
+                its.append(r.iterations)
+
+            t_step = best_of(one, repeat=5, number=100 if flag else 10)
+            bl = loads.beam_loads(part.gravity)
+            q, qd, qdd = st.q, st.qd, st.qdd
+            t_res = best_of(lambda: beam.evaluate(q, qd, qdd, bl), number=100 if flag else 10)
+            t_mass = best_of(lambda: beam.evaluate(q, qd, qdd, bl, mass_matrix=True), number=100 if flag else 10)
+            row.append((t_step, float(np.mean(its)), t_res, t_mass))
+            label = "compiled" if flag else "numpy   "
+            print(f"  {name}, {label}: step + kinematics {1e3 * t_step:.3f} ms ({row[-1][1]:.2f} Newton iterations), "
+                  f"evaluate {1e3 * t_res:.3f} ms, with mass matrix {1e3 * t_mass:.3f} ms")
+        if len(row) == 2:
+            print(f"    numpy / compiled: step x{row[1][0] / row[0][0]:.1f}, evaluate x{row[1][2] / row[0][2]:.1f}, "
+                  f"with mass matrix x{row[1][3] / row[0][3]:.1f}")
+    kin.USE_COMPILED = kin._kernels.AVAILABLE
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--numpy", action="store_true", help="use the numpy reference kernels, not numba")
     ap.add_argument("--wall", action="store_true", help="wall-clock instead of process CPU time")
+    ap.add_argument("--structure", action="store_true", help="only the structure step figures (issue 12)")
     args = ap.parse_args()
     global clock
     if args.wall:
@@ -140,7 +222,10 @@ def main() -> None:
     if args.numpy:
         kin.USE_COMPILED = False
     print(f"kernels: {'compiled (numba)' if kin.USE_COMPILED else 'numpy reference'}; "
-          f"{'wall-clock' if args.wall else 'process CPU'} times")
+          f"{'wall-clock' if args.wall else 'process CPU'} times; load {os.getloadavg()[0]:.2f}")
+    if args.structure:
+        structure_step()
+        return
     static_sweep()
     for n in (16, 25):
         t, it = dynamic_step(n)
@@ -149,6 +234,7 @@ def main() -> None:
     scaling()
     if not args.numpy:
         compiled_vs_numpy()
+    structure_step()
 
 
 if __name__ == "__main__":

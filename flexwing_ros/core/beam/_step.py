@@ -440,39 +440,45 @@ def _matvec_add(Mx, x, out):  # type: ignore[no-untyped-def]
 
 @njit(cache=True)
 def cholesky_inplace(S):  # type: ignore[no-untyped-def]
-    """Lower Cholesky factor of the SPD matrix S, in place (lower triangle); False if not SPD."""
+    """Upper Cholesky factor U (S = U^T U) of the SPD matrix S, in place in the upper triangle;
+    False if S is not positive definite.
+
+    Written out (no LAPACK) so that the factor does not depend on the BLAS kernel in use; the
+    row-oriented outer-product form updates contiguous rows (the compiler vectorizes them).
+    """
     n = S.shape[0]
     for j in range(n):
         d = S[j, j]
-        for k in range(j):
-            d -= S[j, k] * S[j, k]
         if not d > 0.0:
             return False
         d = math.sqrt(d)
         S[j, j] = d
         inv = 1.0 / d
+        for k in range(j + 1, n):
+            S[j, k] *= inv
         for i in range(j + 1, n):
-            s = S[i, j]
-            for k in range(j):
-                s -= S[i, k] * S[j, k]
-            S[i, j] = s * inv
+            u = S[j, i]
+            for k in range(i, n):
+                S[i, k] -= u * S[j, k]
     return True
 
 
 @njit(cache=True)
-def cholesky_solve(L, b, x):  # type: ignore[no-untyped-def]
-    """x = (L L^T)^-1 b."""
+def cholesky_solve(U, b, x):  # type: ignore[no-untyped-def]
+    """x = (U^T U)^-1 b with U from :func:`cholesky_inplace`."""
     n = b.shape[0]
     for i in range(n):
-        s = b[i]
-        for k in range(i):
-            s -= L[i, k] * x[k]
-        x[i] = s / L[i, i]
-    for i in range(n - 1, -1, -1):
+        x[i] = b[i]
+    for i in range(n):  # U^T y = b: column i of U^T is row i of U
+        xi = x[i] / U[i, i]
+        x[i] = xi
+        for k in range(i + 1, n):
+            x[k] -= U[i, k] * xi
+    for i in range(n - 1, -1, -1):  # U x = y
         s = x[i]
         for k in range(i + 1, n):
-            s -= L[k, i] * x[k]
-        x[i] = s / L[i, i]
+            s -= U[i, k] * x[k]
+        x[i] = s / U[i, i]
 
 
 @njit(cache=True)
