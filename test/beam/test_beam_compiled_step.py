@@ -207,3 +207,20 @@ def test_failed_step_has_no_kinematics(backend: bool) -> None:
     loads = _all_loads(beam, 2).scaled(50.0)
     r = integ.step(integ.initial_state(np.zeros(beam.n_dof)), 0.05, loads)
     assert not r.converged and r.kinematics is None
+
+
+@compiled_only
+def test_kinetic_energy_equals_reference_and_memo_is_exact() -> None:
+    beam = general_beam(n=6)
+    for seed in (1, 2, 3):
+        q, qd, qdd = random_state(beam, seed, scale=2.0)
+        a, b = _both(lambda: beam.kinetic_energy(q, qd))
+        assert abs(a - b) <= 1e-13 * abs(b)  # a sum of 20 station terms in another order
+    # After a step the energy of the new state comes from the step's last evaluation: the same
+    # bits as computing it afresh (velocities do not depend on the accelerations).
+    integ = NewmarkIntegrator(beam)
+    loads = _all_loads(beam, 4)
+    r = integ.step(integ.initial_state(np.zeros(beam.n_dof), None, loads), 0.002, loads)
+    memo = beam.kinetic_energy(r.state.q, r.state.qd)
+    beam.evaluate(q, qd, qdd, None)  # another state
+    assert beam.kinetic_energy(r.state.q, r.state.qd) == memo

@@ -167,14 +167,15 @@ def _views(buf, N, K, Km):  # type: ignore[no-untyped-def]
 def evaluate_kernel(  # type: ignore[no-untyped-def]
     q, qd, qdd, moving, want_mass, want_applied,
     lengths, k0, R0, C0, elem, sigma, n_nodes, mass, offset, inertia, qw, cols,
-    lnode, ldist, lgrav, lflag, buf, inertial, applied, Mout, nodes_out, rot_out,
+    lnode, ldist, lgrav, lflag, buf, inertial, applied, Mout, nodes_out, rot_out, energy,
 ):
     """One evaluation at (q, qd, qdd) (generalized DOFs; qd, qdd ignored unless ``moving``).
 
     Fills ``inertial`` (n,) (zero unless moving), ``applied`` (n,) (zero unless ``want_applied``),
     ``Mout`` (n, n) when ``want_mass``, ``nodes_out`` (5, N+1, 3): positions, velocities, angular
-    velocities, accelerations, angular accelerations at the nodes, and ``rot_out`` (N+1, 3, 3) their
-    C_BG.
+    velocities, accelerations, angular accelerations at the nodes, ``rot_out`` (N+1, 3, 3) their
+    C_BG and, when moving, ``energy[0]`` the kinetic energy (StrainBeam.kinetic_energy: it depends
+    on q and qd only, and these velocities are computed before, and apart from, the accelerations).
 
     Loads: ``lnode`` (4, N+1, 3) nodal forces, nodal moments, follower forces, follower moments;
     ``ldist`` (2, N, 3) distributed forces and moments; ``lgrav`` (3,); ``lflag`` (7,) which are on.
@@ -214,8 +215,28 @@ def evaluate_kernel(  # type: ignore[no-untyped-def]
                     sB += C[e, i, m] * nb[e, m, j]
                 A[e, i, j] = sA
                 B[e, i, j] = sB
-    # stations: own element's local motion composed with its start node's state
-    for k in range(K):
+    # Stations. The first n_nodes are the nodes themselves (element 0 at sigma 0, then each
+    # element's end): the recursion already holds them, bit for bit what the station pass gives.
+    nn = n_nodes
+    kR = k5[0]
+    kw = k5[1]
+    kv = k5[2]
+    kal = k5[3]
+    ka = k5[4]
+    for k in range(nn):
+        for i in range(3):
+            kR[k, i] = R[k, i]
+            kw[k, i] = w[k, i]
+            kv[k, i] = v[k, i]
+            kal[k, i] = al[k, i]
+            ka[k, i] = ac[k, i]
+            for j in range(3):
+                kC[k, i, j] = C[k, i, j]
+            for j in range(6):
+                Ak[k, i, j] = 0.0 if k == 0 else A[k - 1, i, j]
+                Bk[k, i, j] = 0.0 if k == 0 else B[k - 1, i, j]
+    # The mass stations: own element's local motion composed with its start node's state.
+    for k in range(nn, K):
         e = elem[k]
         for j in range(6):
             seps[k, j] = eps[e, j]
@@ -230,15 +251,11 @@ def evaluate_kernel(  # type: ignore[no-untyped-def]
             g5[4, k, i] = ac[e, i]
             for j in range(3):
                 gC[k, i, j] = C[e, i, j]
-    element_local_kernel(seps, sk0, sigma, sepsd, sepsdd, level, True, sE, sp, sa, sb, sw, spd, swd, spdd)
-    kR = k5[0]
-    kw = k5[1]
-    kv = k5[2]
-    kal = k5[3]
-    ka = k5[4]
-    combine_kernel(gC, g5[0], g5[1], g5[2], g5[3], g5[4], sE, sp, sw, spd, swd, spdd, level,
-                   kC, kR, kw, kv, kal, ka)
-    for k in range(K):
+    element_local_kernel(seps[nn:], sk0[nn:], sigma[nn:], sepsd[nn:], sepsdd[nn:], level, True, sE[nn:], sp[nn:],
+                         sa[nn:], sb[nn:], sw[nn:], spd[nn:], swd[nn:], spdd[nn:])
+    combine_kernel(gC[nn:], g5[0, nn:], g5[1, nn:], g5[2, nn:], g5[3, nn:], g5[4, nn:], sE[nn:], sp[nn:], sw[nn:],
+                   spd[nn:], swd[nn:], spdd[nn:], level, kC[nn:], kR[nn:], kw[nn:], kv[nn:], kal[nn:], ka[nn:])
+    for k in range(nn, K):
         for i in range(3):
             for j in range(6):
                 sA = 0.0
@@ -248,7 +265,6 @@ def evaluate_kernel(  # type: ignore[no-untyped-def]
                     sB += gC[k, i, m] * sb[k, m, j]
                 Ak[k, i, j] = sA
                 Bk[k, i, j] = sB
-    nn = n_nodes
     inertia_kernel(kC[nn:], offset, inertia, mass, kw[nn:], kal[nn:], ka[nn:], moving, rc, IB, fin, min_)
     # inertial forces
     if moving:
@@ -316,6 +332,19 @@ def evaluate_kernel(  # type: ignore[no-untyped-def]
         for a in range(n):
             for b in range(n):
                 Mout[a, b] = Mfull[cols[a], cols[b]]
+    if moving:
+        T = 0.0
+        for m in range(Km):
+            k = nn + m
+            wx, wy, wz = kw[k, 0], kw[k, 1], kw[k, 2]
+            vx = kv[k, 0] + (wy * rc[m, 2] - wz * rc[m, 1])
+            vy = kv[k, 1] + (wz * rc[m, 0] - wx * rc[m, 2])
+            vz = kv[k, 2] + (wx * rc[m, 1] - wy * rc[m, 0])
+            rot = 0.0
+            for i in range(3):
+                rot += kw[k, i] * (IB[m, i, 0] * wx + IB[m, i, 1] * wy + IB[m, i, 2] * wz)
+            T += mass[m] * (vx * vx + vy * vy + vz * vz) + rot
+        energy[0] = 0.5 * T
     for k in range(nn):
         for i in range(3):
             nodes_out[0, k, i] = kR[k, i]
@@ -493,7 +522,8 @@ def _norm(x):  # type: ignore[no-untyped-def]
 def newmark_kernel(  # type: ignore[no-untyped-def]
     q0, qd0, qdd0, dt, alpha, beta, gamma, Kmat, Cmat, D, old, tol, max_iterations, refresh_after,
     lengths, k0, R0, C0, elem, sigma, n_nodes, mass, offset, inertia, qw, cols,
-    lnode, ldist, lgrav, lflag, have_loads, buf, inertial, applied, Mm, S, vec, nodes_out, rot_out, q, qd, qdd, info,
+    lnode, ldist, lgrav, lflag, have_loads, buf, inertial, applied, Mm, S, vec, nodes_out, rot_out, energy, q, qd, qdd,
+    info,
 ):
     """One Newmark attempt with modified Newton (NewmarkIntegrator._attempt, same semantics).
 
@@ -518,7 +548,7 @@ def newmark_kernel(  # type: ignore[no-untyped-def]
         refresh = (not have_chol) or it == refresh_after + 1
         evaluate_kernel(q, qd, qdd, True, refresh, have_loads, lengths, k0, R0, C0, elem, sigma, n_nodes,
                         mass, offset, inertia, qw, cols, lnode, ldist, lgrav, lflag, buf, inertial, applied,
-                        Mm, nodes_out, rot_out)
+                        Mm, nodes_out, rot_out, energy)
         for i in range(n):
             elastic[i] = 0.0
         _matvec_add(Cmat, qd, elastic)
@@ -591,6 +621,10 @@ class Workspace:
         self.nodes = np.zeros((5, N + 1, 3))
         self.rot = np.zeros((N + 1, 3, 3))
         self.info = np.zeros(3)
+        # the kinetic energy of the last moving evaluation, and the (q, qd) it was at
+        self.energy = np.zeros(1)
+        self.energy_q = np.full(n, np.nan)
+        self.energy_qd = np.full(n, np.nan)
         self.zero = np.zeros(n)
         # the loads of the current call (packed once per step)
         self.lnode = np.zeros((4, N + 1, 3))
@@ -608,8 +642,26 @@ class Workspace:
         evaluate_kernel(
             q, z if qd is None else qd, z if qdd is None else qdd, moving, want_mass, want_applied,
             *self.geometry(), self.lnode, self.ldist, self.lgrav, self.lflag, self.buf,
-            self.inertial, self.applied, self.M, self.nodes, self.rot,
+            self.inertial, self.applied, self.M, self.nodes, self.rot, self.energy,
         )
+        if moving:
+            self._energy_at(q, qd)
+        else:
+            self.energy_q[:] = np.nan
+
+    def _energy_at(self, q, qd) -> None:  # type: ignore[no-untyped-def]
+        self.energy_q[:] = q
+        if qd is None:
+            self.energy_qd[:] = 0.0
+        else:
+            self.energy_qd[:] = qd
+
+    def kinetic_energy(self, q, qd) -> float:  # type: ignore[no-untyped-def]
+        """T(q, qd), J: from the last evaluation when it was at (q, qd) (a pure function memoized:
+        the value is the same bits either way), else from a new one."""
+        if not (np.array_equal(q, self.energy_q) and np.array_equal(qd, self.energy_qd)):
+            self.evaluate(q, qd, None, True, False, False)
+        return float(self.energy[0])
 
     def newmark(self, q0, qd0, qdd0, dt, alpha, beta, gamma, K, C, D, old, tol, max_iterations,  # type: ignore[no-untyped-def]
                 refresh_after, have_loads):
@@ -620,9 +672,14 @@ class Workspace:
             q0, qd0, qdd0, float(dt), float(alpha), float(beta), float(gamma), K, C, D, old, float(tol),
             int(max_iterations), int(refresh_after), *self.geometry(), self.lnode, self.ldist, self.lgrav,
             self.lflag, bool(have_loads), self.buf, self.inertial, self.applied, self.M, self.S, self.vec,
-            self.nodes, self.rot, q, qd, qdd, self.info,
+            self.nodes, self.rot, self.energy, q, qd, qdd, self.info,
         )
-        return q, qd, qdd, bool(self.info[0] > 0.5), int(self.info[1]), float(self.info[2])
+        converged = bool(self.info[0] > 0.5)
+        if converged:  # the last evaluation was at the returned iterate
+            self._energy_at(q, qd)
+        else:
+            self.energy_q[:] = np.nan
+        return q, qd, qdd, converged, int(self.info[1]), float(self.info[2])
 
     def node_kinematics(self):  # type: ignore[no-untyped-def]
         """Copies of the last evaluation's nodal kinematics, as a BeamKinematics."""

@@ -528,7 +528,13 @@ class StrainBeam:
 
     def kinetic_energy(self, q: FloatArray, qd: FloatArray) -> float:
         """T = 1/2 qd^T M(q) qd, J, summed from the station velocities in O(N) (no mass matrix):
-        ``1/2 sum w (m |v + omega x C xi|^2 + omega . I_B omega)``."""
+        ``1/2 sum w (m |v + omega x C xi|^2 + omega . I_B omega)``.
+
+        With the compiled kernels on, from the compiled evaluation (free right after a Newmark
+        step, whose last evaluation is at the new state).
+        """
+        if kin_mod.USE_COMPILED:
+            return self.workspace().kinetic_energy(_dofs(q, self.n_dof, "q"), _dofs(qd, self.n_dof, "qd"))
         st = self._stations
         ms = st.mass_slice
         kin = self._at(q, np.asarray(qd, float), None, st.elem[ms], st.sigma[ms], False)
