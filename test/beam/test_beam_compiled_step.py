@@ -2,9 +2,13 @@
 
 Tolerances: the compiled kernels do the same arithmetic as the reference in another order (and the
 mass matrix by composite sums instead of J^T m J), so one evaluation agrees to a few ulps of its
-largest entry (1e-13 relative: sums of O(100) terms of O(1) values). Whole steps agree to 1e-11
-relative: each Newton update solves with an iteration matrix of condition ~1e4 (scaled), which
-amplifies the round-off of the residual, and 30 steps accumulate it.
+largest entry (1e-13 relative: sums of O(100) terms of O(1) values). Whole runs of steps agree
+to 1e-9 relative: every Newton update solves with the scaled iteration matrix (condition up to
+~1e5 here), which amplifies the round-off of the residual, 20-30 steps carry it over, and the
+reference factors with LAPACK, whose last bits depend on the BLAS kernel: the largest difference
+measured was 8e-12 with OPENBLAS_CORETYPE=Haswell and 1.9e-11 with Prescott (the meng2021 runs),
+so 1e-9 keeps a margin of 50 over the worst, while a wrong or missing term (a load, a mass entry) moves
+the states by 1e-4 or more. The iteration counts must be identical.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from flexwing_ros.core.beam import kinematics as kin
 from beam_fixtures import general_beam, random_state
 
 ROOT = Path(__file__).resolve().parents[2]
+STEPS_RTOL = 1e-9  # whole runs of Newmark steps, compiled against the reference (module docstring)
 compiled_only = pytest.mark.skipif(not kin._kernels.AVAILABLE, reason="numba not available")
 
 
@@ -126,10 +131,10 @@ def _compare_runs(make, steps: int, dt: float) -> None:  # type: ignore[no-untyp
     for x, y in zip(ra, rb, strict=True):
         assert x.converged and y.converged
         for f in ("q", "qd", "qdd"):
-            _close(getattr(x.state, f), getattr(y.state, f), 1e-11)
+            _close(getattr(x.state, f), getattr(y.state, f), STEPS_RTOL)
         assert x.state.t == y.state.t
         for f in ("positions", "rotations", "velocities", "accelerations"):
-            _close(getattr(x.kinematics, f), getattr(y.kinematics, f), 1e-11)
+            _close(getattr(x.kinematics, f), getattr(y.kinematics, f), STEPS_RTOL)
 
 
 @compiled_only
@@ -181,8 +186,8 @@ def test_subdivided_step_equals_reference() -> None:
     (ia, ra), (ib, rb) = _both(lambda: _run(*make(), 6, 0.004))
     assert ia == ib and max(ia) > 4  # some step was subdivided
     for x, y in zip(ra, rb, strict=True):
-        _close(x.state.q, y.state.q, 1e-11)
-        _close(x.kinematics.positions, y.kinematics.positions, 1e-11)
+        _close(x.state.q, y.state.q, STEPS_RTOL)
+        _close(x.kinematics.positions, y.kinematics.positions, STEPS_RTOL)
 
 
 def test_step_result_carries_converged_kinematics(backend: bool) -> None:
