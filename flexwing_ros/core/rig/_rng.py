@@ -1,0 +1,178 @@
+"""``numpy.random.default_rng([seed, index])`` without its set-up cost, same draws.
+
+The instruments draw their noise from ``default_rng([seed, index])`` per sample, so a sample is
+reproducible whatever the call history. Building that generator costs ~40 us (a SeedSequence, a
+PCG64, a Generator), more than the rest of an instrument's step. :class:`IndexedRng` keeps one
+PCG64 and one Generator for the whole run and, per sample, computes the PCG64 state that
+``SeedSequence([seed, index])`` seeds (numpy's documented hash mixing, compiled) and loads it:
+the generator is then in exactly the state a fresh ``default_rng([seed, index])`` starts in, so
+every draw is bit-identical (test/rig/test_rng.py holds it against numpy for many seeds and
+indices).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from flexwing_ros.core import _backend
+
+# numpy.random.SeedSequence's hash constants (numpy/random/bit_generator.pyx, "a hash from
+# Melissa O'Neill's seed_seq_fe"); pool of 4 words.
+_POOL = 4
+_INIT_A = 0x43B0D7E5
+_MULT_A = 0x931E8875
+_INIT_B = 0x8B51F9DD
+_MULT_B = 0x58F38DED
+_MIX_L = 0xCA01F9DD
+_MIX_R = 0x4973F715
+_M32 = 0xFFFFFFFF
+# PCG64's 128-bit LCG multiplier (pcg64.h, PCG_DEFAULT_MULTIPLIER_128).
+_PCG_MULT = (2549297995355413924 << 64) | 4865540595714422341
+_M128 = (1 << 128) - 1
+
+
+def uint32_words(n: int) -> list[int]:
+    """The 32-bit words SeedSequence makes of a non-negative int (least significant first; 0 -> [0])."""
+    if n < 0:
+        raise ValueError("seeds and indices must be non-negative")
+    words = [] if n else [0]
+    while n:
+        words.append(n & _M32)
+        n >>= 32
+    return words
+
+
+def seed_words_numpy(entropy: list[int]) -> list[int]:
+    """The four 64-bit words ``SeedSequence(entropy).generate_state(4, uint64)`` returns
+    (reference of the compiled kernel; entropy as 32-bit words)."""
+    hc = _INIT_A
+
+    def hashmix(value: int) -> int:
+        nonlocal hc
+        value = (value ^ hc) & _M32
+        hc = (hc * _MULT_A) & _M32
+        value = (value * hc) & _M32
+        return value ^ (value >> 16)
+
+    def mix(x: int, y: int) -> int:
+        r = (_MIX_L * x - _MIX_R * y) & _M32
+        return r ^ (r >> 16)
+
+    pool = [hashmix(entropy[i] if i < len(entropy) else 0) for i in range(_POOL)]
+    for src in range(_POOL):
+        for dst in range(_POOL):
+            if src != dst:
+                pool[dst] = mix(pool[dst], hashmix(pool[src]))
+    for src in range(_POOL, len(entropy)):
+        for dst in range(_POOL):
+            pool[dst] = mix(pool[dst], hashmix(entropy[src]))
+    hb = _INIT_B
+    out32 = []
+    for i in range(8):
+        v = (pool[i % _POOL] ^ hb) & _M32
+        hb = (hb * _MULT_B) & _M32
+        v = (v * hb) & _M32
+        out32.append(v ^ (v >> 16))
+    return [out32[2 * k] | (out32[2 * k + 1] << 32) for k in range(4)]
+
+
+if _backend.HAVE_NUMBA:
+
+    @_backend.njit(cache=True, nogil=True)
+    def _seed_words_nb(entropy, out):  # type: ignore[no-untyped-def]
+        # uint64 holding 32-bit values, masked after every product: numba's uint32 arithmetic
+        # would promote mixed operands to int64/float64.
+        m32 = np.uint64(0xFFFFFFFF)
+        s16 = np.uint64(16)
+        hc = np.uint64(0x43B0D7E5)
+        mult_a = np.uint64(0x931E8875)
+        pool = np.zeros(4, dtype=np.uint64)
+        n = entropy.shape[0]
+        for i in range(4):
+            v = entropy[i] if i < n else np.uint64(0)
+            v = (v ^ hc) & m32
+            hc = (hc * mult_a) & m32
+            v = (v * hc) & m32
+            pool[i] = v ^ (v >> s16)
+        ml = np.uint64(0xCA01F9DD)
+        mr = np.uint64(0x4973F715)
+        for src in range(4 + max(0, n - 4)):
+            for dst in range(4):
+                if src < 4 and src == dst:
+                    continue
+                v = pool[src] if src < 4 else entropy[src]
+                v = (v ^ hc) & m32
+                hc = (hc * mult_a) & m32
+                v = (v * hc) & m32
+                v = v ^ (v >> s16)
+                r = ((ml * pool[dst]) - (mr * v)) & m32
+                pool[dst] = r ^ (r >> s16)
+        hb = np.uint64(0x8B51F9DD)
+        mult_b = np.uint64(0x58F38DED)
+        for k in range(4):
+            lo_hi = np.zeros(2, dtype=np.uint64)
+            for j in range(2):
+                v = (pool[(2 * k + j) % 4] ^ hb) & m32
+                hb = (hb * mult_b) & m32
+                v = (v * hb) & m32
+                lo_hi[j] = v ^ (v >> s16)
+            out[k] = lo_hi[0] | (lo_hi[1] << np.uint64(32))
+
+    def seed_words(entropy: list[int]) -> list[int]:
+        """Compiled :func:`seed_words_numpy`."""
+        out = np.empty(4, dtype=np.uint64)
+        _seed_words_nb(np.asarray(entropy, dtype=np.uint64), out)
+        return out.tolist()  # type: ignore[no-any-return]
+else:  # pragma: no cover - the reference is the kernel
+    _seed_words_nb = None
+    seed_words = seed_words_numpy
+
+
+def pcg64_state(words: list[int]) -> tuple[int, int]:
+    """(state, inc) of PCG64 seeded with ``generate_state(4, uint64)`` words (pcg64_set_seed)."""
+    initstate = (words[0] << 64) | words[1]
+    inc = (((words[2] << 64) | words[3]) << 1 | 1) & _M128
+    state = inc  # state 0, one step: 0 * mult + inc
+    state = (state + initstate) & _M128
+    state = (state * _PCG_MULT + inc) & _M128
+    return state, inc
+
+
+class IndexedRng:
+    """``rng(index)`` is a Generator in the state of ``numpy.random.default_rng([seed, index])``.
+
+    The Generator returned is the same object every call (reseeded): draw from it before the next
+    call. ``numpy=True`` returns a fresh ``default_rng([seed, index])`` instead (the reference).
+    """
+
+    def __init__(self, seed: int, numpy: bool = False) -> None:
+        self.seed = int(seed)
+        self.numpy = numpy
+        self._seed_words = uint32_words(self.seed)
+        self._bitgen = np.random.PCG64(0)
+        self._gen = np.random.Generator(self._bitgen)
+        self._inner: dict[str, int] = {"state": 0, "inc": 0}
+        self._state = {"bit_generator": "PCG64", "state": self._inner, "has_uint32": 0, "uinteger": 0}
+        self._entropy = np.array(self._seed_words + [0], dtype=np.uint64)
+        self._out = np.empty(4, dtype=np.uint64)
+
+    def __call__(self, index: int) -> np.random.Generator:
+        if self.numpy:
+            return np.random.default_rng([self.seed, index])
+        if _seed_words_nb is not None and 0 <= index <= _M32:
+            # the usual case, one entropy word for the index: no per-call allocation
+            ent, out = self._entropy, self._out
+            ent[-1] = index
+            _seed_words_nb(ent, out)
+            words = out.tolist()
+        else:
+            words = seed_words(self._seed_words + uint32_words(int(index)))
+        state, inc = pcg64_state(words)
+        inner = self._inner
+        inner["state"] = state
+        inner["inc"] = inc
+        self._bitgen.state = self._state
+        return self._gen
+
+
+__all__ = ["IndexedRng", "pcg64_state", "seed_words", "seed_words_numpy", "uint32_words"]

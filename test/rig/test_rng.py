@@ -1,0 +1,44 @@
+"""IndexedRng gives the draws of numpy.random.default_rng([seed, index]) bit for bit, and its
+compiled seed hash equals the pure-Python reference (integer arithmetic: exact)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from flexwing_ros.core.rig import _rng
+
+SEEDS = [0, 1, 3, 12345, 2**32 - 1, 2**32 + 7, 2**70 + 5]
+INDICES = [0, 1, 2, 255, 499, 2**31, 2**32 - 1, 2**32, 2**33 + 1]
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_seed_words_are_numpys_seed_sequence(seed: int) -> None:
+    for index in INDICES:
+        ref = [int(v) for v in np.random.SeedSequence([seed, index]).generate_state(4, np.uint64)]
+        words = _rng.uint32_words(seed) + _rng.uint32_words(index)
+        assert _rng.seed_words_numpy(words) == ref
+        assert _rng.seed_words(words) == ref  # the compiled kernel (the reference without numba)
+        st = np.random.PCG64(np.random.SeedSequence([seed, index])).state["state"]
+        assert _rng.pcg64_state(ref) == (st["state"], st["inc"])
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_indexed_rng_draws_what_default_rng_draws(seed: int) -> None:
+    rng = _rng.IndexedRng(seed)
+    for index in [*INDICES, *range(3, 40)]:
+        gen = rng(index)
+        ref = np.random.default_rng([seed, index])
+        # the draw sequence of the instruments: normals, then uniforms, from one generator
+        assert np.array_equal(gen.standard_normal(5), ref.standard_normal(5))
+        assert np.array_equal(gen.random(5), ref.random(5))
+
+
+def test_the_reference_mode_is_default_rng() -> None:
+    a = _rng.IndexedRng(4, numpy=True)(9).standard_normal(3)
+    assert np.array_equal(a, np.random.default_rng([4, 9]).standard_normal(3))
+
+
+def test_negative_values_are_refused() -> None:
+    with pytest.raises(ValueError):
+        _rng.uint32_words(-1)
