@@ -6,6 +6,11 @@ accelerations), forms the specific force in the sensor frame (gravity and rotati
 included), runs the ADXL345 model (anti-alias filter, sampling at its output data rate,
 quantization, saturation, noise) and publishes /sensors/adxl345/raw (counts) and
 /sensors/adxl345/imu (sensor_msgs/Imu, m/s^2) for every sample.
+
+Cost: the kinematics come from the nodal state the message carries (the exact helix of the
+element from its start node, one compiled kernel, no beam recursion) and the messages are built
+from their dataclasses with the constant sub-messages made once; :meth:`Adxl345Node.use_reference`
+switches back to the beam recursion and ``msgs.make`` (benchmarks/bench_rig.py).
 """
 
 from __future__ import annotations
@@ -38,34 +43,93 @@ class Adxl345Node(Node):
         self.gravity = np.asarray(self.cfg.wing.gravity, dtype=float)
         self.state = None
         self.previous: tuple[float, np.ndarray] | None = None
+        from flexwing_ros.core.rig.adxl345 import StationForce
+
+        e, sigma = self.beam.locate(self.s)
+        self.station = StationForce(int(e[0]), float(sigma[0]), self.beam.sections.initial_curvature[int(e[0])],
+                                    self.sensor.offset_G, self.gravity, self.sensor.C_GS)
+        self.reference = False
+        # constant parts of the two messages, typed as msgs.make types them, shared by every message
+        self._raw_cls, self._imu_cls = msgs.msg_class(T_ADXL), msgs.msg_class(T_IMU)
+        self._header, self._time = msgs.msg_class("std_msgs/msg/Header"), msgs.msg_class("builtin_interfaces/msg/Time")
+        self._vec3 = msgs.msg_class("geometry_msgs/msg/Vector3")
+        self._orientation = msgs.make("geometry_msgs/msg/Quaternion")
+        self._angular_velocity = msgs.make("geometry_msgs/msg/Vector3")
+        self._no_estimate = np.array([-1.0] + [0.0] * 8)  # no orientation estimate, no gyroscope (REP 145)
+        noise = np.asarray(self.settings.noise_mg) * 9.80665e-3
+        self._acc_cov = np.ascontiguousarray(np.diag(noise**2).ravel(), dtype=np.float64)
+        st = self.settings
+        self._range, self._full, self._odr = int(st.range_g), bool(st.full_resolution), float(st.odr_hz)
+        self._scale = float(self.sensor.scale)
         self.raw_pub = self.create_publisher(T_ADXL, ADXL_RAW, SENSOR_QOS)
         self.imu_pub = self.create_publisher(T_IMU, ADXL_IMU, SENSOR_QOS)
         self.create_subscription(T_STATE, WING_STATE, self.on_state, COUPLING_QOS)
 
+    def use_reference(self) -> None:
+        """Run the beam recursion, the sensor's numpy reference and ``msgs.make`` (as before the
+        compiled path; for benchmarks/bench_rig.py)."""
+        from flexwing_ros.core.rig.adxl345 import Adxl345
+
+        self.sensor = Adxl345(self.settings, reference=True)
+        self.reference = True
+
     def on_state(self, msg: object) -> None:
+        if self.reference:
+            self.on_state_reference(msg)
+            return
+        stamp = msg.header.stamp  # type: ignore[attr-defined]
+        t = (int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)) / 1e9  # msgs.stamp_seconds
+        f_S = self.station(msg.strains, msg.strain_rates, msg.strain_accelerations, msg.positions,  # type: ignore[attr-defined]
+                           msg.orientations, msg.angular_velocities, msg.accelerations,  # type: ignore[attr-defined]
+                           msg.angular_accelerations)  # type: ignore[attr-defined]
+        self._sample(t, f_S)
+
+    def on_state_reference(self, msg: object) -> None:
+        """:meth:`on_state` through the beam recursion (the reference)."""
         st = beam_state_of(self.beam, msg)
         k = self.beam.kinematics_at(st.q, st.qd, st.qdd, self.s)
         _, f_S = self._specific_force(k.positions[0], k.rotations[0], k.accelerations[0], k.angular_velocities[0],
                                       k.angular_accelerations[0], self.sensor.offset_G, self.gravity,
                                       self.sensor.C_GS)
+        self._sample(st.t, f_S)
+
+    def _sample(self, t: float, f_S: np.ndarray) -> None:
         if self.state is None:
-            self.state = self.sensor.initial_state(st.t, f_S)
-            self.previous = (st.t, f_S)
+            self.state = self.sensor.initial_state(t, f_S)
+            self.previous = (t, f_S)
         t0, f0 = self.previous
         # sample on the sensor's own ODR grid: the specific force between two structural states is
         # interpolated linearly to each output instant (the filter runs on that finer stream)
-        while self.state.next_time <= st.t + 1e-12:
+        while self.state.next_time <= t + 1e-12:
             tk = self.state.next_time
-            w = 0.0 if st.t <= t0 else (tk - t0) / (st.t - t0)
+            w = 0.0 if t <= t0 else (tk - t0) / (t - t0)
             self.state, sample = self.sensor.step(self.state, tk, f0 + w * (f_S - f0))
             if sample is not None:
                 self._publish(sample)
-        self.state, sample = self.sensor.step(self.state, st.t, f_S)  # the filter up to the state time
+        self.state, sample = self.sensor.step(self.state, t, f_S)  # the filter up to the state time
         if sample is not None:
             self._publish(sample)
-        self.previous = (st.t, f_S)
+        self.previous = (t, f_S)
 
     def _publish(self, sample: object) -> None:
+        if self.reference:
+            self._publish_reference(sample)
+            return
+        ns = round(sample.stamp * 1e9)  # type: ignore[attr-defined]  # msgs.time_msg's rounding
+        head = self._header(stamp=self._time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), frame_id="adxl345")
+        c = sample.counts.tolist()  # type: ignore[attr-defined]
+        self.raw_pub.publish(self._raw_cls(
+            header=head, x=c[0], y=c[1], z=c[2], range_g=self._range, full_resolution=self._full, odr=self._odr,
+            scale=self._scale, saturated=sample.saturated,  # type: ignore[attr-defined]
+        ))
+        a = sample.accel.tolist()  # type: ignore[attr-defined]
+        self.imu_pub.publish(self._imu_cls(
+            header=head, orientation=self._orientation, orientation_covariance=self._no_estimate,
+            angular_velocity=self._angular_velocity, angular_velocity_covariance=self._no_estimate,
+            linear_acceleration=self._vec3(x=a[0], y=a[1], z=a[2]), linear_acceleration_covariance=self._acc_cov,
+        ))
+
+    def _publish_reference(self, sample: object) -> None:
         head = msgs.header(sample.stamp, "adxl345")  # type: ignore[attr-defined]
         counts = np.asarray(sample.counts)  # type: ignore[attr-defined]
         self.raw_pub.publish(msgs.make(

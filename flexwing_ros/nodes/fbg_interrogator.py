@@ -3,6 +3,10 @@
 It samples /wing/state (sample-and-hold of the structural state at each scan time) at the
 interrogator's rate and publishes /sensors/fbg. Noise is seeded per scan, so a run is reproducible
 bit for bit whatever the transport.
+
+Cost: the scan is built from the FbgScan dataclass directly, with its constant fields (ids,
+stations, faces, nominal wavelengths) made once; :meth:`FbgInterrogatorNode.use_reference` switches
+back to the generic ``msgs.make`` and the interrogator's numpy reference (benchmarks/bench_rig.py).
 """
 
 from __future__ import annotations
@@ -26,7 +30,19 @@ class FbgInterrogatorNode(Node):
         from flexwing_ros.assembly import structural_model
 
         self.s_edges = structural_model(self.cfg).beam.sections.node_arc_lengths
+        self.interrogator.surface_strains(np.zeros((self.s_edges.size - 1, 6)), self.s_edges)  # builds its map now
         self.previous: tuple[float, np.ndarray] | None = None
+        self.reference = False
+        lay = self.interrogator.layout
+        # the scan's constant fields, typed as msgs.make would type them, shared by every message
+        self._cls = msgs.msg_class(T_FBG)
+        self._header = msgs.msg_class("std_msgs/msg/Header")
+        self._time = msgs.msg_class("builtin_interfaces/msg/Time")
+        self._ids = list(lay.ids)
+        self._faces = list(lay.faces)
+        self._stations = np.ascontiguousarray(lay.stations, dtype=np.float64)
+        self._lam0 = np.ascontiguousarray(lay.nominal_wavelengths, dtype=np.float64)
+        self._temperature = float(self.interrogator.settings.reference_temperature_c)
         self.pub = self.create_publisher(T_FBG, FBG, SENSOR_QOS)
         self.create_subscription(T_STATE, WING_STATE, self.on_state, COUPLING_QOS)
 
@@ -45,7 +61,28 @@ class FbgInterrogatorNode(Node):
             self._publish(sample)
         self.previous = (t, strains)
 
+    def use_reference(self) -> None:
+        """Run the numpy reference of the interrogator and build messages with ``msgs.make``."""
+        from flexwing_ros.core.rig.fbg import FbgInterrogator
+
+        it = self.interrogator
+        self.interrogator = FbgInterrogator(it.settings, it.span, reference=True)
+        self.state = self.interrogator.initial_state(self.state.next_time) if self.state.scan == 0 else self.state
+        self.reference = True
+
     def _publish(self, sample: object) -> None:
+        if self.reference:
+            self._publish_reference(sample)
+            return
+        ns = round(sample.stamp * 1e9)  # type: ignore[attr-defined]  # msgs.time_msg's rounding
+        self.pub.publish(self._cls(
+            header=self._header(stamp=self._time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), frame_id="wing"),
+            scan=int(sample.scan), grating_ids=self._ids, stations=self._stations,  # type: ignore[attr-defined]
+            faces=self._faces, nominal_wavelengths=self._lam0, wavelengths=sample.wavelengths,  # type: ignore[attr-defined]
+            strains=sample.strains, valid=sample.valid, temperature=self._temperature,  # type: ignore[attr-defined]
+        ))
+
+    def _publish_reference(self, sample: object) -> None:
         self.pub.publish(msgs.make(
             T_FBG, header=msgs.header(sample.stamp, "wing"), scan=sample.scan, grating_ids=list(sample.grating_ids),
             stations=sample.stations, faces=list(sample.faces), nominal_wavelengths=sample.nominal_wavelengths,

@@ -27,7 +27,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from flexwing_ros.core import _backend
 from flexwing_ros.core.beam import so3
+from flexwing_ros.core.beam.kinematics import element_local_numpy
+from flexwing_ros.core.rig._rng import IndexedRng
 from flexwing_ros.core.rig.settings import Adxl345Settings
 
 logger = logging.getLogger(__name__)
@@ -136,6 +139,130 @@ def beam_point(
     return lerp(r_B), C_s, lerp(a_B), lerp(omega_B), lerp(alpha_B)
 
 
+class StationForce:
+    """Specific force at the sensor from a beam state's nodal kinematics, no beam recursion.
+
+    A BeamState carries the nodes' positions, rotations, velocities and accelerations; the
+    sensor sits at distance ``sigma`` past node ``element`` inside a constant-strain element, so
+    its kinematics are the exact helix from that node (the beam's own element-local motion and
+    composition, :func:`~flexwing_ros.core.beam.kinematics.element_local`), then
+    :func:`specific_force`. The station, the element's initial curvature and the mounting are
+    fixed at construction; :meth:`__call__` is one compiled kernel (``reference=True``: numpy).
+
+    Args:
+        element, sigma: the element holding the sensor and its distance past the element's start node, m.
+        k0: (3,) initial curvature of that element, 1/m.
+        offset_G, g_B, C_GS: as in :func:`specific_force`.
+    """
+
+    def __init__(self, element: int, sigma: float, k0: FloatArray, offset_G: FloatArray, g_B: FloatArray,
+                 C_GS: FloatArray, reference: bool = False) -> None:
+        self.element = int(element)
+        self.sigma = np.array([float(sigma)])
+        self.k0 = np.ascontiguousarray(np.asarray(k0, dtype=float).reshape(1, 3))
+        self.offset_G = np.ascontiguousarray(offset_G, dtype=float)
+        self.g_B = np.ascontiguousarray(g_B, dtype=float)
+        self.C_GS = np.ascontiguousarray(C_GS, dtype=float)
+        self.reference = reference or not _backend.HAVE_NUMBA
+        self._f = np.empty(3)
+
+    def __call__(self, strains: FloatArray, rates: FloatArray, accels: FloatArray, positions: FloatArray,
+                 quaternions: FloatArray, angular_velocities: FloatArray, accelerations: FloatArray,
+                 angular_accelerations: FloatArray) -> FloatArray:
+        """(3,) specific force in S, m/s^2, from the flat arrays of a BeamState (6N strains and
+        their rates and accelerations, 3(N+1) nodal vectors, 4(N+1) quaternions [x, y, z, w])."""
+        if self.reference:
+            return self.reference_force(strains, rates, accels, positions, quaternions, angular_velocities,
+                                        accelerations, angular_accelerations)
+        f = np.empty(3)
+        _station_force_nb(self.element, self.sigma, self.k0, strains, rates, accels, positions, quaternions,
+                          angular_velocities, accelerations, angular_accelerations, self.offset_G, self.g_B,
+                          self.C_GS, f)
+        return f
+
+    def reference_force(self, strains: FloatArray, rates: FloatArray, accels: FloatArray, positions: FloatArray,
+                        quaternions: FloatArray, angular_velocities: FloatArray, accelerations: FloatArray,
+                        angular_accelerations: FloatArray) -> FloatArray:
+        """:meth:`__call__` in numpy (the reference of the kernel)."""
+        e = self.element
+        s6, n3, n4 = slice(6 * e, 6 * e + 6), slice(3 * e, 3 * e + 3), slice(4 * e, 4 * e + 4)
+        loc = element_local_numpy(np.asarray(strains, float)[s6][None], self.k0, self.sigma,
+                                  np.asarray(rates, float)[s6][None], np.asarray(accels, float)[s6][None])
+        C0 = so3.quaternion_to_matrix(np.asarray(quaternions, float)[n4])
+        w0 = np.asarray(angular_velocities, float)[n3]
+        al0 = np.asarray(angular_accelerations, float)[n3]
+        r = C0 @ loc.p[0]
+        cw, cpd = C0 @ loc.w[0], C0 @ loc.pd[0]
+        alk = al0 + np.cross(w0, cw) + C0 @ loc.wd[0]
+        ak = (np.asarray(accelerations, float)[n3] + np.cross(al0, r) + np.cross(w0, np.cross(w0, r))
+              + 2.0 * np.cross(w0, cpd) + C0 @ loc.pdd[0])
+        _, f_S = specific_force(np.asarray(positions, float)[n3] + r, C0 @ loc.E[0], ak, w0 + cw, alk,
+                                self.offset_G, self.g_B, self.C_GS)
+        return f_S
+
+
+if _backend.HAVE_NUMBA:
+    from flexwing_ros.core.beam import _kernels as _beam_kernels
+
+    @_backend.njit(cache=True, nogil=True)
+    def _station_force_nb(e, sigma, k0, strains, rates, accels, positions, quats, angvel, acc, angacc,  # type: ignore[no-untyped-def]
+                          offset_G, g_B, C_GS, f_S):
+        # the element's local motion (the beam's kernel), composed with its start node's state
+        eps = strains[6 * e:6 * e + 6].reshape(1, 6)
+        epsd = rates[6 * e:6 * e + 6].reshape(1, 6)
+        epsdd = accels[6 * e:6 * e + 6].reshape(1, 6)
+        E = np.empty((1, 3, 3))
+        p, w, pd, wd, pdd = np.empty((1, 3)), np.empty((1, 3)), np.empty((1, 3)), np.empty((1, 3)), np.empty((1, 3))
+        jac = np.empty((0, 3, 6))
+        _beam_kernels.element_local_kernel(eps, k0, sigma, epsd, epsdd, 2, False, E, p, jac, jac, w, pd, wd, pdd)
+        # C0 from the quaternion [x, y, z, w] (normalized first), as so3.quaternion_to_matrix
+        qx, qy, qz, qw = quats[4 * e], quats[4 * e + 1], quats[4 * e + 2], quats[4 * e + 3]
+        nq = np.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+        x, y, z, ww = qx / nq, qy / nq, qz / nq, qw / nq
+        C0 = np.empty((1, 3, 3))
+        C0[0, 0, 0], C0[0, 0, 1], C0[0, 0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - z * ww), 2 * (x * z + y * ww)
+        C0[0, 1, 0], C0[0, 1, 1], C0[0, 1, 2] = 2 * (x * y + z * ww), 1 - 2 * (x * x + z * z), 2 * (y * z - x * ww)
+        C0[0, 2, 0], C0[0, 2, 1], C0[0, 2, 2] = 2 * (x * z - y * ww), 2 * (y * z + x * ww), 1 - 2 * (x * x + y * y)
+        R0 = positions[3 * e:3 * e + 3].reshape(1, 3)
+        w0 = angvel[3 * e:3 * e + 3].reshape(1, 3)
+        v0 = np.zeros((1, 3))  # velocities do not enter the specific force
+        al0 = angacc[3 * e:3 * e + 3].reshape(1, 3)
+        a0 = acc[3 * e:3 * e + 3].reshape(1, 3)
+        Ck, Rk = np.empty((1, 3, 3)), np.empty((1, 3))
+        wk, vk, alk, ak = np.empty((1, 3)), np.empty((1, 3)), np.empty((1, 3)), np.empty((1, 3))
+        _beam_kernels.combine_kernel(C0, R0, w0, v0, al0, a0, E, p, w, pd, wd, pdd, 2, Ck, Rk, wk, vk, alk, ak)
+        # specific force: a + alpha x r + omega x (omega x r) - g at r = C offset, in S
+        r = np.empty(3)
+        for i in range(3):
+            r[i] = Ck[0, i, 0] * offset_G[0] + Ck[0, i, 1] * offset_G[1] + Ck[0, i, 2] * offset_G[2]
+        om, al = wk[0], alk[0]
+        wr0 = om[1] * r[2] - om[2] * r[1]
+        wr1 = om[2] * r[0] - om[0] * r[2]
+        wr2 = om[0] * r[1] - om[1] * r[0]
+        fB = np.empty(3)
+        fB[0] = ak[0, 0] + (al[1] * r[2] - al[2] * r[1]) + (om[1] * wr2 - om[2] * wr1) - g_B[0]
+        fB[1] = ak[0, 1] + (al[2] * r[0] - al[0] * r[2]) + (om[2] * wr0 - om[0] * wr2) - g_B[1]
+        fB[2] = ak[0, 2] + (al[0] * r[1] - al[1] * r[0]) + (om[0] * wr1 - om[1] * wr0) - g_B[2]
+        for j in range(3):  # f_S = (C C_GS)^T f_B
+            acc_j = 0.0
+            for i in range(3):
+                cij = Ck[0, i, 0] * C_GS[0, j] + Ck[0, i, 1] * C_GS[1, j] + Ck[0, i, 2] * C_GS[2, j]
+                acc_j += cij * fB[i]
+            f_S[j] = acc_j
+    @_backend.njit(cache=True, nogil=True)
+    def _quantize_nb(gain, f, offset, noise, draw, scale, lo, hi, counts, saturated, accel):  # type: ignore[no-untyped-def]
+        # Adxl345.convert_reference's operations in its order (np.rint: np.round's half-to-even)
+        for i in range(3):
+            raw = np.rint((gain[i] * f[i] + offset[i] + noise[i] * draw[i]) / scale)
+            saturated[i] = raw < lo or raw > hi
+            c = min(max(raw, lo), hi)
+            counts[i] = np.int64(c)
+            accel[i] = counts[i] * scale
+else:  # pragma: no cover
+    _station_force_nb = None
+    _quantize_nb = None
+
+
 def mount_rotation(rpy_deg: tuple[float, float, float]) -> FloatArray:
     """``C_GS = Rz(yaw) Ry(pitch) Rx(roll)`` (fixed X-Y-Z axes), columns the sensor axes in G."""
     r, p, y = np.radians(np.asarray(rpy_deg, dtype=float))
@@ -164,7 +291,7 @@ class Adxl345:
     internal low-pass runs on that stream and an output sample is taken every 1/ODR.
     """
 
-    def __init__(self, settings: Adxl345Settings) -> None:
+    def __init__(self, settings: Adxl345Settings, reference: bool = False) -> None:
         if settings.range_g not in RANGES_G:
             raise ValueError(f"`range_g` must be one of {RANGES_G}, got {settings.range_g}")
         if not any(abs(settings.odr_hz - o) < 1e-9 for o in ODRS_HZ):
@@ -185,6 +312,9 @@ class Adxl345:
         self.offset = 1e-3 * G0 * np.asarray(settings.offset_mg, dtype=float)
         self.gain = 1.0 + np.asarray(settings.sensitivity_error, dtype=float)
         self.corner = 2.0 * np.pi * 0.5 * settings.odr_hz  # rad/s, -3 dB at ODR/2
+        #: numpy reference of every step (a fresh default_rng per sample) instead of the kernels
+        self.reference = reference or not _backend.HAVE_NUMBA
+        self._rng = IndexedRng(settings.seed, numpy=reference)
 
     def initial_state(self, t0: float = 0.0, f0_S: FloatArray | None = None) -> Adxl345State:
         """State whose first sample is at t0; the filter starts settled at ``f0_S`` at t0, or (None)
@@ -195,6 +325,23 @@ class Adxl345:
 
     def convert(self, index: int, t: float, f_filtered: FloatArray, f_true: FloatArray) -> Adxl345Sample:
         """Quantize one filtered specific force (m/s^2, S) into counts, with noise from ``default_rng([seed, index])``."""
+        if self.reference:
+            return self.convert_reference(index, t, f_filtered, f_true)
+        draw = self._rng(index).standard_normal(3)
+        counts = np.empty(3, dtype=np.int64)
+        saturated = np.empty(3, dtype=np.bool_)
+        accel = np.empty(3)
+        lo, hi = self.limits
+        _quantize_nb(self.gain, np.asarray(f_filtered, dtype=float), self.offset, self.noise, draw, self.scale,
+                     float(lo), float(hi), counts, saturated, accel)
+        return Adxl345Sample(
+            stamp=t, index=index, counts=counts, accel=accel, true_specific_force=np.array(f_true, dtype=float),
+            saturated=saturated, scale=self.scale, range_g=self.settings.range_g, odr_hz=self.settings.odr_hz,
+            full_resolution=self.settings.full_resolution,
+        )
+
+    def convert_reference(self, index: int, t: float, f_filtered: FloatArray, f_true: FloatArray) -> Adxl345Sample:
+        """:meth:`convert` in numpy with a fresh ``default_rng([seed, index])`` (the reference)."""
         rng = np.random.default_rng([self.settings.seed, index])
         value = self.gain * f_filtered + self.offset + self.noise * rng.standard_normal(3)
         raw = np.round(value / self.scale)

@@ -36,6 +36,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from flexwing_ros.core import _backend
+from flexwing_ros.core.rig._rng import IndexedRng
 from flexwing_ros.core.rig.settings import FbgSettings
 
 logger = logging.getLogger(__name__)
@@ -221,21 +223,70 @@ def _check_spectra(lam0: FloatArray, channel: NDArray[np.int64], settings: FbgSe
                 )
 
 
+def convert_numpy(
+    lam0: FloatArray, strain: FloatArray, noise: FloatArray, uniform: FloatArray, photoelastic: float,
+    thermal_sensitivity: float, d_temperature: float, sigma: float, quantum: float, dropout: float,
+    lam: FloatArray, eps: FloatArray, valid: NDArray[np.bool_],
+) -> None:
+    """Wavelength, noise, quantization, dropout and inversion of one scan into lam, eps, valid
+    (the numpy reference of the compiled kernel; the operations of :meth:`FbgInterrogator.measure_reference`
+    in its order, so both round alike)."""
+    x = bragg_wavelength(lam0, strain, photoelastic, thermal_sensitivity, d_temperature)
+    x = x + sigma * noise
+    if quantum > 0.0:
+        x = np.round(x / quantum) * quantum
+    valid[:] = uniform >= dropout
+    lam[:] = np.where(valid, x, np.nan)
+    eps[:] = strain_from_wavelength(lam0, lam, photoelastic)
+
+
+if _backend.HAVE_NUMBA:
+
+    @_backend.njit(cache=True, nogil=True)
+    def _convert_nb(lam0, strain, noise, uniform, photoelastic, thermal_sensitivity, d_temperature, sigma,  # type: ignore[no-untyped-def]
+                    quantum, dropout, lam, eps, valid):
+        # element by element, the reference's operations in its order (np.rint is numpy's
+        # round-half-to-even of np.round(x))
+        for g in range(lam0.shape[0]):
+            x = lam0[g] * (1.0 + (1.0 - photoelastic) * strain[g] + thermal_sensitivity * d_temperature)
+            x = x + sigma * noise[g]
+            if quantum > 0.0:
+                x = np.rint(x / quantum) * quantum
+            ok = uniform[g] >= dropout
+            valid[g] = ok
+            lam[g] = x if ok else np.nan
+            eps[g] = (lam[g] / lam0[g] - 1.0) / (1.0 - photoelastic)
+
+    _convert = _convert_nb
+else:  # pragma: no cover
+    _convert = convert_numpy
+
+
 class FbgInterrogator:
     """FBG array + interrogator: ``step(state, t, strains, s_edges) -> (state, FbgSample | None)``.
 
     Args:
         settings: the array and interrogator configuration.
         span: spar length L, m (stations are fractions of it, measured along the arc).
+        reference: run the numpy reference of every step (the gauge average rebuilt per call, a
+            fresh ``default_rng`` per scan) instead of the precomputed map and the compiled
+            conversion; the two give the same scans (test/rig/test_fbg_fast.py).
     """
 
-    def __init__(self, settings: FbgSettings, span: float) -> None:
+    def __init__(self, settings: FbgSettings, span: float, reference: bool = False) -> None:
         if span <= 0.0:
             raise ValueError("`span` must be positive")
         self.settings = settings
         self.span = float(span)
         self.layout = build_layout(settings)
         self.period = 1.0 / settings.rate_hz
+        self.reference = reference
+        self._rng = IndexedRng(settings.seed, numpy=reference)
+        self._maps: dict[bytes, FloatArray] = {}
+        st = settings
+        # the conversion's constants, once: quantum (0 = none), noise scale in nm
+        self._q = 1e-3 * st.resolution_pm if st.resolution_pm > 0.0 else 0.0
+        self._sigma = 1e-3 * st.noise_pm
 
     def initial_state(self, t0: float = 0.0) -> FbgState:
         """State whose first scan is at ``t0``."""
@@ -244,10 +295,36 @@ class FbgInterrogator:
     def surface_strains(self, strains: FloatArray, s_edges: FloatArray) -> FloatArray:
         """True strain read by each grating (gauge-averaged Eq. (1)), (G,).
 
+        The reading is linear in the element strains (Eq. (1), the gauge weights or the linear
+        field's interpolation and trapezoid are all fixed by the layout and the element edges), so
+        it is one (G, 6N) matrix per set of edges, built once from the reference by unit strains.
+
         Args:
             strains: (N, 6) element strains in the project order, -, 1/m.
             s_edges: (N+1,) undeformed arc length of the element edges, m.
         """
+        if self.reference:
+            return self.surface_strains_reference(strains, s_edges)
+        strains = np.asarray(strains, dtype=float)
+        s_edges = np.asarray(s_edges, dtype=float)
+        key = s_edges.tobytes()
+        W = self._maps.get(key)
+        if W is None:
+            W = self.surface_strain_map(s_edges)
+            self._maps[key] = W
+        if strains.shape != (s_edges.size - 1, 6):
+            raise ValueError("`strains` must be (N, 6) and `s_edges` (N+1,)")
+        return W @ strains.ravel()
+
+    def surface_strain_map(self, s_edges: FloatArray) -> FloatArray:
+        """(G, 6N) matrix of :meth:`surface_strains` for these element edges (from the reference)."""
+        s_edges = np.asarray(s_edges, dtype=float)
+        n6 = 6 * (s_edges.size - 1)
+        unit = np.eye(n6)
+        return np.column_stack([self.surface_strains_reference(unit[j].reshape(-1, 6), s_edges) for j in range(n6)])
+
+    def surface_strains_reference(self, strains: FloatArray, s_edges: FloatArray) -> FloatArray:
+        """:meth:`surface_strains` evaluated afresh (the numpy reference)."""
         strains = np.asarray(strains, dtype=float)
         s_edges = np.asarray(s_edges, dtype=float)
         if strains.ndim != 2 or strains.shape[1] != 6 or s_edges.shape != (strains.shape[0] + 1,):
@@ -274,6 +351,35 @@ class FbgInterrogator:
 
     def measure(self, scan: int, t: float, true_strain: FloatArray) -> FbgSample:
         """Turn true grating strains into one scan (noise from ``default_rng([seed, scan])``)."""
+        if self.reference:
+            return self.measure_reference(scan, t, true_strain)
+        st, lay = self.settings, self.layout
+        true_strain = np.asarray(true_strain, dtype=float)
+        rng = self._rng(scan)
+        g = true_strain.size
+        noise = rng.standard_normal(g)  # the reference's draws, in its order
+        uniform = rng.random(g)
+        lam = np.empty(g)
+        eps = np.empty(g)
+        valid = np.empty(g, dtype=np.bool_)
+        _convert(lay.nominal_wavelengths, true_strain, noise, uniform, st.photoelastic, st.thermal_sensitivity,
+                 float(st.temperature_offset), self._sigma, self._q, st.dropout_probability, lam, eps, valid)
+        return FbgSample(
+            stamp=t,
+            scan=scan,
+            grating_ids=lay.ids,
+            stations=lay.stations,
+            faces=lay.faces,
+            nominal_wavelengths=lay.nominal_wavelengths,
+            wavelengths=lam,
+            strains=eps,
+            true_strains=true_strain,
+            valid=valid,
+            temperature=st.reference_temperature_c,
+        )
+
+    def measure_reference(self, scan: int, t: float, true_strain: FloatArray) -> FbgSample:
+        """:meth:`measure` in numpy with a fresh ``default_rng([seed, scan])`` (the reference)."""
         st, lay = self.settings, self.layout
         rng = np.random.default_rng([st.seed, scan])
         lam = bragg_wavelength(lay.nominal_wavelengths, true_strain, st.photoelastic, st.thermal_sensitivity, st.temperature_offset)

@@ -1,0 +1,72 @@
+"""Each instrument node's fast path (compiled kernels, prebuilt messages, IndexedRng) publishes what
+its reference path (numpy, msgs.make, a fresh default_rng per sample) publishes.
+
+Inputs are the messages of the reference bag (test/data/reference_small_bag: test/nodes/small.yaml,
+seed 3), fed to two copies of each node, one switched to its reference with ``use_reference()``.
+The quantized instruments (FBG wavelengths to 1 pm, ADXL345 counts) must agree byte for byte; the
+float outputs (SDT shape, gust servo and field) to round-off: a few ulps of O(1e2) operations.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from flexwing_ros import msgs
+from flexwing_ros.bag import read_messages
+from flexwing_ros.config import load_config
+from flexwing_ros.transport.inproc import InprocContext, InprocGraph
+
+HERE = Path(__file__).resolve().parents[1]
+BAG = HERE / "data" / "reference_small_bag"
+SMALL = HERE / "nodes" / "small.yaml"
+
+
+@pytest.fixture(scope="module")
+def inputs() -> dict[str, list[object]]:
+    out: dict[str, list[object]] = {}
+    for m in read_messages(BAG):
+        out.setdefault(m.topic, []).append(msgs.deserialize(m.data, m.typename))
+    return out
+
+
+def _outputs(cls: type, method: str, seq: list[object], reference: bool, cfg: object = None) -> list[tuple[str, bytes]]:
+    graph = InprocGraph()
+    node = cls(InprocContext(graph, {}), cfg=cfg or load_config(SMALL))
+    if reference:
+        node.use_reference()
+    got: list[tuple[str, bytes]] = []
+    for name, pub in vars(node).items():
+        if name.endswith("pub") and hasattr(pub, "_send"):
+            pub._send = lambda msg, pub=pub: got.append((pub.topic_name, msgs.serialize(msg, pub.typename)))
+    graph.started = True
+    for msg in seq:
+        getattr(node, method)(msg)
+    return got
+
+
+def _node(name: str) -> tuple[type, str, str]:
+    from flexwing_ros.nodes.adxl345 import Adxl345Node
+    from flexwing_ros.nodes.fbg_interrogator import FbgInterrogatorNode
+    from flexwing_ros.nodes.gust_generator import GustGeneratorNode
+    from flexwing_ros.nodes.sdt import SdtNode
+    from flexwing_ros.nodes.tunnel import TunnelNode
+
+    return {
+        "fbg": (FbgInterrogatorNode, "on_state", "/wing/state"),
+        "adxl345": (Adxl345Node, "on_state", "/wing/state"),
+        "sdt": (SdtNode, "on_scan", "/sensors/fbg"),
+        "gust": (GustGeneratorNode, "on_clock", "/clock"),
+        "tunnel": (TunnelNode, "on_state", "/wing/state"),
+    }[name]
+
+
+@pytest.mark.parametrize("name", ["fbg", "adxl345"])
+def test_quantized_instruments_publish_the_same_bytes(inputs, name: str) -> None:
+    cls, method, topic = _node(name)
+    fast = _outputs(cls, method, inputs[topic], reference=False)
+    ref = _outputs(cls, method, inputs[topic], reference=True)
+    assert len(fast) == len(ref) > 10
+    assert fast == ref

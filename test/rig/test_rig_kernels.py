@@ -1,0 +1,104 @@
+"""The rig's compiled kernels and precomputed maps against their numpy references.
+
+Tolerances: the kernels reorder sums of O(10-100) products of O(1) values, so they agree to a
+few ulps; 1e-12 of the largest magnitude bounds that with room and is far below any physics.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from flexwing_ros.core.beam import BeamSections, BeamState, StrainBeam
+from flexwing_ros.core.rig import adxl345 as adxl_mod
+from flexwing_ros.core.rig import fbg as fbg_mod
+from flexwing_ros.core.rig.adxl345 import Adxl345, Adxl345Settings, StationForce, specific_force
+from flexwing_ros.core.rig.fbg import FbgInterrogator, FbgSettings
+
+RTOL = 1e-12
+
+
+def _close(a: np.ndarray, b: np.ndarray) -> None:
+    np.testing.assert_allclose(a, b, rtol=0, atol=RTOL * max(1.0, float(np.abs(b).max())))
+
+
+@pytest.mark.parametrize("field", ["linear", "element"])
+@pytest.mark.parametrize("length", [0.0, 0.01])
+def test_fbg_surface_strain_map_is_the_reference(field: str, length: float) -> None:
+    rng = np.random.default_rng(1)
+    edges = np.concatenate([[0.0], np.cumsum(rng.uniform(0.03, 0.09, 12))])
+    st = FbgSettings(strain_field=field, grating_length=length, faces=("flap+", "edge-"), channels=2)
+    fast, ref = FbgInterrogator(st, edges[-1]), FbgInterrogator(st, edges[-1], reference=True)
+    for _ in range(5):
+        eps = rng.normal(size=(12, 6)) * np.array([1e-4, 1e-4, 1e-4, 0.1, 0.5, 0.05])
+        _close(fast.surface_strains(eps, edges), ref.surface_strains(eps, edges))
+
+
+def test_fbg_scans_equal_the_reference_with_dropouts_and_offsets() -> None:
+    rng = np.random.default_rng(2)
+    st = FbgSettings(dropout_probability=0.3, temperature_offset=2.0, noise_pm=3.0, resolution_pm=1.0, seed=11)
+    fast, ref = FbgInterrogator(st, 0.9), FbgInterrogator(st, 0.9, reference=True)
+    for scan in range(40):
+        true = rng.normal(size=5) * 1e-3
+        a, b = fast.measure(scan, 0.002 * scan, true), ref.measure(scan, 0.002 * scan, true)
+        np.testing.assert_array_equal(a.valid, b.valid)
+        np.testing.assert_array_equal(a.wavelengths, b.wavelengths)  # quantized: exact
+        np.testing.assert_array_equal(a.strains, b.strains)
+
+
+def test_fbg_convert_kernel_equals_its_numpy_reference() -> None:
+    rng = np.random.default_rng(3)
+    g = 9
+    args = (np.linspace(1530, 1560, g), rng.normal(size=g) * 1e-3, rng.normal(size=g), rng.random(g), 0.22, 6.7e-6, 1.5,
+            2e-3, 1e-3, 0.2)
+    outs = [(np.empty(g), np.empty(g), np.empty(g, bool)) for _ in range(2)]
+    fbg_mod._convert(*args, *outs[0])
+    fbg_mod.convert_numpy(*args, *outs[1])
+    for x, y in zip(*outs):
+        np.testing.assert_array_equal(x, y)
+
+
+def _beam() -> StrainBeam:
+    sec = BeamSections.uniform(0.9, 8, EA=1e6, GA2=None, GA3=None, GJ=3.0, EI2=2.0, EI3=1e3, mass=0.5,
+                               initial_curvature=np.tile([0.0, 0.05, 0.0], (8, 1)))
+    return StrainBeam(sec)
+
+
+@pytest.mark.parametrize("station", [0.0, 0.3, 0.667, 1.0])
+def test_station_force_from_nodal_state_equals_the_beam_recursion(station: float) -> None:
+    """The sensor's specific force from a BeamState message's nodes (the helix within the element)
+    equals the one from the full recursion the node used before, and the kernel its reference."""
+    from flexwing_ros.convert import beam_state_msg
+
+    beam = _beam()
+    rng = np.random.default_rng(4)
+    q, qd, qdd = (rng.normal(size=beam.n_dof) * sc for sc in (0.2, 3.0, 50.0))
+    msg = beam_state_msg(beam, BeamState(q=q, qd=qd, qdd=qdd, t=0.1), 1)
+    s = np.array([station * 0.9])
+    e, sigma = beam.locate(s)
+    sensor = Adxl345(Adxl345Settings(mount_rpy_deg=(10.0, -20.0, 30.0), offset_G=(0.001, 0.002, -0.003), chord_offset=0.01))
+    g = np.array([9.81, 0.0, 0.0])
+    k = beam.kinematics_at(q, qd, qdd, s)
+    _, before = specific_force(k.positions[0], k.rotations[0], k.accelerations[0], k.angular_velocities[0],
+                               k.angular_accelerations[0], sensor.offset_G, g, sensor.C_GS)
+    args = (msg.strains, msg.strain_rates, msg.strain_accelerations, msg.positions, msg.orientations,
+            msg.angular_velocities, msg.accelerations, msg.angular_accelerations)
+    k0 = beam.sections.initial_curvature[int(e[0])]
+    fast = StationForce(int(e[0]), float(sigma[0]), k0, sensor.offset_G, g, sensor.C_GS)(*args)
+    ref = StationForce(int(e[0]), float(sigma[0]), k0, sensor.offset_G, g, sensor.C_GS, reference=True)(*args)
+    _close(fast, ref)
+    # the quaternions of the message carry C_BG to ~1e-16: the same bound holds against the recursion
+    _close(fast, before)
+
+
+def test_adxl345_samples_equal_the_reference() -> None:
+    rng = np.random.default_rng(5)
+    st = Adxl345Settings(range_g=2, seed=7)
+    fast, ref = Adxl345(st), Adxl345(st, reference=True)
+    for index in range(60):
+        f = rng.normal(size=3) * 15.0  # beyond +-2 g sometimes: saturation
+        a, b = fast.convert(index, 0.0025 * index, f, f), ref.convert(index, 0.0025 * index, f, f)
+        np.testing.assert_array_equal(a.counts, b.counts)
+        np.testing.assert_array_equal(a.saturated, b.saturated)
+        np.testing.assert_array_equal(a.accel, b.accel)
+    assert adxl_mod._quantize_nb is not None or fast.reference
