@@ -3,6 +3,10 @@
 On each /sensors/fbg scan it runs the strain-displacement transformation and publishes the shape at
 the output stations (/sdt/shape) and the tip position (/sdt/tip, geometry_msgs/PointStamped in the
 wing frame, for RViz and Foxglove).
+
+Cost: with every grating present the reconstruction is one compiled kernel and the two messages
+are built from their dataclasses; :meth:`SdtNode.use_reference` switches back to the vectorized
+numpy path and ``msgs.make`` (benchmarks/bench_rig.py).
 """
 
 from __future__ import annotations
@@ -27,11 +31,41 @@ class SdtNode(Node):
         if self.cfg.sdt is not None and method != self.cfg.sdt.method:
             self.cfg = replace(self.cfg, sdt=replace(self.cfg.sdt, method=str(method)))
         self.sensing = assembly.shape_sensing(self.cfg)
+        self.reference = False
+        self._shape_cls, self._point_msg = msgs.msg_class(T_SHAPE), msgs.msg_class(T_POINT)
+        self._point = msgs.msg_class("geometry_msgs/msg/Point")
+        self._header, self._time = msgs.msg_class("std_msgs/msg/Header"), msgs.msg_class("builtin_interfaces/msg/Time")
+        self._stations = np.ascontiguousarray(self.sensing.out, dtype=np.float64)
+        self._method = str(self.sensing.settings.method)
         self.shape_pub = self.create_publisher(T_SHAPE, SDT_SHAPE, SENSOR_QOS)
         self.tip_pub = self.create_publisher(T_POINT, SDT_TIP, SENSOR_QOS)
         self.create_subscription(T_FBG, FBG, self.on_scan, SENSOR_QOS)
 
+    def use_reference(self) -> None:
+        """The vectorized numpy reconstruction and ``msgs.make`` (for benchmarks/bench_rig.py)."""
+        self.sensing.reference = True
+        self.reference = True
+
     def on_scan(self, msg: object) -> None:
+        if self.reference:
+            self.on_scan_reference(msg)
+            return
+        strains = msg.strains  # type: ignore[attr-defined]
+        if not np.isfinite(strains).all():
+            self.on_scan_reference(msg)  # dropouts: the fit is rebuilt for the gratings present
+            return
+        stamp = msg.header.stamp  # type: ignore[attr-defined]
+        shape = self.sensing.reconstruct(np.asarray(strains, dtype=float))
+        head = self._header(stamp=self._time(sec=stamp.sec, nanosec=stamp.nanosec), frame_id="wing")
+        self.shape_pub.publish(self._shape_cls(
+            header=head, method=self._method, stations=self._stations, displacements=shape.displacements.ravel(),
+            slopes=shape.slopes.ravel(), curvatures=shape.curvatures.ravel(),
+        ))
+        x, y, z = shape.positions[-1].tolist()
+        self.tip_pub.publish(self._point_msg(header=head, point=self._point(x=x, y=y, z=z)))
+
+    def on_scan_reference(self, msg: object) -> None:
+        """:meth:`on_scan` with ``msgs.make`` (and the reconstruction the sensing object runs)."""
         t = msgs.stamp_seconds(msg.header.stamp)  # type: ignore[attr-defined]
         strains = np.asarray(msg.strains, dtype=float)  # type: ignore[attr-defined]
         shape = self.sensing.reconstruct(strains)

@@ -70,3 +70,41 @@ def test_quantized_instruments_publish_the_same_bytes(inputs, name: str) -> None
     ref = _outputs(cls, method, inputs[topic], reference=True)
     assert len(fast) == len(ref) > 10
     assert fast == ref
+
+
+def _leaves(msg: object, prefix: str = "") -> list[tuple[str, object]]:
+    fields = getattr(msg, "__dataclass_fields__", None)
+    if fields is None:
+        return [(prefix, msg)]
+    out: list[tuple[str, object]] = []
+    for name in fields:
+        if name == "__msgtype__":
+            continue
+        out.extend(_leaves(getattr(msg, name), f"{prefix}.{name}"))
+    return out
+
+
+TYPES = {"/sdt/shape": msgs.T_SHAPE, "/sdt/tip": msgs.T_POINT, "/gust/servo": msgs.T_SERVO,
+         "/gust/field": msgs.T_FIELD, "/clock": msgs.T_CLOCK, "/tunnel/condition": msgs.T_CONDITION}
+
+
+@pytest.mark.parametrize("name", ["sdt", "gust", "tunnel"])
+def test_float_outputs_equal_the_reference_to_round_off(inputs, name: str) -> None:
+    cls, method, topic = _node(name)
+    fast = _outputs(cls, method, inputs[topic], reference=False)
+    ref = _outputs(cls, method, inputs[topic], reference=True)
+    assert len(fast) == len(ref) > 10
+    for (ta, da), (tb, db) in zip(fast, ref):
+        assert ta == tb
+        a, b = _leaves(msgs.deserialize(da, TYPES[ta])), _leaves(msgs.deserialize(db, TYPES[tb]))
+        assert [k for k, _ in a] == [k for k, _ in b]
+        for (key, x), (_, y) in zip(a, b):
+            if isinstance(y, np.ndarray) and y.dtype.kind == "f":
+                # round-off of the kernels' reordered sums (a few ulps of O(1e2) operations)
+                np.testing.assert_allclose(x, y, rtol=0, atol=1e-12 * max(1.0, float(np.abs(y).max(initial=0.0))), err_msg=key)
+            elif isinstance(y, float):
+                assert abs(x - y) <= 1e-12 * max(1.0, abs(y)), key
+            elif isinstance(y, np.ndarray):
+                np.testing.assert_array_equal(x, y, err_msg=key)
+            else:
+                assert x == y, key

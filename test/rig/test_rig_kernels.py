@@ -102,3 +102,24 @@ def test_adxl345_samples_equal_the_reference() -> None:
         np.testing.assert_array_equal(a.saturated, b.saturated)
         np.testing.assert_array_equal(a.accel, b.accel)
     assert adxl_mod._quantize_nb is not None or fast.reference
+
+
+@pytest.mark.parametrize("method", ["curvature", "curvature_linear"])
+@pytest.mark.parametrize("faces", [("flap+",), ("flap+", "edge+")])
+def test_sdt_kernel_equals_the_vectorized_reference(method: str, faces: tuple[str, ...]) -> None:
+    """The one-kernel reconstruction against the maps + integrate_rod path, planar (flap only) and
+    3-D, small and large deflections (segment angles below and above the series threshold)."""
+    from flexwing_ros.core.rig.sdt import SdtSettings, ShapeSensing
+    from flexwing_ros.core.rig.settings import FbgSettings as _F
+
+    lay = FbgInterrogator(_F(faces=faces, channels=len(faces)), 0.9).layout
+    rot = np.array([[1.0, 0.0, 0.0], [0.0, np.cos(0.05), -np.sin(0.05)], [0.0, np.sin(0.05), np.cos(0.05)]])
+    for segments, scale in ((200, 1e-3), (200, 2e-2), (3, 2e-1)):
+        st = SdtSettings(method=method, output_stations=20, segments=segments)
+        fast = ShapeSensing(st, 0.9, lay.stations, lay.y_face, lay.z_face, root_rotation=rot)
+        ref = ShapeSensing(st, 0.9, lay.stations, lay.y_face, lay.z_face, root_rotation=rot, reference=True)
+        eps = np.random.default_rng(6).normal(size=lay.stations.size) * scale
+        a, b = fast.reconstruct(eps), ref.reconstruct(eps)
+        for f in ("positions", "displacements", "slopes", "curvatures"):
+            assert getattr(a, f).shape == getattr(b, f).shape
+            _close(getattr(a, f), getattr(b, f))

@@ -39,6 +39,7 @@ formulation); a positive ``kappa2`` turns the spar towards -Z, a positive ``kapp
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -231,6 +232,105 @@ else:  # pragma: no cover
     _chain_rotations = chain_rotations_numpy
 
 
+_SERIES_S = np.array([(-1) ** k / math.factorial(2 * k + 1) for k in range(11)])
+_SERIES_A = np.array([(-1) ** k / math.factorial(2 * k + 2) for k in range(11)])
+_SERIES_B = np.array([(-1) ** k / math.factorial(2 * k + 3) for k in range(11)])
+
+
+@_backend.njit(cache=True, nogil=True)
+def _angle_coefficients(t):  # type: ignore[no-untyped-def]
+    # (sin t / t, (1 - cos t) / t^2, (t - sin t) / t^3): 11 terms of their Taylor series below
+    # t = 1, closed forms above, as flexwing_ros.core.beam.so3.coefficients
+    if t < 1.0:
+        t2 = t * t
+        s = a = b = 0.0
+        p = 1.0
+        for k in range(11):
+            s += _SERIES_S[k] * p
+            a += _SERIES_A[k] * p
+            b += _SERIES_B[k] * p
+            p *= t2
+        return s, a, b
+    sn, cs = np.sin(t), np.cos(t)
+    return sn / t, (1.0 - cs) / (t * t), (t - sn) / (t * t * t)
+
+
+
+
+@_backend.njit(cache=True, nogil=True)
+def _reconstruct_kernel(strains, seg_map, out_map, h, out_index, R0, s_out,  # type: ignore[no-untyped-def]
+                        pos_out, disp, slopes, curv):
+    """Every-grating SDT in one pass, compiled; its numpy reference is ShapeSensing's vectorized
+    path (the linear maps, :func:`integrate_rod`, ``_shape``), held equal by test/rig/test_rig_kernels.py.
+
+    From the grating strains (G,) through the linear maps to the segment curvatures [0, k2, k3]
+    and the output curvatures, the rod integrated segment by segment (``C_{j+1} = C_j exp(h K~)``,
+    ``R_{j+1} = R_j + C_j h T(h K) e1``), and the shape at the output stations in B: positions
+    (K, 3), displacements (3K,), slopes (2K,) and curvatures (2K,) flat as the WingShape message
+    carries them.
+    """
+    nseg = h.shape[0]
+    G = strains.shape[0]
+    nodes_R = np.zeros((nseg + 1, 3))
+    nodes_t = np.zeros((nseg + 1, 3))
+    C = np.eye(3)
+    R = np.zeros(3)
+    nodes_t[0, 0] = 1.0
+    E = np.empty((3, 3))
+    Cn = np.empty((3, 3))
+    for j in range(nseg):
+        k2 = 0.0
+        k3 = 0.0
+        for g in range(G):
+            k2 += seg_map[j, g] * strains[g]
+            k3 += seg_map[nseg + j, g] * strains[g]
+        hj = h[j]
+        p1, p2 = k2 * hj, k3 * hj  # phi = h (0, k2, k3)
+        t = np.sqrt(p1 * p1 + p2 * p2)
+        cs_, ca, cb = _angle_coefficients(t)
+        # Phi = skew(0, p1, p2); Phi^2 = phi phi^T - t^2 I
+        # exp(Phi) = I + s Phi + a Phi^2 ; T(phi) e1 = e1 + a Phi e1 + b Phi^2 e1
+        P = ((0.0, -p2, p1), (p2, 0.0, 0.0), (-p1, 0.0, 0.0))
+        ph = (0.0, p1, p2)
+        for i in range(3):
+            for k in range(3):
+                P2 = ph[i] * ph[k] - (t * t if i == k else 0.0)
+                E[i, k] = (1.0 if i == k else 0.0) + cs_ * P[i][k] + ca * P2
+        q = np.empty(3)
+        for i in range(3):
+            q[i] = hj * ((1.0 if i == 0 else 0.0) + ca * P[i][0] + cb * (ph[i] * ph[0] - (t * t if i == 0 else 0.0)))
+        for i in range(3):
+            R[i] += C[i, 0] * q[0] + C[i, 1] * q[1] + C[i, 2] * q[2]
+        for i in range(3):
+            for k in range(3):
+                Cn[i, k] = C[i, 0] * E[0, k] + C[i, 1] * E[1, k] + C[i, 2] * E[2, k]
+        for i in range(3):
+            for k in range(3):
+                C[i, k] = Cn[i, k]
+            nodes_R[j + 1, i] = R[i]
+            nodes_t[j + 1, i] = C[i, 0]
+    K = out_index.shape[0]
+    for m in range(K):
+        n = out_index[m]
+        pb = np.empty(3)
+        tb = np.empty(3)
+        for i in range(3):  # the root section's frame to B
+            pb[i] = R0[i, 0] * nodes_R[n, 0] + R0[i, 1] * nodes_R[n, 1] + R0[i, 2] * nodes_R[n, 2]
+            tb[i] = R0[i, 0] * nodes_t[n, 0] + R0[i, 1] * nodes_t[n, 1] + R0[i, 2] * nodes_t[n, 2]
+        for i in range(3):
+            pos_out[m, i] = pb[i]
+            disp[3 * m + i] = pb[i] - s_out[m] * R0[i, 0]
+        slopes[2 * m] = np.arctan2(tb[2], tb[0])
+        slopes[2 * m + 1] = np.arctan2(tb[1], tb[0])
+        c2 = 0.0
+        c3 = 0.0
+        for g in range(G):
+            c2 += out_map[m, g] * strains[g]
+            c3 += out_map[K + m, g] * strains[g]
+        curv[2 * m] = c2
+        curv[2 * m + 1] = c3
+
+
 class ShapeSensing:
     """SDT for a fixed grating layout: ``reconstruct(strains) -> SdtShape``.
 
@@ -243,11 +343,13 @@ class ShapeSensing:
             is integrated in the root section's frame and returned in B. Default identity.
         precompute: build the linear maps of the full grating set once (G splines), for
             repeated reconstructions; a one-shot reconstruction skips them.
+        reference: with every grating present, run the vectorized numpy path (maps,
+            :func:`integrate_rod`) instead of the one compiled kernel of the whole reconstruction.
     """
 
     def __init__(
         self, settings: SdtSettings, span: float, stations: FloatArray, y_face: FloatArray, z_face: FloatArray,
-        root_rotation: FloatArray | None = None, precompute: bool = True,
+        root_rotation: FloatArray | None = None, precompute: bool = True, reference: bool = False,
     ) -> None:
         if settings.method not in METHODS:
             raise ValueError(f"`method` must be one of {METHODS}, got {settings.method!r}")
@@ -274,6 +376,14 @@ class ShapeSensing:
         # (a spline through fixed knots is linear in its values): with every grating present,
         # reconstruct() applies these maps instead of building splines per scan.
         self._maps = self._linear_maps() if precompute and settings.method != "ko" else None
+        self.reference = reference or not HAVE_NUMBA
+        if self._maps is not None:
+            # the kernel's inputs, once
+            self._kernel_args = (
+                np.ascontiguousarray(self._maps[0]), np.ascontiguousarray(self._maps[1]),
+                np.ascontiguousarray(self.h, dtype=float), np.ascontiguousarray(self.out_index, dtype=np.intp),
+                np.ascontiguousarray(self.root_rotation), np.ascontiguousarray(self.out * self.span),
+            )
 
     def _linear_maps(self) -> tuple[FloatArray, FloatArray]:
         """(2 nseg, G) strains -> segment-mean [kappa2; kappa3], (2 nout, G) -> output curvatures."""
@@ -322,6 +432,13 @@ class ShapeSensing:
         """Shape from one set of measured grating strains (G,), NaN for dropped gratings."""
         strains = np.asarray(strains, dtype=float)
         h = self.h
+        if not self.reference and self._maps is not None and strains.shape == self.stations.shape \
+                and np.isfinite(strains).all():
+            K = self.out.size
+            pos, disp, slopes, curv = np.empty((K, 3)), np.empty(3 * K), np.empty(2 * K), np.empty(2 * K)
+            _reconstruct_kernel(strains, *self._kernel_args, pos, disp, slopes, curv)
+            return SdtShape(self.settings.method, self.out.copy(), pos, disp.reshape(K, 3), slopes.reshape(K, 2),
+                            curv.reshape(K, 2))
         if self._maps is not None and np.all(np.isfinite(strains)):
             seg_map, out_map = self._maps
             kseg = np.zeros((h.size, 3))
