@@ -4,6 +4,10 @@ On every /clock tick it advances the servo to that time and publishes the blade 
 (/gust/servo) and the gust field reaching the wing (/gust/field): the velocity at the wing's
 leading edge and, because the field is frozen and convects with the stream, its profile over the
 chord at that instant (w(y, t) = w_ref(t - (y - y_LE) / U)), so the aero node needs nothing else.
+
+Cost: the servo's sub-steps are one compiled kernel, the gust transfer is kept per speed and the
+two messages are built from their dataclasses; :meth:`GustGeneratorNode.use_reference` switches
+back to the numpy servo loop and ``msgs.make`` (benchmarks/bench_rig.py).
 """
 
 from __future__ import annotations
@@ -38,11 +42,51 @@ class GustGeneratorNode(Node):
         self.generator = assembly.gust_generator(self.cfg)
         self.state = self.generator.initial_state(0.0)
         self.profile_y = gust_profile_y(self.cfg)
+        self.reference = False
+        self._servo_cls, self._field_cls = msgs.msg_class(T_SERVO), msgs.msg_class(T_FIELD)
+        self._header, self._time = msgs.msg_class("std_msgs/msg/Header"), msgs.msg_class("builtin_interfaces/msg/Time")
+        self._profile_y = np.ascontiguousarray(self.profile_y, dtype=np.float64)
+        self._directions: dict[tuple[float, ...], np.ndarray] = {}
         self.servo_pub = self.create_publisher(T_SERVO, GUST_SERVO, COUPLING_QOS)
         self.field_pub = self.create_publisher(T_FIELD, GUST_FIELD, COUPLING_QOS)
         self.create_subscription(T_CLOCK, CLOCK, self.on_clock, COUPLING_QOS)
 
+    def use_reference(self) -> None:
+        """The generator's numpy reference and ``msgs.make`` (for benchmarks/bench_rig.py)."""
+        from flexwing_ros.core.rig.gust_generator import GustGenerator
+
+        g = self.generator
+        self.generator = GustGenerator(g.settings, g.speed, reference=True)
+        self.reference = True
+
     def on_clock(self, msg: object) -> None:
+        if self.reference:
+            self.on_clock_reference(msg)
+            return
+        clock = msg.clock  # type: ignore[attr-defined]
+        t = (int(clock.sec) * 1_000_000_000 + int(clock.nanosec)) * 1e-9  # msgs.time_to_ns(...) * 1e-9
+        speed = max(tunnel_speed(self.cfg.tunnel, t) if self.cfg.tunnel is not None else 0.0, 1e-6)
+        self.state, sample = self.generator.step(self.state, t, speed=speed)
+        profile = self.generator.field_at(self.state, self.profile_y, speed)
+        ns = round(t * 1e9)  # msgs.header(t)'s stamp
+        head = self._header(stamp=self._time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), frame_id="wing")
+        self.servo_pub.publish(self._servo_cls(
+            header=head, commanded_angle=float(sample.commanded_angle), blade_angle=float(sample.blade_angle),
+            blade_rate=float(sample.blade_rate), position_limited=bool(sample.position_limited),
+            rate_limited=bool(sample.rate_limited),
+        ))
+        direction = self._directions.get(sample.direction)
+        if direction is None:
+            direction = self._directions[sample.direction] = np.array(sample.direction, dtype=np.float64)
+        self.field_pub.publish(self._field_cls(
+            header=head, kind=str(sample.kind), w_ref=float(sample.w_ref), reference_y=float(sample.reference_y),
+            convection_speed=float(speed), direction=direction, frequency=float(sample.frequency),
+            amplitude=float(sample.amplitude), phase=float(sample.phase), profile_y=self._profile_y,
+            profile_w=np.ascontiguousarray(profile, dtype=np.float64),
+        ))
+
+    def on_clock_reference(self, msg: object) -> None:
+        """:meth:`on_clock` with ``msgs.make``."""
         t = msgs.time_to_ns(msg.clock) * 1e-9  # type: ignore[attr-defined]
         speed = max(tunnel_speed(self.cfg.tunnel, t) if self.cfg.tunnel is not None else 0.0, 1e-6)
         self.state, sample = self.generator.step(self.state, t, speed=speed)

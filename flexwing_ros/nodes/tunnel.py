@@ -47,6 +47,12 @@ class TunnelNode(Node):
         self.create_subscription(T_STATE, WING_STATE, self.on_state, COUPLING_QOS)
         self._condition: tuple[float, int, str] | None = None
         self.pacer = RealtimePacer(self.rtf, tolerance=self.dt / max(self.rtf, 1e-9))
+        self.reference = False
+        self._clock_cls, self._time = msgs.msg_class(T_CLOCK), msgs.msg_class("builtin_interfaces/msg/Time")
+
+    def use_reference(self) -> None:
+        """Build /clock with ``msgs.make`` (for benchmarks/bench_rig.py)."""
+        self.reference = True
 
     def _publish_condition(self, t: float, phase: str | None = None) -> None:
         speed = tunnel_speed(self.cfg.tunnel, t) if self.cfg.tunnel is not None else 0.0
@@ -72,7 +78,11 @@ class TunnelNode(Node):
             return
         self._publish_condition(t)
         self.pacer.wait(t)
-        self.clock_pub.publish(msgs.make(T_CLOCK, clock=msgs.time_msg(t)))
+        if self.reference:
+            self.clock_pub.publish(msgs.make(T_CLOCK, clock=msgs.time_msg(t)))
+            return
+        ns = round(t * 1e9)  # msgs.time_msg's rounding
+        self.clock_pub.publish(self._clock_cls(clock=self._time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)))
 
 
 def main() -> int:

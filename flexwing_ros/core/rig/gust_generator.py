@@ -49,6 +49,7 @@ from scipy.integrate import quad
 from scipy.linalg import expm
 from scipy.special import hankel2
 
+from flexwing_ros.core import _backend
 from flexwing_ros.core.rig.settings import GustSettings, ServoSettings
 
 logger = logging.getLogger(__name__)
@@ -233,15 +234,63 @@ def discrete_vortex_gust(
     return complex(cs[0], cs[1])
 
 
+if _backend.HAVE_NUMBA:
+
+    @_backend.njit(cache=True, nogil=True)
+    def _servo_nb(t0, h, n, theta, rate, blade, Phi, Gam, builtin, external, sinusoidal, start, ramp_cycles,  # type: ignore[no-untyped-def]
+                  freq, amp_rad, gain, travel, rate_limit, backlash, out, flags):
+        # GustGenerator._advance_servo's sub-steps (its numpy loop is the reference), in its order
+        pos_lim = False
+        rate_lim = False
+        lim = travel / gain
+        half = 0.5 * backlash
+        for j in range(n):
+            t_j = t0 + j * h
+            if builtin:
+                tc = t_j + 0.5 * h
+                target = 0.0
+                if sinusoidal and tc >= start:
+                    tau = tc - start
+                    ramp = 1.0 if ramp_cycles <= 0.0 else min(1.0, tau * freq / ramp_cycles)
+                    target = ramp * amp_rad * np.sin(2.0 * np.pi * freq * tau)
+            else:
+                target = external
+            cmd = min(max(target / gain, -travel), travel)
+            beyond = abs(target / gain) > travel
+            x0 = Phi[0, 0] * theta + Phi[0, 1] * rate + Gam[0] * cmd
+            x1 = Phi[1, 0] * theta + Phi[1, 1] * rate + Gam[1] * cmd
+            mean_rate = (x0 - theta) / h
+            if abs(mean_rate) > rate_limit or abs(x1) > rate_limit:
+                rate_lim = True
+                theta = theta + min(max(mean_rate, -rate_limit), rate_limit) * h
+                rate = min(max(x1, -rate_limit), rate_limit)
+            else:
+                theta, rate = x0, x1
+            if abs(theta) > lim:
+                theta = (1.0 if theta > 0.0 else -1.0) * lim
+                rate = 0.0
+                pos_lim = True
+            elif beyond and abs(theta) >= lim * (1.0 - 1e-4):
+                pos_lim = True
+            drive = gain * theta
+            blade = min(max(blade, drive - half), drive + half)
+        out[0], out[1], out[2] = theta, rate, blade
+        flags[0], flags[1] = pos_lim, rate_lim
+else:  # pragma: no cover
+    _servo_nb = None
+
+
 class GustGenerator:
     """The generator: ``step(state, t, dt, speed) -> (state, GustSample)``.
 
     Args:
         settings: configuration.
         speed: tunnel speed U (m/s) used when ``step`` is not given one.
+        reference: run the servo's sub-steps in numpy (the reference) instead of the compiled
+            kernel, and recompute the gust transfer at every call.
     """
 
-    def __init__(self, settings: GustSettings, speed: float) -> None:
+    def __init__(self, settings: GustSettings, speed: float, reference: bool = False) -> None:
         if settings.model not in ("vortex", "theodorsen"):
             raise ValueError(f"`model` must be 'vortex' or 'theodorsen', got {settings.model!r}")
         if settings.kind not in KINDS:
@@ -265,6 +314,10 @@ class GustGenerator:
         self.backlash = np.radians(sv.backlash_deg)
         self.h_max = 1.0 / (100.0 * sv.bandwidth_hz)  # sub-step: 100 per servo period
         self._disc: dict[float, tuple[FloatArray, FloatArray]] = {}
+        self.reference = reference or not _backend.HAVE_NUMBA
+        self._transfers: dict[float, tuple[float, float]] = {}  # per speed (it changes only with the schedule)
+        self._servo_out = np.empty(3)
+        self._servo_flags = np.zeros(2, dtype=np.bool_)
 
     # --- command and gust transfer -------------------------------------------------------------
     def command(self, t: float) -> float:
@@ -278,8 +331,16 @@ class GustGenerator:
 
     def transfer(self, speed: float | None = None) -> tuple[float, float]:
         """(|A_g| in m/s per rad, delay tau in s) of blade angle to gust at the wing's leading edge."""
-        st = self.settings
         u = self.speed if speed is None else float(speed)
+        if self.reference:
+            return self._transfer(u)
+        got = self._transfers.get(u)
+        if got is None:
+            got = self._transfers[u] = self._transfer(u)
+        return got
+
+    def _transfer(self, u: float) -> tuple[float, float]:
+        st = self.settings
         conv = st.distance / u
         if st.coefficient is not None:
             return float(st.coefficient), conv
@@ -307,6 +368,15 @@ class GustGenerator:
         n = max(1, int(np.ceil(span / self.h_max - 1e-9)))
         h = span / n
         pos_lim = rate_lim = False
+        if span > 0.0 and not self.reference:
+            Phi, Gam = self._discrete(round(h, 15))
+            st = self.settings
+            sinusoidal = command is None and st.kind == "sinusoidal"
+            out, flags = self._servo_out, self._servo_flags
+            _servo_nb(state.t, h, n, theta, rate, blade, Phi, Gam, command is None, 0.0 if command is None else float(command),
+                      sinusoidal, st.start_time, st.ramp_cycles, st.frequency_hz, float(np.radians(st.blade_amplitude_deg)),
+                      sv.linkage_gain, self.travel, self.rate_limit, self.backlash, out, flags)
+            return float(out[0]), float(out[1]), float(out[2]), bool(flags[0]), bool(flags[1])
         if span > 0.0:
             Phi, Gam = self._discrete(round(h, 15))
             for j in range(n):
@@ -398,9 +468,10 @@ class GustGenerator:
         ht = np.append(state.history_t, t)
         ha = np.append(state.history_a, blade)
         window = delay + st.profile_extent / u + 2.0 * max(t - state.t, 1e-6)
-        keep = ht >= t - window - 1e-9
-        keep[max(0, int(np.argmax(keep)) - 1)] = True  # one point before the window for interpolation
-        ht, ha = ht[keep], ha[keep]
+        # the times are non-decreasing: what is kept is a tail, from one point before the window
+        # (for interpolation)
+        first = int(np.searchsorted(ht, t - window - 1e-9, side="left"))
+        ht, ha = ht[max(0, first - 1):], ha[max(0, first - 1):]
         if st.kind == "one_minus_cosine":
             amp_w = st.amplitude
         elif st.kind == "sampled":
