@@ -123,3 +123,31 @@ def test_sdt_kernel_equals_the_vectorized_reference(method: str, faces: tuple[st
         for f in ("positions", "displacements", "slopes", "curvatures"):
             assert getattr(a, f).shape == getattr(b, f).shape
             _close(getattr(a, f), getattr(b, f))
+
+
+@pytest.mark.parametrize("servo", [
+    {},  # the default servo: linear
+    {"rate_limit_deg_s": 60.0, "travel_deg": 4.0, "backlash_deg": 0.3},  # every limit active
+])
+def test_gust_servo_kernel_equals_the_numpy_loop(servo: dict) -> None:
+    from flexwing_ros.core.rig.gust_generator import GustGenerator, GustSettings
+    from flexwing_ros.core.rig.settings import ServoSettings
+
+    st = GustSettings(kind="sinusoidal", frequency_hz=3.0, blade_amplitude_deg=6.0, coefficient=0.8, start_time=0.01,
+                      ramp_cycles=0.5, servo=ServoSettings(**servo))
+    fast, ref = GustGenerator(st, 14.0), GustGenerator(st, 14.0, reference=True)
+    sa, sb = fast.initial_state(), ref.initial_state()
+    limited = set()
+    for k in range(1, 400):
+        t = 0.002 * k
+        sa, a = fast.step(sa, t, speed=14.0 + 0.001 * (k // 100))  # a new speed now and then
+        sb, b = ref.step(sb, t, speed=14.0 + 0.001 * (k // 100))
+        assert (a.position_limited, a.rate_limited) == (b.position_limited, b.rate_limited)
+        limited |= {(a.position_limited, a.rate_limited)}
+        for f in ("blade_angle", "blade_rate", "w_ref", "phase", "amplitude"):
+            assert abs(getattr(a, f) - getattr(b, f)) <= 1e-12 * max(1.0, abs(getattr(b, f))), f
+        np.testing.assert_array_equal(sa.history_t, sb.history_t)
+        _close(fast.field_at(sa, np.linspace(-0.05, 0.1, 7), 14.0), ref.field_at(sb, np.linspace(-0.05, 0.1, 7), 14.0))
+    if servo:
+        assert (True, False) in limited or (True, True) in limited
+        assert any(r for _, r in limited)
