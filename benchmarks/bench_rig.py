@@ -1,7 +1,17 @@
-"""Speed of the rig's core objects per call (printed, never asserted).
+"""Speed of the rig's core objects per call, and of each instrument node's callback before and
+after the compiled paths (printed, never asserted).
 
-Each figure is the median of repeated timings; the ratio is against the coupled time step
+    .venv/bin/python benchmarks/bench_rig.py [--config config/meng2021.yaml] [--passes 7] [--core]
+
+Each core figure is the median of repeated timings; the ratio is against the coupled time step
 (2 ms of simulated time, the paper's dt), i.e. the share of a real-time budget one call takes.
+
+The node table feeds each instrument node the messages of a short recorded run (0.2 s of the
+config) and times its callback: the core call and the building of its messages, publishing into a
+graph with no subscriber and no bag (serialization and the bag writer are the transport's, timed
+by bench_graph.py). "reference" is the node after ``use_reference()`` (the numpy paths and
+``msgs.make``, what ran before), "compiled" the default; both in one run, same messages. Per
+callback: the median over all calls of each pass, then the best pass (the machine is shared).
 """
 
 from __future__ import annotations
@@ -35,7 +45,108 @@ def row(name: str, seconds: float) -> None:
     print(f"{name:<52s} {1e6 * seconds:10.1f} us   {seconds / DT:7.4f} of a 2 ms step")
 
 
+CALLBACKS = {
+    # name: (module, class, callback, input topic)
+    "fbg_interrogator": ("flexwing_ros.nodes.fbg_interrogator", "FbgInterrogatorNode", "on_state", "/wing/state"),
+    "adxl345": ("flexwing_ros.nodes.adxl345", "Adxl345Node", "on_state", "/wing/state"),
+    "sdt": ("flexwing_ros.nodes.sdt", "SdtNode", "on_scan", "/sensors/fbg"),
+    "gust_generator": ("flexwing_ros.nodes.gust_generator", "GustGeneratorNode", "on_clock", "/clock"),
+    "tunnel": ("flexwing_ros.nodes.tunnel", "TunnelNode", "on_state", "/wing/state"),
+}
+
+
+def recorded_inputs(config: str, duration: float) -> tuple[object, dict[str, list[object]]]:
+    """The config and the decoded messages of a short recorded run of it, by topic."""
+    import shutil
+    import tempfile
+    from pathlib import Path
+
+    from flexwing_ros import msgs
+    from flexwing_ros.bag import read_messages
+    from flexwing_ros.config import load_config
+    from flexwing_ros.tunnel_graph import run_tunnel
+
+    cfg = load_config(config)
+    tmp = Path(tempfile.mkdtemp())
+    try:
+        run_tunnel(cfg, tmp / "inputs", duration=duration)
+        by_topic: dict[str, list[object]] = {}
+        for m in read_messages(tmp / "inputs"):
+            by_topic.setdefault(m.topic, []).append(msgs.deserialize(m.data, m.typename))
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return cfg, by_topic
+
+
+def callback_times(cfg: object, inputs: dict[str, list[object]], name: str, reference: bool, passes: int,
+                   serialize: bool = False) -> tuple[float, float]:
+    """(best-pass median, best-pass mean) seconds per callback of one node over the recorded inputs."""
+    import importlib
+
+    from flexwing_ros import msgs
+    from flexwing_ros.transport.inproc import InprocContext, InprocGraph
+
+    mod, cls, meth, topic = CALLBACKS[name]
+    klass = getattr(importlib.import_module(mod), cls)
+    seq = inputs[topic]
+    medians, means = [], []
+    for _ in range(passes + 1):  # the first pass warms up (kernel loading, caches)
+        graph = InprocGraph()
+        node = klass(InprocContext(graph, {}), cfg=cfg)
+        if reference:
+            node.use_reference()
+        if serialize:  # the transport's share: every published message serialized
+            for pub in [v for k, v in vars(node).items() if k.endswith("pub")]:
+                pub._send = lambda msg, pub=pub: msgs.serialize(msg, pub.typename)
+        graph.started = True
+        f = getattr(node, meth)
+        ts = []
+        for msg in seq:
+            t0 = time.perf_counter()
+            f(msg)
+            ts.append(time.perf_counter() - t0)
+            graph.queue.clear()
+        medians.append(float(np.median(ts)))
+        means.append(float(np.mean(ts)))
+    return min(medians[1:]), min(means[1:])
+
+
+def node_table(config: str, passes: int) -> None:
+    import os
+
+    cfg, inputs = recorded_inputs(config, 0.2)
+    counts = {k: len(v) for k, v in inputs.items()}
+    print(f"\nnode callbacks, {cfg.name}: {counts['/wing/state']} states, {counts['/sensors/fbg']} scans, "
+          f"{counts['/clock']} clocks; load {os.getloadavg()[0]:.2f}")
+    print(f"{'callback (core + messages)':<20s} {'reference':>22s} {'compiled':>22s} {'speed-up':>9s} "
+          f"{'+ serialize':>12s}")
+    print(f"{'':<20s} {'median / mean, ms':>22s} {'median / mean, ms':>22s}")
+    for name in CALLBACKS:
+        rm, ra = callback_times(cfg, inputs, name, True, passes)
+        cm, ca = callback_times(cfg, inputs, name, False, passes)
+        sm, _ = callback_times(cfg, inputs, name, False, passes, serialize=True)
+        print(f"{name:<20s} {1e3 * rm:10.4f} / {1e3 * ra:8.4f}  {1e3 * cm:10.4f} / {1e3 * ca:8.4f}  {rm / cm:8.1f}x "
+              f"{1e3 * sm:11.4f}")
+    print("(+ serialize: the compiled callback with its messages serialized to CDR, as the transport does)")
+
+
 def main() -> None:
+    import argparse
+    import platform
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--config", default="config/meng2021.yaml")
+    ap.add_argument("--passes", type=int, default=7)
+    ap.add_argument("--core", action="store_true", help="also time the core objects alone")
+    args = ap.parse_args()
+    print(f"machine: {platform.machine()}, {__import__('os').cpu_count()} cores, python {platform.python_version()}")
+    node_table(args.config, args.passes)
+    if args.core:
+        core()
+
+
+def core() -> None:
+    print()
     span, n = 0.9, 16
     edges = np.linspace(0.0, span, n + 1)
     strains = np.zeros((n, 6))

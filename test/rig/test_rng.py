@@ -42,3 +42,29 @@ def test_the_reference_mode_is_default_rng() -> None:
 def test_negative_values_are_refused() -> None:
     with pytest.raises(ValueError):
         _rng.uint32_words(-1)
+
+
+def test_the_in_place_reseed_is_used_and_leaves_a_fresh_generator() -> None:
+    """With numba, the state is written into the PCG64 in place (checked at construction) and a
+    half-used 32-bit draw does not leak into the next sample."""
+    rng = _rng.IndexedRng(5)
+    if _rng._reseed_nb is not None:
+        assert rng._pcg is not None  # the layout check passed on this platform
+    for index in (0, 1, 77, 2**32 - 1, 2**32 + 3):
+        rng(index).integers(0, 9, dtype=np.uint32)  # leaves a buffered 32-bit half
+        gen = rng(index)
+        ref = np.random.default_rng([5, index])
+        assert gen.bit_generator.state == ref.bit_generator.state
+        assert gen.integers(0, 2**31, dtype=np.uint32) == ref.integers(0, 2**31, dtype=np.uint32)
+
+
+def test_the_128_bit_kernel_equals_python_integers() -> None:
+    if _rng._reseed_nb is None:
+        pytest.skip("no numba: the kernel does not exist")
+    words, pcg, buf = np.empty(4, np.uint64), np.empty(4, np.uint64), np.ones(2, np.uint32)
+    for seed, index in [(0, 0), (2**64 - 1, 2**32 - 1), (123456789, 42)]:
+        ent = np.array(_rng.uint32_words(seed) + _rng.uint32_words(index), dtype=np.uint64)
+        _rng._reseed_nb(ent, words, pcg, buf)
+        state, inc = _rng.pcg64_state(_rng.seed_words_numpy([int(v) for v in ent]))
+        assert [int(v) for v in pcg] == [state & (2**64 - 1), state >> 64, inc & (2**64 - 1), inc >> 64]
+        assert list(buf) == [0, 0]

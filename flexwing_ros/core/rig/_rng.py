@@ -118,6 +118,37 @@ if _backend.HAVE_NUMBA:
                 lo_hi[j] = v ^ (v >> s16)
             out[k] = lo_hi[0] | (lo_hi[1] << np.uint64(32))
 
+    @_backend.njit(cache=True, nogil=True)
+    def _mul64(a, b):  # type: ignore[no-untyped-def]
+        # full 64 x 64 -> 128-bit product as (high, low), from 32-bit halves
+        m32 = np.uint64(0xFFFFFFFF)
+        s32 = np.uint64(32)
+        a0, a1, b0, b1 = a & m32, a >> s32, b & m32, b >> s32
+        p00, p01, p10, p11 = a0 * b0, a0 * b1, a1 * b0, a1 * b1
+        mid = (p00 >> s32) + (p01 & m32) + (p10 & m32)
+        return p11 + (p01 >> s32) + (p10 >> s32) + (mid >> s32), (p00 & m32) | (mid << s32)
+
+    @_backend.njit(cache=True, nogil=True)
+    def _reseed_nb(entropy, words, pcg, buffered):  # type: ignore[no-untyped-def]
+        # pcg <- the PCG64 state words [state low, state high, inc low, inc high] that
+        # pcg64_state(seed_words(entropy)) gives (128-bit arithmetic on 64-bit halves); no
+        # buffered 32-bit half (has_uint32, uinteger = 0), as a fresh generator
+        buffered[0] = 0
+        buffered[1] = 0
+        _seed_words_nb(entropy, words)
+        one = np.uint64(1)
+        s63 = np.uint64(63)
+        mul_hi, mul_lo = np.uint64(2549297995355413924), np.uint64(4865540595714422341)
+        inc_hi = (words[2] << one) | (words[3] >> s63)
+        inc_lo = (words[3] << one) | one
+        lo = inc_lo + words[1]  # state = inc + initstate
+        hi = inc_hi + words[0] + (one if lo < inc_lo else np.uint64(0))
+        phi, plo = _mul64(lo, mul_lo)  # state * mult + inc
+        phi = phi + lo * mul_hi + hi * mul_lo
+        lo2 = plo + inc_lo
+        hi2 = phi + inc_hi + (one if lo2 < plo else np.uint64(0))
+        pcg[0], pcg[1], pcg[2], pcg[3] = lo2, hi2, inc_lo, inc_hi
+
     def seed_words(entropy: list[int]) -> list[int]:
         """Compiled :func:`seed_words_numpy`."""
         out = np.empty(4, dtype=np.uint64)
@@ -125,6 +156,7 @@ if _backend.HAVE_NUMBA:
         return out.tolist()  # type: ignore[no-any-return]
 else:  # pragma: no cover - the reference is the kernel
     _seed_words_nb = None
+    _reseed_nb = None
     seed_words = seed_words_numpy
 
 
@@ -155,12 +187,39 @@ class IndexedRng:
         self._state = {"bit_generator": "PCG64", "state": self._inner, "has_uint32": 0, "uinteger": 0}
         self._entropy = np.array(self._seed_words + [0], dtype=np.uint64)
         self._out = np.empty(4, dtype=np.uint64)
+        self._pcg = self._state_words() if (_reseed_nb is not None and not numpy) else None
+
+    def _state_words(self) -> np.ndarray | None:
+        """A uint64 view of the PCG64's own state (state, inc as low/high words), when its memory
+        layout is the one this build of numpy uses on little-endian 64-bit platforms (checked: a
+        state written there must give default_rng's draws), else None (the public setter is used)."""
+        import ctypes
+
+        try:
+            ptr = ctypes.cast(self._bitgen.ctypes.state, ctypes.POINTER(ctypes.c_void_p))[0]
+            words = np.ctypeslib.as_array((ctypes.c_uint64 * 4).from_address(ptr))
+            # pcg64_state: {pcg64_random_t *pcg_state; int has_uint32; uint32_t uinteger}
+            base = int(self._bitgen.ctypes.state_address)
+            self._buffered = np.ctypeslib.as_array((ctypes.c_uint32 * 2).from_address(base + ctypes.sizeof(ctypes.c_void_p)))
+            self._gen.integers(0, 10, dtype=np.uint32)  # leaves a buffered half: the check covers its reset
+            _reseed_nb(np.array(self._seed_words + [7], dtype=np.uint64), self._out, words, self._buffered)
+            ref = np.random.default_rng([self.seed, 7])
+            ok = (self._bitgen.state == ref.bit_generator.state
+                  and np.array_equal(self._gen.standard_normal(4), ref.standard_normal(4))
+                  and self._gen.integers(0, 2**31, dtype=np.uint32) == ref.integers(0, 2**31, dtype=np.uint32))
+        except Exception:  # noqa: BLE001 - any failure: the public path
+            return None
+        return words if ok else None
 
     def __call__(self, index: int) -> np.random.Generator:
         if self.numpy:
             return np.random.default_rng([self.seed, index])
+        if self._pcg is not None and 0 <= index <= _M32:
+            # the usual case: the state written in place by one kernel
+            self._entropy[-1] = index
+            _reseed_nb(self._entropy, self._out, self._pcg, self._buffered)
+            return self._gen
         if _seed_words_nb is not None and 0 <= index <= _M32:
-            # the usual case, one entropy word for the index: no per-call allocation
             ent, out = self._entropy, self._out
             ent[-1] = index
             _seed_words_nb(ent, out)
