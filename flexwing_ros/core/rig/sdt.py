@@ -271,13 +271,15 @@ def _reconstruct_kernel(strains, seg_map, out_map, h, out_index, R0, s_out,  # t
     """
     nseg = h.shape[0]
     G = strains.shape[0]
+    K = out_index.shape[0]
+    C = np.eye(3)
+    Cn = np.empty((3, 3))
+    E = np.empty((3, 3))
+    R = np.zeros(3)
+    q = np.empty(3)
     nodes_R = np.zeros((nseg + 1, 3))
     nodes_t = np.zeros((nseg + 1, 3))
-    C = np.eye(3)
-    R = np.zeros(3)
     nodes_t[0, 0] = 1.0
-    E = np.empty((3, 3))
-    Cn = np.empty((3, 3))
     for j in range(nseg):
         k2 = 0.0
         k3 = 0.0
@@ -285,20 +287,24 @@ def _reconstruct_kernel(strains, seg_map, out_map, h, out_index, R0, s_out,  # t
             k2 += seg_map[j, g] * strains[g]
             k3 += seg_map[nseg + j, g] * strains[g]
         hj = h[j]
-        p1, p2 = k2 * hj, k3 * hj  # phi = h (0, k2, k3)
-        t = np.sqrt(p1 * p1 + p2 * p2)
-        cs_, ca, cb = _angle_coefficients(t)
-        # Phi = skew(0, p1, p2); Phi^2 = phi phi^T - t^2 I
-        # exp(Phi) = I + s Phi + a Phi^2 ; T(phi) e1 = e1 + a Phi e1 + b Phi^2 e1
-        P = ((0.0, -p2, p1), (p2, 0.0, 0.0), (-p1, 0.0, 0.0))
-        ph = (0.0, p1, p2)
-        for i in range(3):
-            for k in range(3):
-                P2 = ph[i] * ph[k] - (t * t if i == k else 0.0)
-                E[i, k] = (1.0 if i == k else 0.0) + cs_ * P[i][k] + ca * P2
-        q = np.empty(3)
-        for i in range(3):
-            q[i] = hj * ((1.0 if i == 0 else 0.0) + ca * P[i][0] + cb * (ph[i] * ph[0] - (t * t if i == 0 else 0.0)))
+        p1 = k2 * hj  # phi = h (0, k2, k3), Phi = skew(phi), Phi^2 = phi phi^T - t^2 I
+        p2 = k3 * hj
+        t2 = p1 * p1 + p2 * p2
+        cs_, ca, cb = _angle_coefficients(np.sqrt(t2))
+        # exp(Phi) = I + s Phi + a Phi^2
+        E[0, 0] = 1.0 - ca * t2
+        E[0, 1] = -cs_ * p2
+        E[0, 2] = cs_ * p1
+        E[1, 0] = cs_ * p2
+        E[1, 1] = 1.0 + ca * (p1 * p1 - t2)
+        E[1, 2] = ca * p1 * p2
+        E[2, 0] = -cs_ * p1
+        E[2, 1] = ca * p1 * p2
+        E[2, 2] = 1.0 + ca * (p2 * p2 - t2)
+        # h T(phi) e1 = h (e1 + a Phi e1 + b Phi^2 e1)
+        q[0] = hj * (1.0 - cb * t2)
+        q[1] = hj * (ca * p2)
+        q[2] = hj * (-ca * p1)
         for i in range(3):
             R[i] += C[i, 0] * q[0] + C[i, 1] * q[1] + C[i, 2] * q[2]
         for i in range(3):
@@ -309,19 +315,17 @@ def _reconstruct_kernel(strains, seg_map, out_map, h, out_index, R0, s_out,  # t
                 C[i, k] = Cn[i, k]
             nodes_R[j + 1, i] = R[i]
             nodes_t[j + 1, i] = C[i, 0]
-    K = out_index.shape[0]
     for m in range(K):
         n = out_index[m]
-        pb = np.empty(3)
-        tb = np.empty(3)
         for i in range(3):  # the root section's frame to B
-            pb[i] = R0[i, 0] * nodes_R[n, 0] + R0[i, 1] * nodes_R[n, 1] + R0[i, 2] * nodes_R[n, 2]
-            tb[i] = R0[i, 0] * nodes_t[n, 0] + R0[i, 1] * nodes_t[n, 1] + R0[i, 2] * nodes_t[n, 2]
-        for i in range(3):
-            pos_out[m, i] = pb[i]
-            disp[3 * m + i] = pb[i] - s_out[m] * R0[i, 0]
-        slopes[2 * m] = np.arctan2(tb[2], tb[0])
-        slopes[2 * m + 1] = np.arctan2(tb[1], tb[0])
+            pb = R0[i, 0] * nodes_R[n, 0] + R0[i, 1] * nodes_R[n, 1] + R0[i, 2] * nodes_R[n, 2]
+            pos_out[m, i] = pb
+            disp[3 * m + i] = pb - s_out[m] * R0[i, 0]
+        tx = R0[0, 0] * nodes_t[n, 0] + R0[0, 1] * nodes_t[n, 1] + R0[0, 2] * nodes_t[n, 2]
+        ty = R0[1, 0] * nodes_t[n, 0] + R0[1, 1] * nodes_t[n, 1] + R0[1, 2] * nodes_t[n, 2]
+        tz = R0[2, 0] * nodes_t[n, 0] + R0[2, 1] * nodes_t[n, 1] + R0[2, 2] * nodes_t[n, 2]
+        slopes[2 * m] = np.arctan2(tz, tx)
+        slopes[2 * m + 1] = np.arctan2(ty, tx)
         c2 = 0.0
         c3 = 0.0
         for g in range(G):
