@@ -80,7 +80,8 @@ def recorded_inputs(config: str, duration: float) -> tuple[object, dict[str, lis
 
 def callback_times(cfg: object, inputs: dict[str, list[object]], name: str, reference: bool, passes: int,
                    serialize: bool = False) -> tuple[float, float]:
-    """(best-pass median, best-pass mean) seconds per callback of one node over the recorded inputs."""
+    """(best-pass median wall time, best-pass mean CPU time of the thread) seconds per callback of
+    one node over the recorded inputs (CPU time: what preemption by other jobs does not inflate)."""
     import importlib
 
     from flexwing_ros import msgs
@@ -101,26 +102,27 @@ def callback_times(cfg: object, inputs: dict[str, list[object]], name: str, refe
         graph.started = True
         f = getattr(node, meth)
         ts = []
+        c0 = time.thread_time()
         for msg in seq:
             t0 = time.perf_counter()
             f(msg)
             ts.append(time.perf_counter() - t0)
             graph.queue.clear()
         medians.append(float(np.median(ts)))
-        means.append(float(np.mean(ts)))
+        means.append((time.thread_time() - c0) / len(seq))
     return min(medians[1:]), min(means[1:])
 
 
 def node_table(config: str, passes: int) -> None:
     import os
 
-    cfg, inputs = recorded_inputs(config, 0.2)
+    cfg, inputs = recorded_inputs(config, 0.2)  # 100 steps; the gust starts at settle_time
     counts = {k: len(v) for k, v in inputs.items()}
     print(f"\nnode callbacks, {cfg.name}: {counts['/wing/state']} states, {counts['/sensors/fbg']} scans, "
           f"{counts['/clock']} clocks; load {os.getloadavg()[0]:.2f}")
     print(f"{'callback (core + messages)':<20s} {'reference':>22s} {'compiled':>22s} {'speed-up':>9s} "
           f"{'+ serialize':>12s}")
-    print(f"{'':<20s} {'median / mean, ms':>22s} {'median / mean, ms':>22s}")
+    print(f"{'':<20s} {'wall med / CPU mean ms':>22s} {'wall med / CPU mean ms':>22s}")
     for name in CALLBACKS:
         rm, ra = callback_times(cfg, inputs, name, True, passes)
         cm, ca = callback_times(cfg, inputs, name, False, passes)

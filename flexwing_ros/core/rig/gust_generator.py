@@ -237,9 +237,10 @@ def discrete_vortex_gust(
 if _backend.HAVE_NUMBA:
 
     @_backend.njit(cache=True, nogil=True)
-    def _servo_nb(t0, h, n, theta, rate, blade, Phi, Gam, builtin, external, sinusoidal, start, ramp_cycles,  # type: ignore[no-untyped-def]
-                  freq, amp_rad, gain, travel, rate_limit, backlash, out, flags):
+    def _servo_nb(t0, h, n, theta, rate, blade, Phi, Gam, builtin, external, sinusoidal, params, out, flags):  # type: ignore[no-untyped-def]
         # GustGenerator._advance_servo's sub-steps (its numpy loop is the reference), in its order
+        start, ramp_cycles, freq, amp_rad = params[0], params[1], params[2], params[3]
+        gain, travel, rate_limit, backlash = params[4], params[5], params[6], params[7]
         pos_lim = False
         rate_lim = False
         lim = travel / gain
@@ -316,6 +317,11 @@ class GustGenerator:
         self._disc: dict[float, tuple[FloatArray, FloatArray]] = {}
         self.reference = reference or not _backend.HAVE_NUMBA
         self._transfers: dict[float, tuple[float, float]] = {}  # per speed (it changes only with the schedule)
+        self._amp_rad = np.radians(settings.blade_amplitude_deg)  # np.float64, as computed per step before
+        # the servo kernel's constants: start, ramp cycles, frequency, amplitude (rad), linkage
+        # gain, travel, rate limit, backlash
+        self._servo_params = np.array([settings.start_time, settings.ramp_cycles, settings.frequency_hz,
+                                       float(self._amp_rad), sv.linkage_gain, self.travel, self.rate_limit, self.backlash])
         self._servo_out = np.empty(3)
         self._servo_flags = np.zeros(2, dtype=np.bool_)
 
@@ -374,8 +380,7 @@ class GustGenerator:
             sinusoidal = command is None and st.kind == "sinusoidal"
             out, flags = self._servo_out, self._servo_flags
             _servo_nb(state.t, h, n, theta, rate, blade, Phi, Gam, command is None, 0.0 if command is None else float(command),
-                      sinusoidal, st.start_time, st.ramp_cycles, st.frequency_hz, float(np.radians(st.blade_amplitude_deg)),
-                      sv.linkage_gain, self.travel, self.rate_limit, self.backlash, out, flags)
+                      sinusoidal, self._servo_params, out, flags)
             return float(out[0]), float(out[1]), float(out[2]), bool(flags[0]), bool(flags[1])
         if span > 0.0:
             Phi, Gam = self._discrete(round(h, 15))
@@ -462,16 +467,18 @@ class GustGenerator:
         amp_w, delay, phase = 0.0, st.distance / u, 0.0
         if st.kind == "sinusoidal":
             gain, delay = self.transfer(u)
-            amp_w = gain * np.radians(st.blade_amplitude_deg)
+            amp_w = gain * self._amp_rad
             phase = 2.0 * np.pi * st.frequency_hz * (t - delay - st.start_time)
         # History long enough for the delay and the profile extent (plus a margin of 2 steps).
-        ht = np.append(state.history_t, t)
-        ha = np.append(state.history_a, blade)
         window = delay + st.profile_extent / u + 2.0 * max(t - state.t, 1e-6)
-        # the times are non-decreasing: what is kept is a tail, from one point before the window
-        # (for interpolation)
-        first = int(np.searchsorted(ht, t - window - 1e-9, side="left"))
-        ht, ha = ht[max(0, first - 1):], ha[max(0, first - 1):]
+        # the times are non-decreasing (t the newest): what is kept is a tail of the history plus
+        # the new point, from one point before the window (for interpolation)
+        old_t, old_a = state.history_t, state.history_a
+        start = max(0, int(old_t.searchsorted(t - window - 1e-9)) - 1)
+        m = old_t.size - start
+        ht, ha = np.empty(m + 1), np.empty(m + 1)
+        ht[:m], ht[m] = old_t[start:], t
+        ha[:m], ha[m] = old_a[start:], blade
         if st.kind == "one_minus_cosine":
             amp_w = st.amplitude
         elif st.kind == "sampled":
