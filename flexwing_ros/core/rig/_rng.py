@@ -170,6 +170,17 @@ def pcg64_state(words: list[int]) -> tuple[int, int]:
     return state, inc
 
 
+class _Memory:
+    """An array interface onto memory numpy owns (the bit generator's state)."""
+
+    def __init__(self, address: int, typestr: str, n: int) -> None:
+        self.__array_interface__ = {"data": (address, False), "shape": (n,), "typestr": typestr, "version": 3}
+
+
+def _view(address: int, typestr: str, n: int) -> np.ndarray:
+    return np.asarray(_Memory(address, typestr, n))
+
+
 class IndexedRng:
     """``rng(index)`` is a Generator in the state of ``numpy.random.default_rng([seed, index])``.
 
@@ -193,14 +204,15 @@ class IndexedRng:
         """A uint64 view of the PCG64's own state (state, inc as low/high words), when its memory
         layout is the one this build of numpy uses on little-endian 64-bit platforms (checked: a
         state written there must give default_rng's draws), else None (the public setter is used)."""
-        import ctypes
-
+        if np.dtype(np.intp).itemsize != 8 or np.little_endian is not True:
+            return None  # the layout read below is that of little-endian 64-bit builds
         try:
-            ptr = ctypes.cast(self._bitgen.ctypes.state, ctypes.POINTER(ctypes.c_void_p))[0]
-            words = np.ctypeslib.as_array((ctypes.c_uint64 * 4).from_address(ptr))
-            # pcg64_state: {pcg64_random_t *pcg_state; int has_uint32; uint32_t uinteger}
+            # pcg64_state (numpy/random/src/pcg64/pcg64.h): {pcg64_random_t *pcg_state; int
+            # has_uint32; uint32_t uinteger}; pcg64_random_t: {state, inc} as 128-bit integers
             base = int(self._bitgen.ctypes.state_address)
-            self._buffered = np.ctypeslib.as_array((ctypes.c_uint32 * 2).from_address(base + ctypes.sizeof(ctypes.c_void_p)))
+            ptr = int(_view(base, "<u8", 1)[0])
+            words = _view(ptr, "<u8", 4)
+            self._buffered = _view(base + 8, "<u4", 2)
             self._gen.integers(0, 10, dtype=np.uint32)  # leaves a buffered half: the check covers its reset
             _reseed_nb(np.array(self._seed_words + [7], dtype=np.uint64), self._out, words, self._buffered)
             ref = np.random.default_rng([self.seed, 7])
