@@ -151,3 +151,22 @@ def test_gust_servo_kernel_equals_the_numpy_loop(servo: dict) -> None:
     if servo:
         assert (True, False) in limited or (True, True) in limited
         assert any(r for _, r in limited)
+
+
+def test_station_force_takes_array_array_fields() -> None:
+    """rclpy carries float64[] fields as array.array: the kernel path converts them."""
+    import array
+
+    from flexwing_ros.convert import beam_state_msg
+
+    beam = _beam()
+    rng = np.random.default_rng(8)
+    q, qd, qdd = (rng.normal(size=beam.n_dof) * 0.1 for _ in range(3))
+    msg = beam_state_msg(beam, BeamState(q=q, qd=qd, qdd=qdd, t=0.0), 1)
+    names = ("strains", "strain_rates", "strain_accelerations", "positions", "orientations", "angular_velocities",
+             "accelerations", "angular_accelerations")
+    e, sigma = beam.locate(np.array([0.5]))
+    sf = StationForce(int(e[0]), float(sigma[0]), np.zeros(3), np.zeros(3), np.array([9.81, 0.0, 0.0]), np.eye(3))
+    a = sf(*(getattr(msg, n) for n in names))
+    b = sf(*(array.array("d", getattr(msg, n)) for n in names))
+    np.testing.assert_array_equal(a, b)

@@ -174,10 +174,12 @@ class StationForce:
         if self.reference:
             return self.reference_force(strains, rates, accels, positions, quaternions, angular_velocities,
                                         accelerations, angular_accelerations)
+        arrays = (strains, rates, accels, positions, quaternions, angular_velocities, accelerations, angular_accelerations)
+        if not all(type(a) is np.ndarray and a.dtype == np.float64 for a in arrays):
+            # e.g. rclpy's array.array fields: the kernel takes float64 arrays
+            arrays = tuple(np.asarray(a, dtype=np.float64) for a in arrays)
         f = np.empty(3)
-        _station_force_nb(self.element, self.sigma, self.k0, strains, rates, accels, positions, quaternions,
-                          angular_velocities, accelerations, angular_accelerations, self.offset_G, self.g_B,
-                          self.C_GS, f)
+        _station_force_nb(self.element, self.sigma, self.k0, *arrays, self.offset_G, self.g_B, self.C_GS, f)
         return f
 
     def reference_force(self, strains: FloatArray, rates: FloatArray, accels: FloatArray, positions: FloatArray,
