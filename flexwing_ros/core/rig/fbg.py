@@ -270,7 +270,7 @@ class FbgInterrogator:
         span: spar length L, m (stations are fractions of it, measured along the arc).
         reference: run the numpy reference of every step (the gauge average rebuilt per call, a
             fresh ``default_rng`` per scan) instead of the precomputed map and the compiled
-            conversion; the two give the same scans (test/rig/test_fbg_fast.py).
+            conversion; the two give the same scans (test/rig/test_rig_kernels.py).
     """
 
     def __init__(self, settings: FbgSettings, span: float, reference: bool = False) -> None:
