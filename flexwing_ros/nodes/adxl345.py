@@ -61,6 +61,11 @@ class Adxl345Node(Node):
         st = self.settings
         self._range, self._full, self._odr = int(st.range_g), bool(st.full_resolution), float(st.odr_hz)
         self._scale = float(self.sensor.scale)
+        # load (or compile) the kernels now, not inside the first callback; both calls are pure
+        n = self.beam.n_elements
+        z6, z3, z4 = np.zeros(6 * n), np.zeros(3 * (n + 1)), np.tile([0.0, 0.0, 0.0, 1.0], n + 1)
+        self.station(z6, z6, z6, z3, z4, z3, z3, z3)
+        self.sensor.convert(0, 0.0, np.zeros(3), np.zeros(3))
         self.raw_pub = self.create_publisher(T_ADXL, ADXL_RAW, SENSOR_QOS)
         self.imu_pub = self.create_publisher(T_IMU, ADXL_IMU, SENSOR_QOS)
         self.create_subscription(T_STATE, WING_STATE, self.on_state, COUPLING_QOS)

@@ -30,7 +30,8 @@ class FbgInterrogatorNode(Node):
         from flexwing_ros.assembly import structural_model
 
         self.s_edges = structural_model(self.cfg).beam.sections.node_arc_lengths
-        self.interrogator.surface_strains(np.zeros((self.s_edges.size - 1, 6)), self.s_edges)  # builds its map now
+        # build the strain map and load the kernels now, not inside the first callback (pure calls)
+        self.interrogator.measure(0, 0.0, self.interrogator.surface_strains(np.zeros((self.s_edges.size - 1, 6)), self.s_edges))
         self.previous: tuple[float, np.ndarray] | None = None
         self.reference = False
         lay = self.interrogator.layout

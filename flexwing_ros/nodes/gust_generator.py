@@ -47,6 +47,7 @@ class GustGeneratorNode(Node):
         self._header, self._time = msgs.msg_class("std_msgs/msg/Header"), msgs.msg_class("builtin_interfaces/msg/Time")
         self._profile_y = np.ascontiguousarray(self.profile_y, dtype=np.float64)
         self._directions: dict[tuple[float, ...], np.ndarray] = {}
+        self.generator.step(self.state, self.cfg.run.dt)  # loads the servo kernel now (pure: the state is kept)
         self.servo_pub = self.create_publisher(T_SERVO, GUST_SERVO, COUPLING_QOS)
         self.field_pub = self.create_publisher(T_FIELD, GUST_FIELD, COUPLING_QOS)
         self.create_subscription(T_CLOCK, CLOCK, self.on_clock, COUPLING_QOS)

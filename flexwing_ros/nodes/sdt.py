@@ -37,6 +37,7 @@ class SdtNode(Node):
         self._header, self._time = msgs.msg_class("std_msgs/msg/Header"), msgs.msg_class("builtin_interfaces/msg/Time")
         self._stations = np.ascontiguousarray(self.sensing.out, dtype=np.float64)
         self._method = str(self.sensing.settings.method)
+        self.sensing.reconstruct(np.zeros(self.sensing.stations.size))  # loads the kernel now (pure call)
         self.shape_pub = self.create_publisher(T_SHAPE, SDT_SHAPE, SENSOR_QOS)
         self.tip_pub = self.create_publisher(T_POINT, SDT_TIP, SENSOR_QOS)
         self.create_subscription(T_FBG, FBG, self.on_scan, SENSOR_QOS)
