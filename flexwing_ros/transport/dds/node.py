@@ -36,8 +36,11 @@ from flexwing_ros.transport.dds.settings import DdsSettings, Participant, pad_pa
 # The transport's one logger name (the package's), whichever of its modules logs.
 _log = logging.getLogger("flexwing_ros.transport.dds")
 
-#: A node process reports "idle" to the launcher after this long without work (ns).
-REPORT_AFTER_NS = 2_000_000
+#: A node process reports "idle" to the launcher after this long without work (ns). Longer than
+#: a lock step's gap between two messages to one node (a node of a running graph then reports
+#: nothing: no pickle, pipe write or launcher wake-up per step), short beside a run's length (a
+#: run's end is noticed this much later).
+REPORT_AFTER_NS = 10_000_000
 
 
 class DdsContext:
@@ -159,7 +162,10 @@ class DdsContext:
         mask = cyclone.any_sample_mask()
         waitset = WaitSet(self.part.dp)
         conditions = []
-        for reader, _ in self.readers.values():
+        wakers = self._wakers()
+        for topic, (reader, _) in self.readers.items():
+            if topic not in wakers:
+                continue
             cond = ReadCondition(reader, mask)
             waitset.attach(cond)
             conditions.append(cond)
@@ -221,6 +227,20 @@ class DdsContext:
                 if isinstance(conn.recv(), Stop):
                     self._report(conn)  # final counts and clock for the launcher's result
                     return
+
+    def _wakers(self) -> set[str]:
+        """The topics whose samples wake this process. /clock only when the node reads it itself
+        or has sim-time timers: a node that needs /clock only for its clock (every sim-time
+        node) takes it when another sample wakes it, and before it reports idle. Every /clock
+        waking every node process (seven on the tunnel graph) cost a wake-up each per step.
+        /clock t_n still reaches the node before the samples stamped after it: a wake-up takes
+        every reader and delivers in stamp order, /clock first on ties."""
+        assert self.slot is not None
+        node = self.slot.node
+        topics = set(self.readers)
+        if CLOCK_TOPIC not in self.slot.by_topic and not node.timers:
+            topics.discard(CLOCK_TOPIC)
+        return topics
 
     def _report(self, conn: mpc.Connection) -> None:
         """Tell the launcher this process is idle, with its counts and its node's clock."""

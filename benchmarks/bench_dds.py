@@ -1,0 +1,216 @@
+"""The dds transport's own cost per lock step: the tunnel graph with trivial callbacks.
+
+    .venv/bin/python benchmarks/bench_dds.py [--duration 2] [--no-rig] [--repeat 3] [--profile DIR]
+
+Runs the tunnel graph's topology (docs/graph.md) with every node but the tunnel replaced by one
+that republishes a real message of the default tunnel test (taken from a short inproc run of
+config/meng2021.yaml), restamped: the same topics, types, sizes and QoS, and no physics. The
+step time is then the transport's floor: /clock -> gust -> aero -> structure -> /wing/state ->
+tunnel over DDS, with the launcher recording everything to a bag, and (unless ``--no-rig``) the
+rig's three nodes beside it. Prints ms per 2 ms step and the real-time factor (set-up excluded),
+best and median of ``--repeat`` runs, with the load. Prints figures; asserts nothing.
+
+``--profile DIR`` runs each node process under cProfile and writes DIR/<node>.prof (and the
+launcher's, DIR/launcher.prof): `python -m pstats DIR/aero.prof`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import os
+import platform
+import shutil
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from flexwing_ros import msgs
+from flexwing_ros.nodes.common import (
+    ADXL_IMU, ADXL_RAW, AERO_LOADS, CLOCK, COUPLING_QOS, FBG, GUST_FIELD, GUST_SERVO, SDT_SHAPE, SDT_TIP,
+    SENSOR_QOS, WING_STATE,
+)
+from flexwing_ros.transport.api import Node
+from flexwing_ros.transport.sync import ExactTimeSynchronizer
+
+#: node name -> (trigger topics, published topics); two triggers are synchronised on their stamp
+FLOOR = {
+    "gust_generator": ((CLOCK,), (GUST_SERVO, GUST_FIELD)),
+    "aero": ((WING_STATE, GUST_FIELD), (AERO_LOADS,)),
+    "structure": ((AERO_LOADS,), (WING_STATE,)),
+}
+RIG = {
+    "fbg_interrogator": ((WING_STATE,), (FBG,)),
+    "sdt": ((FBG,), (SDT_SHAPE, SDT_TIP)),
+    "adxl345": ((WING_STATE,), (ADXL_RAW, ADXL_IMU)),
+}
+
+
+def _stamp_ns(msg: Any) -> int:
+    return msgs.time_to_ns(msg.clock if hasattr(msg, "clock") else msg.header.stamp)
+
+
+class Echo(Node):
+    """Republishes its template messages, restamped, when its triggers arrive (no physics).
+
+    ``templates``: topic -> (typename, CDR bytes of a real message on that topic); ``types``: the
+    typename of each trigger topic. The structure echo publishes step 0 at start and step n+1 on
+    the loads of step n, as the real one does.
+    """
+
+    def __init__(self, context: Any, name: str, triggers: tuple[str, ...], outputs: tuple[str, ...],
+                 templates: dict[str, tuple[str, bytes]], types: dict[str, str], dt: float,
+                 profile: str | None = None) -> None:
+        super().__init__(name, context)
+        self.dt = dt
+        self.templates = {t: (typename, msgs.deserialize(data, typename)) for t, (typename, data) in templates.items()
+                          if t in outputs}
+        self.pubs = {t: self.create_publisher(self.templates[t][0], t, SENSOR_QOS if name in RIG else COUPLING_QOS)
+                     for t in outputs}
+        if len(triggers) == 2:
+            self.sync = ExactTimeSynchronizer(self, [(types[t], t) for t in triggers], self.on_inputs,
+                                              qos=COUPLING_QOS)
+        else:
+            self.create_subscription(types[triggers[0]], triggers[0], self.on_inputs, COUPLING_QOS)
+        self.profile = profile
+        self.profiler = None
+        if profile:
+            import cProfile
+
+            self.profiler = cProfile.Profile()
+            self.profiler.enable()
+
+    def start(self) -> None:
+        if self.get_name() == "structure":
+            self._publish(0, 0)
+
+    def on_inputs(self, first: Any, *_: Any) -> None:
+        step = int(getattr(first, "step", 0))
+        if self.get_name() == "structure":
+            self._publish(step + 1, round((step + 1) * self.dt * 1e9))
+        else:
+            self._publish(step, _stamp_ns(first))
+
+    def _publish(self, step: int, stamp_ns: int) -> None:
+        for topic, (_, msg) in self.templates.items():
+            msg.header.stamp = msgs.time_msg(stamp_ns * 1e-9)
+            if hasattr(msg, "step"):
+                msg.step = step
+            self.pubs[topic].publish(msg)
+
+    def destroy_node(self) -> None:
+        if self.profiler is not None:
+            self.profiler.disable()
+            self.profiler.dump_stats(os.path.join(self.profile, f"{self.get_name()}.prof"))
+
+
+def templates_of(cfg: Any, tmp: Path) -> tuple[dict[str, tuple[str, bytes]], dict[str, str]]:
+    """One real message per topic (the second of each, past the start) from a short inproc run."""
+    from flexwing_ros import bag as bagmod
+    from flexwing_ros.tunnel_graph import run_tunnel
+
+    run_tunnel(cfg, tmp / "templates", duration=4 * cfg.run.dt)
+    seen: dict[str, int] = {}
+    out: dict[str, tuple[str, bytes]] = {}
+    types: dict[str, str] = {}
+    for m in bagmod.read_messages(tmp / "templates"):
+        types[m.topic] = m.typename
+        seen[m.topic] = seen.get(m.topic, 0) + 1
+        if seen[m.topic] <= 2:
+            out[m.topic] = (m.typename, bytes(m.data))
+    return out, types
+
+
+def floor_factories(cfg: Any, templates: dict[str, tuple[str, bytes]], types: dict[str, str], rig: bool,
+                    profile: str | None) -> list[Any]:
+    from flexwing_ros.nodes.tunnel import TunnelNode
+
+    nodes = dict(FLOOR, **(RIG if rig else {}))
+    return [functools.partial(TunnelNode, cfg=cfg)] + [
+        functools.partial(Echo, name=name, triggers=trig, outputs=outs, templates=templates, types=types,
+                          dt=cfg.run.dt, profile=profile)
+        for name, (trig, outs) in nodes.items()]
+
+
+def run_floor(cfg: Any, factories: list[Any], out: Path, profile: str | None = None) -> Any:
+    """One recorded dds run of the floor graph (as run_tunnel records: every message to a bag)."""
+    from flexwing_ros.assembly import dds_settings
+    from flexwing_ros.bag import BagRecorder
+    from flexwing_ros.transport.runner import run_graph
+    from flexwing_ros.tunnel_graph import offered_qos
+
+    bag = BagRecorder(out)
+    counts: dict[str, int] = {}
+
+    def record(topic: str, typename: str, stamp_ns: int, data: bytes) -> None:
+        if topic not in counts:
+            bag.add_topic(topic, typename, offered_qos(topic))
+            counts[topic] = 0
+        bag.write(topic, typename, stamp_ns, data)
+        counts[topic] += 1
+
+    prof = None
+    if profile:
+        import cProfile
+
+        prof = cProfile.Profile()
+        prof.enable()
+    try:
+        result = run_graph(factories, "dds", recorder=record, until=cfg.run.duration, dds_settings=dds_settings(cfg))
+    finally:
+        if prof is not None:
+            prof.disable()
+            prof.dump_stats(os.path.join(profile, "launcher.prof"))
+        bag.close()
+    steps = counts.get(WING_STATE, 1) - 1
+    return result, steps, counts
+
+
+def main() -> None:
+    import dataclasses
+
+    from flexwing_ros.config import load_config
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--config", default="config/meng2021.yaml")
+    ap.add_argument("--duration", type=float, default=2.0)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--no-rig", action="store_true", help="the coupled chain only (no FBG, SDT, ADXL345)")
+    ap.add_argument("--profile", metavar="DIR", help="cProfile every node process into DIR/<node>.prof")
+    args = ap.parse_args()
+    cfg = load_config(args.config)
+    cfg = dataclasses.replace(cfg, run=dataclasses.replace(cfg.run, duration=args.duration))
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, python {platform.python_version()}")
+    tmp = Path(tempfile.mkdtemp())
+    try:
+        templates, types = templates_of(cfg, tmp)
+        profile = None
+        if args.profile:
+            profile = str(Path(args.profile).resolve())
+            os.makedirs(profile, exist_ok=True)
+        factories = floor_factories(cfg, templates, types, not args.no_rig, profile)
+        label = "coupled chain only" if args.no_rig else "coupled chain + rig"
+        print(f"dds floor ({label}, trivial callbacks), {args.duration:g} s simulated at dt {cfg.run.dt:g} s, "
+              f"{args.repeat} runs:")
+        per_step = []
+        for rep in range(args.repeat):
+            result, steps, counts = run_floor(cfg, factories, tmp / f"floor-{rep}", profile if rep == 0 else None)
+            ms = 1e3 * result.wall_time / max(steps, 1)
+            per_step.append(ms)
+            print(f"  run {rep}: {steps} steps, {sum(counts.values())} messages recorded, {ms:.3f} ms/step, "
+                  f"RTF {cfg.run.dt * 1e3 / ms:.2f}  (load {os.getloadavg()[0]:.2f})", flush=True)
+        best, median = min(per_step), statistics.median(per_step)
+        print(f"dds floor: best {best:.3f} ms/step (RTF {cfg.run.dt * 1e3 / best:.2f}), "
+              f"median {median:.3f} ms/step (RTF {cfg.run.dt * 1e3 / median:.2f})")
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import bench_dds  # noqa: E402 - the factories must pickle by module name, not as __main__
+
+    bench_dds.main()
