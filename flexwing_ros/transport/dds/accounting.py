@@ -129,6 +129,41 @@ def _quiescent(children: list[_Child], own_counts: dict[str, int],
     return True
 
 
+def off_loop(endpoints: dict[str, dict[str, Any]]) -> set[str]:
+    """The nodes off the lock-step loop: those whose output never reaches a /clock publisher.
+
+    ``endpoints``: each node's Hello endpoints, by name. The loop is every node that a /clock
+    publisher's samples reach and whose own samples reach a /clock publisher again (the
+    tunnel, gust, aero and structure of the tunnel graph); the others (the rig's FBG, SDT and
+    ADXL345) only observe it. Nothing is off the loop in a graph without a /clock publisher.
+    """
+    from flexwing_ros.transport.api import CLOCK_TOPIC
+
+    pubs = {n: {t for t, _, _ in e["publishes"]} for n, e in endpoints.items()}
+    subs = {n: {t for t, _, _ in e["subscribes"]} for n, e in endpoints.items()}
+    clocks = {n for n, topics in pubs.items() if CLOCK_TOPIC in topics}
+    if not clocks:
+        return set()
+
+    def closure(start: set[str], step: Any) -> set[str]:
+        seen, todo = set(start), list(start)
+        while todo:
+            for m in step(todo.pop()):
+                if m not in seen:
+                    seen.add(m)
+                    todo.append(m)
+        return seen
+
+    def downstream(n: str) -> list[str]:
+        return [m for m in subs if pubs[n] & subs[m]]
+
+    def upstream(n: str) -> list[str]:
+        return [m for m in pubs if pubs[m] & subs[n]]
+
+    loop = closure(clocks, downstream) & closure(clocks, upstream)
+    return set(endpoints) - loop
+
+
 class _StallWatch:
     """Notices a graph that has gone idle without settling.
 

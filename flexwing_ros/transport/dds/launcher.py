@@ -29,6 +29,7 @@ from flexwing_ros.transport.dds.accounting import (
     _quiescent,
     _stall_report,
     _StallWatch,
+    off_loop,
 )
 from flexwing_ros.transport.dds.domain import _DomainWatch, _WriterFilter
 from flexwing_ros.transport.dds.node import _child_main, _send_quietly
@@ -178,9 +179,13 @@ class Launcher:
         self.ours = {g for c in children for g in c.endpoints["writer_guids"]}
 
     def _start(self) -> None:
+        observers = off_loop({c.name: c.endpoints for c in self.children if c.endpoints is not None})
+        if observers:
+            _log.debug("off the lock-step loop (nice %d): %s", self.settings.observer_nice, sorted(observers))
         self.wall0 = time.perf_counter()
         for child in self.children:
-            child.conn.send(Start(self.ours, set(self.qos_of)))
+            nice = self.settings.observer_nice if child.name in observers else 0
+            child.conn.send(Start(self.ours, set(self.qos_of), max(0, nice)))
             child.heard = time.monotonic()  # node_timeout counts from here
         self.writers = _WriterFilter(self.ours, set(self.qos_of), log_foreign=True)
         self.meter = ProgressMeter(self.progress, self.wall0)

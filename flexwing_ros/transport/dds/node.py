@@ -283,6 +283,8 @@ def _child_main(factory: NodeFactory, index: int, settings: DdsSettings,
         if not isinstance(start, Start):
             return
         ctx.filter = _WriterFilter(start.ours, start.topics, log_foreign=False)  # the launcher logs them
+        if start.nice:
+            _lower_priority(start.nice)
         ctx.spin(conn)
     except rt.NodeFailure as exc:
         _send_quietly(conn, Error(str(exc)))
@@ -318,6 +320,20 @@ def _name_process(node_name: str) -> None:
             comm.write((PROCESS_PREFIX + node_name)[:15])
     except OSError:
         pass  # not Linux: the name is a convenience
+
+
+def _lower_priority(nice: int) -> None:
+    """Lower this process's CPU priority by ``nice``: every thread's, Cyclone's receive threads
+    included (Linux keeps a niceness per thread, and they were started with the participant)."""
+    try:
+        tids = [int(t) for t in os.listdir("/proc/self/task")]
+    except OSError:
+        tids = [0]  # not Linux: the calling thread (the process, where niceness is per process)
+    for tid in tids:
+        try:
+            os.setpriority(os.PRIO_PROCESS, tid, min(19, os.getpriority(os.PRIO_PROCESS, tid) + nice))
+        except OSError:
+            pass  # a thread that has exited, or no permission: a priority is a preference
 
 
 def _send_quietly(conn: mpc.Connection, item: Any) -> None:

@@ -39,10 +39,13 @@ class Ready(NamedTuple):
 
 class Start(NamedTuple):
     """Start the node. ``ours``: the GUIDs of this graph's writers; ``topics``: the topics the
-    graph publishes (samples of those from other writers are dropped)."""
+    graph publishes (samples of those from other writers are dropped); ``nice``: how much to
+    lower the process's CPU priority (0: not; a node off the lock-step loop, see
+    :func:`~flexwing_ros.transport.dds.accounting.off_loop`)."""
 
     ours: set[str]
     topics: set[str]
+    nice: int = 0
 
 
 class Busy(NamedTuple):

@@ -41,6 +41,10 @@ class DdsSettings:
         trace_file: write Cyclone's config and discovery trace here (debugging, and the test
             that proves discovery stays on loopback); "{pid}" in it is replaced per process.
         blas_threads: BLAS/OpenMP threads of each node process (``run.blas_threads``).
+        observer_nice: how much lower the CPU priority of the node processes off the lock-step
+            loop is (the rig's: they only observe it; 0 keeps every node equal). On a busy host
+            the loop's next hop then gets a core before them; they catch up in the loop's
+            waits, and lose nothing (their topics are keep-all).
     """
 
     domain_id: int | None = None
@@ -56,6 +60,7 @@ class DdsSettings:
     external_readers: tuple[tuple[str, int], ...] = ()
     trace_file: str | None = None
     blas_threads: int = 1
+    observer_nice: int = 5
 
     def resolved_domain(self) -> int:
         if self.domain_id is not None:
