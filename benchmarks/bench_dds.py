@@ -33,6 +33,7 @@ from flexwing_ros.nodes.common import (
     ADXL_IMU, ADXL_RAW, AERO_LOADS, CLOCK, COUPLING_QOS, FBG, GUST_FIELD, GUST_SERVO, SDT_SHAPE, SDT_TIP,
     SENSOR_QOS, WING_STATE,
 )
+from flexwing_ros.nodes.tunnel import TunnelNode
 from flexwing_ros.transport.api import Node
 from flexwing_ros.transport.sync import ExactTimeSynchronizer
 
@@ -53,6 +54,33 @@ def _stamp_ns(msg: Any) -> int:
     return msgs.time_to_ns(msg.clock if hasattr(msg, "clock") else msg.header.stamp)
 
 
+def _cpu() -> float:
+    t = os.times()
+    return t.user + t.system
+
+
+def _note_cpu(directory: str | None, name: str, since: float) -> None:
+    """Leave this process's CPU time (user + system, every thread) since start() in directory/name.cpu."""
+    if directory:
+        Path(directory, f"{name}.cpu").write_text(repr(_cpu() - since))
+
+
+class Tunnel(TunnelNode):
+    """The real tunnel node, noting its CPU time at the end."""
+
+    def __init__(self, context: Any, cfg: Any, cpu_dir: str | None = None) -> None:
+        super().__init__(context, cfg)
+        self.cpu_dir, self.cpu0 = cpu_dir, 0.0
+
+    def start(self) -> None:
+        self.cpu0 = _cpu()
+        super().start()
+
+    def destroy_node(self) -> None:
+        _note_cpu(self.cpu_dir, self.get_name(), self.cpu0)
+        super().destroy_node()
+
+
 class Echo(Node):
     """Republishes its template messages, restamped, when its triggers arrive (no physics).
 
@@ -63,7 +91,7 @@ class Echo(Node):
 
     def __init__(self, context: Any, name: str, triggers: tuple[str, ...], outputs: tuple[str, ...],
                  templates: dict[str, tuple[str, bytes]], types: dict[str, str], dt: float,
-                 profile: str | None = None) -> None:
+                 profile: str | None = None, cpu_dir: str | None = None) -> None:
         super().__init__(name, context)
         self.dt = dt
         self.templates = {t: (typename, msgs.deserialize(data, typename)) for t, (typename, data) in templates.items()
@@ -75,15 +103,16 @@ class Echo(Node):
                                               qos=COUPLING_QOS)
         else:
             self.create_subscription(types[triggers[0]], triggers[0], self.on_inputs, COUPLING_QOS)
-        self.profile = profile
+        self.profile, self.cpu_dir, self.cpu0 = profile, cpu_dir, 0.0
         self.profiler = None
         if profile:
             import cProfile
 
-            self.profiler = cProfile.Profile()
+            self.profiler = cProfile.Profile(time.thread_time)  # CPU of this thread: a shared host inflates wall time
             self.profiler.enable()
 
     def start(self) -> None:
+        self.cpu0 = _cpu()
         if self.get_name() == "structure":
             self._publish(0, 0)
 
@@ -102,6 +131,7 @@ class Echo(Node):
             self.pubs[topic].publish(msg)
 
     def destroy_node(self) -> None:
+        _note_cpu(self.cpu_dir, self.get_name(), self.cpu0)
         if self.profiler is not None:
             self.profiler.disable()
             self.profiler.dump_stats(os.path.join(self.profile, f"{self.get_name()}.prof"))
@@ -125,13 +155,11 @@ def templates_of(cfg: Any, tmp: Path) -> tuple[dict[str, tuple[str, bytes]], dic
 
 
 def floor_factories(cfg: Any, templates: dict[str, tuple[str, bytes]], types: dict[str, str], rig: bool,
-                    profile: str | None) -> list[Any]:
-    from flexwing_ros.nodes.tunnel import TunnelNode
-
+                    profile: str | None, cpu_dir: str | None = None) -> list[Any]:
     nodes = dict(FLOOR, **(RIG if rig else {}))
-    return [functools.partial(TunnelNode, cfg=cfg)] + [
+    return [functools.partial(Tunnel, cfg=cfg, cpu_dir=cpu_dir)] + [
         functools.partial(Echo, name=name, triggers=trig, outputs=outs, templates=templates, types=types,
-                          dt=cfg.run.dt, profile=profile)
+                          dt=cfg.run.dt, profile=profile, cpu_dir=cpu_dir)
         for name, (trig, outs) in nodes.items()]
 
 
@@ -191,20 +219,35 @@ def main() -> None:
         if args.profile:
             profile = str(Path(args.profile).resolve())
             os.makedirs(profile, exist_ok=True)
-        factories = floor_factories(cfg, templates, types, not args.no_rig, profile)
         label = "coupled chain only" if args.no_rig else "coupled chain + rig"
         print(f"dds floor ({label}, trivial callbacks), {args.duration:g} s simulated at dt {cfg.run.dt:g} s, "
               f"{args.repeat} runs:")
-        per_step = []
+        per_step, cpu_per_step = [], []
         for rep in range(args.repeat):
+            cpu_dir = tmp / f"cpu-{rep}"
+            cpu_dir.mkdir()
+            factories = floor_factories(cfg, templates, types, not args.no_rig, profile if rep == 0 else None,
+                                        str(cpu_dir))
+            own0 = os.times()
             result, steps, counts = run_floor(cfg, factories, tmp / f"floor-{rep}", profile if rep == 0 else None)
-            ms = 1e3 * result.wall_time / max(steps, 1)
+            own1 = os.times()
+            steps = max(steps, 1)
+            ms = 1e3 * result.wall_time / steps
             per_step.append(ms)
+            # CPU per step of every process: the node processes from their start() to their end,
+            # the launcher's (recording) from its set-up on (an upper bound)
+            cpu = {f.stem: float(f.read_text()) for f in cpu_dir.glob("*.cpu")}
+            cpu["launcher"] = own1.user + own1.system - own0.user - own0.system
+            total = sum(cpu.values())
+            cpu_per_step.append(1e3 * total / steps)
             print(f"  run {rep}: {steps} steps, {sum(counts.values())} messages recorded, {ms:.3f} ms/step, "
-                  f"RTF {cfg.run.dt * 1e3 / ms:.2f}  (load {os.getloadavg()[0]:.2f})", flush=True)
+                  f"RTF {cfg.run.dt * 1e3 / ms:.2f}; CPU {1e3 * total / steps:.3f} ms/step ("
+                  + ", ".join(f"{k} {1e3 * v / steps:.3f}" for k, v in sorted(cpu.items(), key=lambda kv: -kv[1]))
+                  + f")  (load {os.getloadavg()[0]:.2f})", flush=True)
         best, median = min(per_step), statistics.median(per_step)
         print(f"dds floor: best {best:.3f} ms/step (RTF {cfg.run.dt * 1e3 / best:.2f}), "
-              f"median {median:.3f} ms/step (RTF {cfg.run.dt * 1e3 / median:.2f})")
+              f"median {median:.3f} ms/step (RTF {cfg.run.dt * 1e3 / median:.2f}); "
+              f"CPU of all processes, median {statistics.median(cpu_per_step):.3f} ms/step")
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 

@@ -101,3 +101,20 @@ def test_observer_processes_run_at_a_lower_priority(nice: int) -> None:
     assert {p.point.x for p in probes} == {float(min(19, base + nice))}
     assert result.sim_time == pytest.approx(0.2, abs=1e-12)
 
+
+
+@pytest.mark.parametrize("t", [0.0, 0.002, 1.5, 123.456789, 2.0**31 - 1.0])
+def test_the_clock_read_from_its_cdr_bytes_is_the_message_time(t: float) -> None:
+    """A clock-only node sets its clock from the sample's bytes, not a deserialized message:
+    the same ns, on either byte order."""
+    import struct
+
+    from flexwing_ros.transport.dds.node import clock_ns
+    from flexwing_ros.transport.dds.settings import pad_payload
+
+    clock_type = "rosgraph_msgs/msg/Clock"
+    msg = msgs.make(clock_type, clock=msgs.time_msg(t))
+    data = pad_payload(msgs.serialize(msg, clock_type))
+    assert clock_ns(data) == msgs.time_to_ns(msg.clock)
+    big_endian = b"\x00\x00\x00\x00" + struct.pack(">iI", msg.clock.sec, msg.clock.nanosec)
+    assert clock_ns(big_endian) == msgs.time_to_ns(msg.clock)

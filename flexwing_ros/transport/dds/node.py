@@ -7,6 +7,7 @@ import logging
 import multiprocessing.connection as mpc
 import os
 import signal
+import struct
 import time
 import traceback
 from pathlib import Path
@@ -41,6 +42,17 @@ _log = logging.getLogger("flexwing_ros.transport.dds")
 #: nothing: no pickle, pipe write or launcher wake-up per step), short beside a run's length (a
 #: run's end is noticed this much later).
 REPORT_AFTER_NS = 10_000_000
+
+
+#: s between two looks at the launcher's pipe while a node works without an idle moment.
+PIPE_CHECK_S = 0.005
+
+
+def clock_ns(data: bytes) -> int:
+    """The time a rosgraph_msgs/Clock CDR sample carries, ns (its only field: a Time, int32 sec
+    and uint32 nanosec after the 4-byte encapsulation header, in the byte order it names)."""
+    sec, nanosec = struct.unpack_from("<iI" if data[1] & 1 else ">iI", data, 4)
+    return sec * 1_000_000_000 + nanosec
 
 
 class DdsContext:
@@ -173,6 +185,10 @@ class DdsContext:
                    for topic, (reader, typename) in self.readers.items()]
         filt = self.filter
         recv = self.recv_counts
+        # A node that needs /clock only for its clock (no subscription of its own, no sim
+        # timers) has it set from the sample's two fields: no message built per step.
+        clock_only = CLOCK_TOPIC in self.readers and CLOCK_TOPIC not in wakers
+        clock = slot.node.get_clock()
         self.started = True
         rt.call(slot.node, current, slot.node.start)
         # Idle reports feed the launcher's quiescence test. They are sent once the process has
@@ -182,6 +198,7 @@ class DdsContext:
         dirty = True
         heartbeat = min(1.0, self.settings.node_timeout / 4)  # s between "still working" notes
         said = time.monotonic()  # when the launcher last heard from this process
+        checked = said  # when the pipe was last looked at
         while True:
             deadline = slot.next_wall_deadline()
             wait_ns = REPORT_AFTER_NS if dirty else 20_000_000
@@ -213,6 +230,11 @@ class DdsContext:
                 batch.sort(key=lambda item: item[:2])
                 for _, _, topic, typename, data in batch:
                     recv[topic] += 1
+                    if clock_only and topic == CLOCK_TOPIC:
+                        now = clock_ns(data)
+                        if now > clock.now().nanoseconds:
+                            clock._set(now)
+                        continue
                     slot.deliver(topic, msgs.deserialize(unpad_payload(data), typename), current)
             if timer_due:
                 slot.fire_wall_timers(time.time_ns(), current)
@@ -223,8 +245,11 @@ class DdsContext:
                 self._report(conn)
                 said = time.monotonic()
                 dirty = False
-            if conn.poll():
-                if isinstance(conn.recv(), Stop):
+            # The pipe (Stop, or a launcher gone) is looked at when idle, or every
+            # PIPE_CHECK_S while working: a poll per wake-up cost as much as the take.
+            if not worked or time.monotonic() - checked > PIPE_CHECK_S:
+                checked = time.monotonic()
+                if conn.poll() and isinstance(conn.recv(), Stop):
                     self._report(conn)  # final counts and clock for the launcher's result
                     return
 
