@@ -17,6 +17,7 @@ launcher's, DIR/launcher.prof): `python -m pstats DIR/aero.prof`.
 from __future__ import annotations
 
 import argparse
+import ast
 import functools
 import os
 import platform
@@ -59,10 +60,31 @@ def _cpu() -> float:
     return t.user + t.system
 
 
-def _note_cpu(directory: str | None, name: str, since: float) -> None:
-    """Leave this process's CPU time (user + system, every thread) since start() in directory/name.cpu."""
+def _wakeups() -> tuple[int, int]:
+    """Voluntary context switches (times a thread slept and was woken) of this process's main
+    thread and of all its threads (Cyclone's receive threads included); Linux only, else 0."""
+    main = total = 0
+    try:
+        for tid in os.listdir("/proc/self/task"):
+            with open(f"/proc/self/task/{tid}/status") as f:
+                n = next(int(line.split()[1]) for line in f if line.startswith("voluntary_ctxt_switches"))
+            total += n
+            main += n if int(tid) == os.getpid() else 0
+    except (OSError, StopIteration, ValueError):
+        pass
+    return main, total
+
+
+def _mark() -> tuple[float, int, int]:
+    return (_cpu(), *_wakeups())
+
+
+def _note_cpu(directory: str | None, name: str, since: tuple[float, int, int]) -> None:
+    """Leave this process's CPU time (user + system, every thread) and wake-ups since start()
+    in directory/name.cpu."""
     if directory:
-        Path(directory, f"{name}.cpu").write_text(repr(_cpu() - since))
+        now = _mark()
+        Path(directory, f"{name}.cpu").write_text(repr(tuple(b - a for a, b in zip(since, now))))
 
 
 class Tunnel(TunnelNode):
@@ -70,10 +92,10 @@ class Tunnel(TunnelNode):
 
     def __init__(self, context: Any, cfg: Any, cpu_dir: str | None = None) -> None:
         super().__init__(context, cfg)
-        self.cpu_dir, self.cpu0 = cpu_dir, 0.0
+        self.cpu_dir, self.cpu0 = cpu_dir, (0.0, 0, 0)
 
     def start(self) -> None:
-        self.cpu0 = _cpu()
+        self.cpu0 = _mark()
         super().start()
 
     def destroy_node(self) -> None:
@@ -103,7 +125,7 @@ class Echo(Node):
                                               qos=COUPLING_QOS)
         else:
             self.create_subscription(types[triggers[0]], triggers[0], self.on_inputs, COUPLING_QOS)
-        self.profile, self.cpu_dir, self.cpu0 = profile, cpu_dir, 0.0
+        self.profile, self.cpu_dir, self.cpu0 = profile, cpu_dir, (0.0, 0, 0)
         self.profiler = None
         if profile:
             import cProfile
@@ -112,7 +134,7 @@ class Echo(Node):
             self.profiler.enable()
 
     def start(self) -> None:
-        self.cpu0 = _cpu()
+        self.cpu0 = _mark()
         if self.get_name() == "structure":
             self._publish(0, 0)
 
@@ -173,7 +195,12 @@ def run_floor(cfg: Any, factories: list[Any], out: Path, profile: str | None = N
     bag = BagRecorder(out)
     counts: dict[str, int] = {}
 
+    cpu_span = [0.0, 0.0]  # the launcher's CPU at its first and its latest recorded message
+
     def record(topic: str, typename: str, stamp_ns: int, data: bytes) -> None:
+        cpu_span[1] = _cpu()
+        if not counts:
+            cpu_span[0] = cpu_span[1]
         if topic not in counts:
             bag.add_topic(topic, typename, offered_qos(topic))
             counts[topic] = 0
@@ -194,7 +221,7 @@ def run_floor(cfg: Any, factories: list[Any], out: Path, profile: str | None = N
             prof.dump_stats(os.path.join(profile, "launcher.prof"))
         bag.close()
     steps = counts.get(WING_STATE, 1) - 1
-    return result, steps, counts
+    return result, steps, counts, cpu_span[1] - cpu_span[0]
 
 
 def main() -> None:
@@ -228,22 +255,25 @@ def main() -> None:
             cpu_dir.mkdir()
             factories = floor_factories(cfg, templates, types, not args.no_rig, profile if rep == 0 else None,
                                         str(cpu_dir))
-            own0 = os.times()
-            result, steps, counts = run_floor(cfg, factories, tmp / f"floor-{rep}", profile if rep == 0 else None)
-            own1 = os.times()
+            result, steps, counts, launcher_cpu = run_floor(cfg, factories, tmp / f"floor-{rep}",
+                                                            profile if rep == 0 else None)
             steps = max(steps, 1)
             ms = 1e3 * result.wall_time / steps
             per_step.append(ms)
             # CPU per step of every process: the node processes from their start() to their end,
-            # the launcher's (recording) from its set-up on (an upper bound)
-            cpu = {f.stem: float(f.read_text()) for f in cpu_dir.glob("*.cpu")}
-            cpu["launcher"] = own1.user + own1.system - own0.user - own0.system
+            # the launcher's (recording, every thread) from its first recorded message to its last
+            marks = {f.stem: ast.literal_eval(f.read_text()) for f in cpu_dir.glob("*.cpu")}
+            cpu = {name: m[0] for name, m in marks.items()}
+            cpu["launcher"] = launcher_cpu
+            main_wakes = sum(m[1] for m in marks.values()) / steps
+            all_wakes = sum(m[2] for m in marks.values()) / steps
             total = sum(cpu.values())
             cpu_per_step.append(1e3 * total / steps)
             print(f"  run {rep}: {steps} steps, {sum(counts.values())} messages recorded, {ms:.3f} ms/step, "
                   f"RTF {cfg.run.dt * 1e3 / ms:.2f}; CPU {1e3 * total / steps:.3f} ms/step ("
                   + ", ".join(f"{k} {1e3 * v / steps:.3f}" for k, v in sorted(cpu.items(), key=lambda kv: -kv[1]))
-                  + f")  (load {os.getloadavg()[0]:.2f})", flush=True)
+                  + f"); node processes woken {main_wakes:.1f} times/step (main threads), "
+                  f"{all_wakes:.1f} (all threads)  (load {os.getloadavg()[0]:.2f})", flush=True)
         best, median = min(per_step), statistics.median(per_step)
         print(f"dds floor: best {best:.3f} ms/step (RTF {cfg.run.dt * 1e3 / best:.2f}), "
               f"median {median:.3f} ms/step (RTF {cfg.run.dt * 1e3 / median:.2f}); "
