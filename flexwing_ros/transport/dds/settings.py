@@ -42,9 +42,12 @@ class DdsSettings:
             that proves discovery stays on loopback); "{pid}" in it is replaced per process.
         blas_threads: BLAS/OpenMP threads of each node process (``run.blas_threads``).
         observer_nice: how much lower the CPU priority of the node processes off the lock-step
-            loop is (the rig's: they only observe it; 0 keeps every node equal). On a busy host
-            the loop's next hop then gets a core before them; they catch up in the loop's
-            waits, and lose nothing (their topics are keep-all).
+            loop is (the rig's: they only observe it). On a busy host the loop's next hop then
+            gets a core before them; they catch up in the loop's waits, and the transport loses
+            nothing (their topics are keep-all). Off (0) by default: on a host loaded far beyond
+            its cores they fall behind the loop without bound, and a node that joins an
+            observer's topic with a loop topic in a bounded queue (an ExactTimeSynchronizer,
+            100 stamps) then drops stamps (the toy graph's fusion did at load 25 on 2 cores).
     """
 
     domain_id: int | None = None
@@ -60,7 +63,7 @@ class DdsSettings:
     external_readers: tuple[tuple[str, int], ...] = ()
     trace_file: str | None = None
     blas_threads: int = 1
-    observer_nice: int = 5
+    observer_nice: int = 0
 
     def resolved_domain(self) -> int:
         if self.domain_id is not None:
