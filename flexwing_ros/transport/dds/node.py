@@ -7,6 +7,7 @@ import logging
 import multiprocessing.connection as mpc
 import os
 import signal
+import struct
 import time
 import traceback
 from pathlib import Path
@@ -36,8 +37,22 @@ from flexwing_ros.transport.dds.settings import DdsSettings, Participant, pad_pa
 # The transport's one logger name (the package's), whichever of its modules logs.
 _log = logging.getLogger("flexwing_ros.transport.dds")
 
-#: A node process reports "idle" to the launcher after this long without work (ns).
-REPORT_AFTER_NS = 2_000_000
+#: A node process reports "idle" to the launcher after this long without work (ns). Longer than
+#: a lock step's gap between two messages to one node (a node of a running graph then reports
+#: nothing: no pickle, pipe write or launcher wake-up per step), short beside a run's length (a
+#: run's end is noticed this much later).
+REPORT_AFTER_NS = 10_000_000
+
+
+#: s between two looks at the launcher's pipe while a node works without an idle moment.
+PIPE_CHECK_S = 0.005
+
+
+def clock_ns(data: bytes) -> int:
+    """The time a rosgraph_msgs/Clock CDR sample carries, ns (its only field: a Time, int32 sec
+    and uint32 nanosec after the 4-byte encapsulation header, in the byte order it names)."""
+    sec, nanosec = struct.unpack_from("<iI" if data[1] & 1 else ">iI", data, 4)
+    return sec * 1_000_000_000 + nanosec
 
 
 class DdsContext:
@@ -159,7 +174,10 @@ class DdsContext:
         mask = cyclone.any_sample_mask()
         waitset = WaitSet(self.part.dp)
         conditions = []
-        for reader, _ in self.readers.values():
+        wakers = self._wakers()
+        for topic, (reader, _) in self.readers.items():
+            if topic not in wakers:
+                continue
             cond = ReadCondition(reader, mask)
             waitset.attach(cond)
             conditions.append(cond)
@@ -167,6 +185,10 @@ class DdsContext:
                    for topic, (reader, typename) in self.readers.items()]
         filt = self.filter
         recv = self.recv_counts
+        # A node that needs /clock only for its clock (no subscription of its own, no sim
+        # timers) has it set from the sample's two fields: no message built per step.
+        clock_only = CLOCK_TOPIC in self.readers and CLOCK_TOPIC not in wakers
+        clock = slot.node.get_clock()
         self.started = True
         rt.call(slot.node, current, slot.node.start)
         # Idle reports feed the launcher's quiescence test. They are sent once the process has
@@ -176,6 +198,7 @@ class DdsContext:
         dirty = True
         heartbeat = min(1.0, self.settings.node_timeout / 4)  # s between "still working" notes
         said = time.monotonic()  # when the launcher last heard from this process
+        checked = said  # when the pipe was last looked at
         while True:
             deadline = slot.next_wall_deadline()
             wait_ns = REPORT_AFTER_NS if dirty else 20_000_000
@@ -207,6 +230,11 @@ class DdsContext:
                 batch.sort(key=lambda item: item[:2])
                 for _, _, topic, typename, data in batch:
                     recv[topic] += 1
+                    if clock_only and topic == CLOCK_TOPIC:
+                        now = clock_ns(data)
+                        if now > clock.now().nanoseconds:
+                            clock._set(now)
+                        continue
                     slot.deliver(topic, msgs.deserialize(unpad_payload(data), typename), current)
             if timer_due:
                 slot.fire_wall_timers(time.time_ns(), current)
@@ -217,10 +245,27 @@ class DdsContext:
                 self._report(conn)
                 said = time.monotonic()
                 dirty = False
-            if conn.poll():
-                if isinstance(conn.recv(), Stop):
+            # The pipe (Stop, or a launcher gone) is looked at when idle, or every
+            # PIPE_CHECK_S while working: a poll per wake-up cost as much as the take.
+            if not worked or time.monotonic() - checked > PIPE_CHECK_S:
+                checked = time.monotonic()
+                if conn.poll() and isinstance(conn.recv(), Stop):
                     self._report(conn)  # final counts and clock for the launcher's result
                     return
+
+    def _wakers(self) -> set[str]:
+        """The topics whose samples wake this process. /clock only when the node reads it itself
+        or has sim-time timers: a node that needs /clock only for its clock (every sim-time
+        node) takes it when another sample wakes it, and before it reports idle. Every /clock
+        waking every node process (seven on the tunnel graph) cost a wake-up each per step.
+        /clock t_n still reaches the node before the samples stamped after it: a wake-up takes
+        every reader and delivers in stamp order, /clock first on ties."""
+        assert self.slot is not None
+        node = self.slot.node
+        topics = set(self.readers)
+        if CLOCK_TOPIC not in self.slot.by_topic and not node.timers:
+            topics.discard(CLOCK_TOPIC)
+        return topics
 
     def _report(self, conn: mpc.Connection) -> None:
         """Tell the launcher this process is idle, with its counts and its node's clock."""
@@ -263,6 +308,8 @@ def _child_main(factory: NodeFactory, index: int, settings: DdsSettings,
         if not isinstance(start, Start):
             return
         ctx.filter = _WriterFilter(start.ours, start.topics, log_foreign=False)  # the launcher logs them
+        if start.nice:
+            _lower_priority(start.nice)
         ctx.spin(conn)
     except rt.NodeFailure as exc:
         _send_quietly(conn, Error(str(exc)))
@@ -298,6 +345,20 @@ def _name_process(node_name: str) -> None:
             comm.write((PROCESS_PREFIX + node_name)[:15])
     except OSError:
         pass  # not Linux: the name is a convenience
+
+
+def _lower_priority(nice: int) -> None:
+    """Lower this process's CPU priority by ``nice``: every thread's, Cyclone's receive threads
+    included (Linux keeps a niceness per thread, and they were started with the participant)."""
+    try:
+        tids = [int(t) for t in os.listdir("/proc/self/task")]
+    except OSError:
+        tids = [0]  # not Linux: the calling thread (the process, where niceness is per process)
+    for tid in tids:
+        try:
+            os.setpriority(os.PRIO_PROCESS, tid, min(19, os.getpriority(os.PRIO_PROCESS, tid) + nice))
+        except OSError:
+            pass  # a thread that has exited, or no permission: a priority is a preference
 
 
 def _send_quietly(conn: mpc.Connection, item: Any) -> None:

@@ -1,0 +1,289 @@
+"""The dds transport's own cost per lock step: the tunnel graph with trivial callbacks.
+
+    .venv/bin/python benchmarks/bench_dds.py [--duration 2] [--no-rig] [--repeat 3] [--profile DIR]
+
+Runs the tunnel graph's topology (docs/graph.md) with every node but the tunnel replaced by one
+that republishes a real message of the default tunnel test (taken from a short inproc run of
+config/meng2021.yaml), restamped: the same topics, types, sizes and QoS, and no physics. The
+step time is then the transport's floor: /clock -> gust -> aero -> structure -> /wing/state ->
+tunnel over DDS, with the launcher recording everything to a bag, and (unless ``--no-rig``) the
+rig's three nodes beside it. Prints ms per 2 ms step and the real-time factor (set-up excluded),
+best and median of ``--repeat`` runs, with the load. Prints figures; asserts nothing.
+
+``--profile DIR`` runs each node process under cProfile and writes DIR/<node>.prof (and the
+launcher's, DIR/launcher.prof): `python -m pstats DIR/aero.prof`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import functools
+import os
+import platform
+import shutil
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from flexwing_ros import msgs
+from flexwing_ros.nodes.common import (
+    ADXL_IMU, ADXL_RAW, AERO_LOADS, CLOCK, COUPLING_QOS, FBG, GUST_FIELD, GUST_SERVO, SDT_SHAPE, SDT_TIP,
+    SENSOR_QOS, WING_STATE,
+)
+from flexwing_ros.nodes.tunnel import TunnelNode
+from flexwing_ros.transport.api import Node
+from flexwing_ros.transport.sync import ExactTimeSynchronizer
+
+#: node name -> (trigger topics, published topics); two triggers are synchronised on their stamp
+FLOOR = {
+    "gust_generator": ((CLOCK,), (GUST_SERVO, GUST_FIELD)),
+    "aero": ((WING_STATE, GUST_FIELD), (AERO_LOADS,)),
+    "structure": ((AERO_LOADS,), (WING_STATE,)),
+}
+RIG = {
+    "fbg_interrogator": ((WING_STATE,), (FBG,)),
+    "sdt": ((FBG,), (SDT_SHAPE, SDT_TIP)),
+    "adxl345": ((WING_STATE,), (ADXL_RAW, ADXL_IMU)),
+}
+
+
+def _stamp_ns(msg: Any) -> int:
+    return msgs.time_to_ns(msg.clock if hasattr(msg, "clock") else msg.header.stamp)
+
+
+def _cpu() -> float:
+    t = os.times()
+    return t.user + t.system
+
+
+def _wakeups() -> tuple[int, int]:
+    """Voluntary context switches (times a thread slept and was woken) of this process's main
+    thread and of all its threads (Cyclone's receive threads included); Linux only, else 0."""
+    main = total = 0
+    try:
+        for tid in os.listdir("/proc/self/task"):
+            with open(f"/proc/self/task/{tid}/status") as f:
+                n = next(int(line.split()[1]) for line in f if line.startswith("voluntary_ctxt_switches"))
+            total += n
+            main += n if int(tid) == os.getpid() else 0
+    except (OSError, StopIteration, ValueError):
+        pass
+    return main, total
+
+
+def _mark() -> tuple[float, int, int]:
+    return (_cpu(), *_wakeups())
+
+
+def _note_cpu(directory: str | None, name: str, since: tuple[float, int, int]) -> None:
+    """Leave this process's CPU time (user + system, every thread) and wake-ups since start()
+    in directory/name.cpu."""
+    if directory:
+        now = _mark()
+        Path(directory, f"{name}.cpu").write_text(repr(tuple(b - a for a, b in zip(since, now))))
+
+
+class Tunnel(TunnelNode):
+    """The real tunnel node, noting its CPU time at the end."""
+
+    def __init__(self, context: Any, cfg: Any, cpu_dir: str | None = None) -> None:
+        super().__init__(context, cfg)
+        self.cpu_dir, self.cpu0 = cpu_dir, (0.0, 0, 0)
+
+    def start(self) -> None:
+        self.cpu0 = _mark()
+        super().start()
+
+    def destroy_node(self) -> None:
+        _note_cpu(self.cpu_dir, self.get_name(), self.cpu0)
+        super().destroy_node()
+
+
+class Echo(Node):
+    """Republishes its template messages, restamped, when its triggers arrive (no physics).
+
+    ``templates``: topic -> (typename, CDR bytes of a real message on that topic); ``types``: the
+    typename of each trigger topic. The structure echo publishes step 0 at start and step n+1 on
+    the loads of step n, as the real one does.
+    """
+
+    def __init__(self, context: Any, name: str, triggers: tuple[str, ...], outputs: tuple[str, ...],
+                 templates: dict[str, tuple[str, bytes]], types: dict[str, str], dt: float,
+                 profile: str | None = None, cpu_dir: str | None = None) -> None:
+        super().__init__(name, context)
+        self.dt = dt
+        self.templates = {t: (typename, msgs.deserialize(data, typename)) for t, (typename, data) in templates.items()
+                          if t in outputs}
+        self.pubs = {t: self.create_publisher(self.templates[t][0], t, SENSOR_QOS if name in RIG else COUPLING_QOS)
+                     for t in outputs}
+        if len(triggers) == 2:
+            self.sync = ExactTimeSynchronizer(self, [(types[t], t) for t in triggers], self.on_inputs,
+                                              qos=COUPLING_QOS)
+        else:
+            self.create_subscription(types[triggers[0]], triggers[0], self.on_inputs, COUPLING_QOS)
+        self.profile, self.cpu_dir, self.cpu0 = profile, cpu_dir, (0.0, 0, 0)
+        self.profiler = None
+        if profile:
+            import cProfile
+
+            self.profiler = cProfile.Profile(time.thread_time)  # CPU of this thread: a shared host inflates wall time
+            self.profiler.enable()
+
+    def start(self) -> None:
+        self.cpu0 = _mark()
+        if self.get_name() == "structure":
+            self._publish(0, 0)
+
+    def on_inputs(self, first: Any, *_: Any) -> None:
+        step = int(getattr(first, "step", 0))
+        if self.get_name() == "structure":
+            self._publish(step + 1, round((step + 1) * self.dt * 1e9))
+        else:
+            self._publish(step, _stamp_ns(first))
+
+    def _publish(self, step: int, stamp_ns: int) -> None:
+        for topic, (_, msg) in self.templates.items():
+            msg.header.stamp = msgs.time_msg(stamp_ns * 1e-9)
+            if hasattr(msg, "step"):
+                msg.step = step
+            self.pubs[topic].publish(msg)
+
+    def destroy_node(self) -> None:
+        _note_cpu(self.cpu_dir, self.get_name(), self.cpu0)
+        if self.profiler is not None:
+            self.profiler.disable()
+            self.profiler.dump_stats(os.path.join(self.profile, f"{self.get_name()}.prof"))
+
+
+def templates_of(cfg: Any, tmp: Path) -> tuple[dict[str, tuple[str, bytes]], dict[str, str]]:
+    """One real message per topic (the second of each, past the start) from a short inproc run."""
+    from flexwing_ros import bag as bagmod
+    from flexwing_ros.tunnel_graph import run_tunnel
+
+    run_tunnel(cfg, tmp / "templates", duration=4 * cfg.run.dt)
+    seen: dict[str, int] = {}
+    out: dict[str, tuple[str, bytes]] = {}
+    types: dict[str, str] = {}
+    for m in bagmod.read_messages(tmp / "templates"):
+        types[m.topic] = m.typename
+        seen[m.topic] = seen.get(m.topic, 0) + 1
+        if seen[m.topic] <= 2:
+            out[m.topic] = (m.typename, bytes(m.data))
+    return out, types
+
+
+def floor_factories(cfg: Any, templates: dict[str, tuple[str, bytes]], types: dict[str, str], rig: bool,
+                    profile: str | None, cpu_dir: str | None = None) -> list[Any]:
+    nodes = dict(FLOOR, **(RIG if rig else {}))
+    return [functools.partial(Tunnel, cfg=cfg, cpu_dir=cpu_dir)] + [
+        functools.partial(Echo, name=name, triggers=trig, outputs=outs, templates=templates, types=types,
+                          dt=cfg.run.dt, profile=profile, cpu_dir=cpu_dir)
+        for name, (trig, outs) in nodes.items()]
+
+
+def run_floor(cfg: Any, factories: list[Any], out: Path, profile: str | None = None) -> Any:
+    """One recorded dds run of the floor graph (as run_tunnel records: every message to a bag)."""
+    from flexwing_ros.assembly import dds_settings
+    from flexwing_ros.bag import BagRecorder
+    from flexwing_ros.transport.runner import run_graph
+    from flexwing_ros.tunnel_graph import offered_qos
+
+    bag = BagRecorder(out)
+    counts: dict[str, int] = {}
+
+    cpu_span = [0.0, 0.0]  # the launcher's CPU at its first and its latest recorded message
+
+    def record(topic: str, typename: str, stamp_ns: int, data: bytes) -> None:
+        cpu_span[1] = _cpu()
+        if not counts:
+            cpu_span[0] = cpu_span[1]
+        if topic not in counts:
+            bag.add_topic(topic, typename, offered_qos(topic))
+            counts[topic] = 0
+        bag.write(topic, typename, stamp_ns, data)
+        counts[topic] += 1
+
+    prof = None
+    if profile:
+        import cProfile
+
+        prof = cProfile.Profile()
+        prof.enable()
+    try:
+        result = run_graph(factories, "dds", recorder=record, until=cfg.run.duration, dds_settings=dds_settings(cfg))
+    finally:
+        if prof is not None:
+            prof.disable()
+            prof.dump_stats(os.path.join(profile, "launcher.prof"))
+        bag.close()
+    steps = counts.get(WING_STATE, 1) - 1
+    return result, steps, counts, cpu_span[1] - cpu_span[0]
+
+
+def main() -> None:
+    import dataclasses
+
+    from flexwing_ros.config import load_config
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--config", default="config/meng2021.yaml")
+    ap.add_argument("--duration", type=float, default=2.0)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--no-rig", action="store_true", help="the coupled chain only (no FBG, SDT, ADXL345)")
+    ap.add_argument("--profile", metavar="DIR", help="cProfile every node process into DIR/<node>.prof")
+    args = ap.parse_args()
+    cfg = load_config(args.config)
+    cfg = dataclasses.replace(cfg, run=dataclasses.replace(cfg.run, duration=args.duration))
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, python {platform.python_version()}")
+    tmp = Path(tempfile.mkdtemp())
+    try:
+        templates, types = templates_of(cfg, tmp)
+        profile = None
+        if args.profile:
+            profile = str(Path(args.profile).resolve())
+            os.makedirs(profile, exist_ok=True)
+        label = "coupled chain only" if args.no_rig else "coupled chain + rig"
+        print(f"dds floor ({label}, trivial callbacks), {args.duration:g} s simulated at dt {cfg.run.dt:g} s, "
+              f"{args.repeat} runs:")
+        per_step, cpu_per_step = [], []
+        for rep in range(args.repeat):
+            cpu_dir = tmp / f"cpu-{rep}"
+            cpu_dir.mkdir()
+            factories = floor_factories(cfg, templates, types, not args.no_rig, profile if rep == 0 else None,
+                                        str(cpu_dir))
+            result, steps, counts, launcher_cpu = run_floor(cfg, factories, tmp / f"floor-{rep}",
+                                                            profile if rep == 0 else None)
+            steps = max(steps, 1)
+            ms = 1e3 * result.wall_time / steps
+            per_step.append(ms)
+            # CPU per step of every process: the node processes from their start() to their end,
+            # the launcher's (recording, every thread) from its first recorded message to its last
+            marks = {f.stem: ast.literal_eval(f.read_text()) for f in cpu_dir.glob("*.cpu")}
+            cpu = {name: m[0] for name, m in marks.items()}
+            cpu["launcher"] = launcher_cpu
+            main_wakes = sum(m[1] for m in marks.values()) / steps
+            all_wakes = sum(m[2] for m in marks.values()) / steps
+            total = sum(cpu.values())
+            cpu_per_step.append(1e3 * total / steps)
+            print(f"  run {rep}: {steps} steps, {sum(counts.values())} messages recorded, {ms:.3f} ms/step, "
+                  f"RTF {cfg.run.dt * 1e3 / ms:.2f}; CPU {1e3 * total / steps:.3f} ms/step ("
+                  + ", ".join(f"{k} {1e3 * v / steps:.3f}" for k, v in sorted(cpu.items(), key=lambda kv: -kv[1]))
+                  + f"); node processes woken {main_wakes:.1f} times/step (main threads), "
+                  f"{all_wakes:.1f} (all threads)  (load {os.getloadavg()[0]:.2f})", flush=True)
+        best, median = min(per_step), statistics.median(per_step)
+        print(f"dds floor: best {best:.3f} ms/step (RTF {cfg.run.dt * 1e3 / best:.2f}), "
+              f"median {median:.3f} ms/step (RTF {cfg.run.dt * 1e3 / median:.2f}); "
+              f"CPU of all processes, median {statistics.median(cpu_per_step):.3f} ms/step")
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import bench_dds  # noqa: E402 - the factories must pickle by module name, not as __main__
+
+    bench_dds.main()
