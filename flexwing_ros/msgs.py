@@ -12,9 +12,11 @@ message arrays.
 from __future__ import annotations
 
 import functools
+import keyword
+import struct
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 from rosbags.typesys import Stores, get_typestore, get_types_from_msg
@@ -106,19 +108,10 @@ def header(t: float, frame_id: str = "wing") -> Any:
 def make(typename: str, **fields: Any) -> Any:
     """Build a message, converting numpy arrays to the dtypes the type expects.
 
-    Fields not given take zero/empty defaults, so callers only name what they fill.
+    Fields not given take zero/empty defaults, so callers only name what they fill. Unknown
+    fields raise TypeError, a fixed-size array of the wrong length ValueError.
     """
-    cls = _cls(typename)
-    msgdef = TYPESTORE.get_msgdef(typename)
-    values: dict[str, Any] = {}
-    for fname, ftype in msgdef.fields:
-        if fname in fields:
-            values[fname] = _coerce(fields.pop(fname), ftype)
-        else:
-            values[fname] = _default(ftype)
-    if fields:
-        raise TypeError(f"{typename} has no field(s) {sorted(fields)}")
-    return cls(**values)
+    return builder(typename)(**fields)
 
 
 _NP_DTYPES = {
@@ -126,48 +119,260 @@ _NP_DTYPES = {
     "int16": np.int16, "uint16": np.uint16, "int32": np.int32, "uint32": np.uint32,
     "int64": np.int64, "uint64": np.uint64, "float32": np.float32, "float64": np.float64,
 }
+_SCALAR_COERCE = {"string": str, "bool": bool, "float32": float, "float64": float}
+_MISSING = object()
 
 
-def _default(ftype: Any) -> Any:
+def _numeric_array(dtype: Any, count: int | None) -> Callable[[Any], np.ndarray]:
+    """Coercion of a numeric array field: a flat C-contiguous array of ``dtype`` (the caller's
+    own array when it is one already: messages are read-only once built)."""
+    dt = np.dtype(dtype)
+
+    def coerce(value: Any) -> np.ndarray:
+        arr = np.asarray(value, dtype=dt)
+        if arr.ndim != 1 or not arr.flags.c_contiguous:
+            arr = np.ascontiguousarray(arr.ravel())
+        if count is not None and arr.size != count:
+            raise ValueError(f"fixed array needs {count} values, got {arr.size}")
+        return arr
+
+    return coerce
+
+
+def _field_spec(ftype: Any) -> tuple[Callable[[Any], Any] | None, Callable[[], Any] | Any]:
+    """(coercion or None, default) of one field; a callable default is a factory (a fresh value
+    per message), anything else an immutable constant."""
     kind = ftype[0]
     if kind == 1:  # base type
         name = ftype[1][0]
-        return "" if name == "string" else (False if name == "bool" else 0)
-    if kind == 2:  # name of a message type
-        return make(ftype[1])
+        default = "" if name == "string" else (False if name == "bool" else 0)
+        return _SCALAR_COERCE.get(name, int), _Const(default)
+    if kind == 2:  # a nested message: its own builder with no arguments
+        return None, builder(ftype[1])
     if kind in (3, 4):  # array / sequence
         sub, count = ftype[1]
         if sub[0] == 1 and sub[1][0] in _NP_DTYPES:
-            return np.zeros(count if kind == 3 else 0, dtype=_NP_DTYPES[sub[1][0]])
-        return [_default(sub) for _ in range(count)] if kind == 3 else []
+            dt = _NP_DTYPES[sub[1][0]]
+            size = count if kind == 3 else 0
+            return _numeric_array(dt, count if kind == 3 else None), functools.partial(np.zeros, size, dtype=dt)
+        if kind == 3:
+            _, sub_default = _field_spec(sub)
+            return list, functools.partial(_fixed_list, sub_default, count)
+        return list, list
     raise TypeError(f"unsupported field type {ftype}")
 
 
-def _coerce(value: Any, ftype: Any) -> Any:
-    kind = ftype[0]
-    if kind in (3, 4):
-        sub = ftype[1][0]
-        if sub[0] == 1 and sub[1][0] in _NP_DTYPES:
-            arr = np.ascontiguousarray(np.asarray(value, dtype=_NP_DTYPES[sub[1][0]]).ravel())
-            if kind == 3 and arr.size != ftype[1][1]:
-                raise ValueError(f"fixed array needs {ftype[1][1]} values, got {arr.size}")
-            return arr
-        return list(value)
-    if kind == 1:
-        name = ftype[1][0]
-        if name == "string":
-            return str(value)
-        if name == "bool":
-            return bool(value)
-        if name in ("float32", "float64"):
-            return float(value)
-        return int(value)
-    return value
+class _Const:
+    """An immutable default (a number, a string, False)."""
+
+    __slots__ = ("value",)
+
+    def __init__(self, value: Any) -> None:
+        self.value = value
+
+
+def _fixed_list(default: Any, count: int) -> list[Any]:
+    return [default.value if isinstance(default, _Const) else default() for _ in range(count)]
+
+
+@functools.lru_cache(maxsize=None)
+def builder(typename: str) -> Callable[..., Any]:
+    """A fast constructor of ``typename``: ``builder(T)(**fields)`` is ``make(T, **fields)``.
+
+    Generated once per type from its msgdef: keyword arguments in field order, each coerced as
+    :func:`make` documents, defaults from prebuilt factories (no msgdef walk per message).
+    """
+    cls = _cls(typename)
+    fields = TYPESTORE.get_msgdef(typename).fields
+    env: dict[str, Any] = {"_cls": cls, "_M": _MISSING, "_typename": typename, "_unknown": _unknown_fields}
+    params, args = [], []
+    for i, (fname, ftype) in enumerate(fields):
+        coerce, default = _field_spec(ftype)
+        env[f"_c{i}"], env[f"_d{i}"] = coerce, (default.value if isinstance(default, _Const) else default)
+        value = fname if coerce is None else f"_c{i}({fname})"
+        fallback = f"_d{i}" if isinstance(default, _Const) else f"_d{i}()"
+        params.append(f"{fname}=_M")
+        args.append(f"({fallback} if {fname} is _M else {value})")
+    if not all(name.isidentifier() and not keyword.iskeyword(name) for name, _ in fields):
+        return functools.partial(_make_slow, typename)  # a field name Python cannot take as a keyword
+    src = (f"def build(*, {', '.join(params + ['**_extra'])}):\n"
+           f"    if _extra:\n        _unknown(_typename, _extra)\n"
+           f"    return _cls({', '.join(args)})\n")
+    exec(compile(src, f"<flexwing_ros.msgs builder {typename}>", "exec"), env)  # noqa: S102 - our own source
+    build = env["build"]
+    build.__doc__ = f"Build a {typename} (see flexwing_ros.msgs.make)."
+    return build
+
+
+def _unknown_fields(typename: str, extra: dict[str, Any]) -> None:
+    raise TypeError(f"{typename} has no field(s) {sorted(extra)}")
+
+
+def _make_slow(typename: str, **fields: Any) -> Any:
+    values = {}
+    for fname, ftype in TYPESTORE.get_msgdef(typename).fields:
+        coerce, default = _field_spec(ftype)
+        if fname in fields:
+            value = fields.pop(fname)
+            values[fname] = value if coerce is None else coerce(value)
+        else:
+            values[fname] = default.value if isinstance(default, _Const) else default()
+    if fields:
+        _unknown_fields(typename, fields)
+    return _cls(typename)(**values)
+
+
+# --- CDR serialization -------------------------------------------------------------------
+#
+# rosbags' serialize_cdr walks the message field by field (a size pass, then a pack_into per
+# field), ~70 us for a BeamState. The serializer below is generated once per type from the same
+# msgdefs: runs of scalar fields (nested messages flattened, string lengths and sequence counts
+# included) go out in one struct.pack whose padding is precomputed for each of the 8 phases
+# the run can start at; numeric arrays go out as one ndarray.tobytes. The bytes are rosbags'
+# exactly (little-endian XCDR1, alignment from the end of the 4-byte encapsulation header,
+# padding zero, no trailing padding, no alignment of an empty sequence's elements);
+# test/test_msgs_cdr.py holds the two equal over random payloads of every graph type.
+
+_CDR_HEADER = b"\x00\x01\x00\x00"  # CDR_LE encapsulation
+_SCALAR_FMT = {"bool": "?", "byte": "b", "char": "B", "int8": "b", "uint8": "B", "int16": "h", "uint16": "H",
+               "int32": "i", "uint32": "I", "int64": "q", "uint64": "Q", "float32": "f", "float64": "d"}
+_FMT_SIZE = {c: struct.calcsize(c) for c in set(_SCALAR_FMT.values())}
+#: _PAD[a][len(buf) & 7]: the zero bytes that align the next item to ``a`` (the buffer holds the
+#: 4-byte header, so the CDR position is len(buf) - 4).
+_PAD = {a: tuple(bytes(-(n - 4) % a) for n in range(8)) for a in (1, 2, 4, 8)}
+
+
+class _Unsupported(Exception):
+    """A type the generator does not handle: rosbags serializes it."""
+
+
+class _CdrGen:
+    """Generates the source of one type's serializer (the nested types inlined)."""
+
+    def __init__(self) -> None:
+        self.lines: list[str] = []
+        self.env: dict[str, Any] = {"_PAD": _PAD, "_np": np, "_asarray": np.asarray, "_ndarray": np.ndarray}
+        self.run: list[tuple[str, str]] = []  # pending scalar run: (expression, struct char)
+        self.n = 0
+        self.helpers: dict[str, str] = {}
+
+    def var(self, prefix: str) -> str:
+        self.n += 1
+        return f"{prefix}{self.n}"
+
+    def emit(self, line: str, indent: int) -> None:
+        self.lines.append("    " * indent + line)
+
+    def flush(self, indent: int) -> None:
+        """Emit the pending scalar run as one pack, its padding chosen by the buffer's phase."""
+        if not self.run:
+            return
+        exprs = [e for e, _ in self.run]
+        chars = [c for _, c in self.run]
+        formats = []
+        for phase in range(8):
+            pos, fmt = phase - 4, "<"  # phase = len(buf) & 7; the CDR position is len(buf) - 4
+            for c in chars:
+                size = _FMT_SIZE[c]
+                pad = -pos % size
+                fmt += "x" * pad + c
+                pos += pad + size
+            formats.append(struct.Struct(fmt).pack)
+        name = self.var("_S")
+        self.env[name] = tuple(formats)
+        self.emit(f"buf += {name}[len(buf) & 7]({', '.join(exprs)})", indent)
+        self.run = []
+
+    def fields(self, typename: str, obj: str, indent: int) -> None:
+        for fname, ftype in TYPESTORE.get_msgdef(typename).fields:
+            self.field(f"{obj}.{fname}", ftype, indent)
+
+    def field(self, expr: str, ftype: Any, indent: int) -> None:
+        kind = ftype[0]
+        if kind == 1:
+            name = ftype[1][0]
+            if name == "string":
+                enc = self.var("s")
+                self.emit(f"{enc} = {expr}.encode()", indent)
+                self.run.append((f"len({enc}) + 1", "I"))
+                self.flush(indent)
+                self.emit(f"buf += {enc}", indent)
+                self.emit("buf.append(0)", indent)
+            elif name in _SCALAR_FMT:
+                self.run.append((expr, _SCALAR_FMT[name]))
+            else:
+                raise _Unsupported(name)
+        elif kind == 2:
+            local = self.var("m")
+            self.emit(f"{local} = {expr}", indent)
+            self.fields(ftype[1], local, indent)
+        elif kind in (3, 4):
+            sub, count = ftype[1]
+            local = self.var("v")
+            self.emit(f"{local} = {expr}", indent)
+            if kind == 3:
+                self.emit(f"if len({local}) != {count}:", indent)
+                self.emit(f"    raise ValueError('a fixed array of {count} holds ' + str(len({local})))", indent)
+            else:
+                self.run.append((f"len({local})", "I"))
+            if sub[0] == 1 and sub[1][0] in _SCALAR_FMT:
+                self.flush(indent)
+                dtype = np.dtype(_NP_DTYPES[sub[1][0]]).newbyteorder("<")
+                size = dtype.itemsize
+                dt = self.var("_dt")
+                self.env[dt] = dtype
+                self.emit(f"if type({local}) is not _ndarray or {local}.dtype != {dt}:", indent)
+                self.emit(f"    {local} = _asarray({local}, {dt})", indent)
+                body = indent
+                if kind == 4:  # an empty sequence: no alignment of its (absent) elements
+                    self.emit(f"if len({local}):", indent)
+                    body = indent + 1
+                if size > 1:
+                    self.emit(f"buf += _PAD[{size}][len(buf) & 7]", body)
+                self.emit(f"buf += {local}.tobytes()", body)
+            else:
+                self.flush(indent)
+                item = self.var("i")
+                self.emit(f"for {item} in {local}:", indent)
+                self.field(item, sub, indent + 1)
+                self.flush(indent + 1)
+        else:
+            raise _Unsupported(str(ftype))
+
+
+@functools.lru_cache(maxsize=None)
+def _cdr_serializer(typename: str) -> Callable[[Any], bytes] | None:
+    """The generated serializer of ``typename``, or None for a type left to rosbags."""
+    gen = _CdrGen()
+    try:
+        gen.emit("def ser(msg):", 0)
+        gen.emit("buf = bytearray(HEADER)", 1)
+        gen.fields(typename, "msg", 1)
+        gen.flush(1)
+        gen.emit("return bytes(buf)", 1)
+    except _Unsupported:
+        return None
+    gen.env["HEADER"] = _CDR_HEADER
+    src = "\n".join(gen.lines) + "\n"
+    exec(compile(src, f"<flexwing_ros.msgs cdr {typename}>", "exec"), gen.env)  # noqa: S102 - our own source
+    return gen.env["ser"]
 
 
 def serialize(msg: Any, typename: str) -> bytes:
-    """CDR (little endian, with encapsulation header) of ``msg``, as rosbag2 and DDS carry it."""
-    return bytes(TYPESTORE.serialize_cdr(msg, typename))
+    """CDR (little endian, with encapsulation header) of ``msg``, as rosbag2 and DDS carry it.
+
+    Byte for byte what rosbags' ``serialize_cdr`` gives, generated per type (see above); a type
+    the generator cannot handle goes to rosbags.
+    """
+    ser = _cdr_serializer(typename)
+    if ser is None:
+        return bytes(TYPESTORE.serialize_cdr(msg, typename, little_endian=True))
+    return ser(msg)
+
+
+def serialize_reference(msg: Any, typename: str) -> bytes:
+    """rosbags' CDR of ``msg`` (the reference :func:`serialize` is held equal to)."""
+    return bytes(TYPESTORE.serialize_cdr(msg, typename, little_endian=True))
 
 
 def deserialize(data: bytes | memoryview, typename: str) -> Any:
@@ -198,12 +403,14 @@ __all__ = [
     "MSG_DIR",
     "PACKAGE",
     "TYPESTORE",
+    "builder",
     "deserialize",
     "header",
     "make",
     "msg_class",
     "msgdef_text",
     "serialize",
+    "serialize_reference",
     "stamp_seconds",
     "time_msg",
     "time_to_ns",
