@@ -242,6 +242,10 @@ _FMT_SIZE = {c: struct.calcsize(c) for c in set(_SCALAR_FMT.values())}
 _PAD = {a: tuple(bytes(-(n - 4) % a) for n in range(8)) for a in (1, 2, 4, 8)}
 
 
+def _contiguous(value: Any, dtype: np.dtype) -> np.ndarray:
+    return np.ascontiguousarray(np.asarray(value, dtype=dtype).ravel())
+
+
 class _Unsupported(Exception):
     """A type the generator does not handle: rosbags serializes it."""
 
@@ -251,7 +255,7 @@ class _CdrGen:
 
     def __init__(self) -> None:
         self.lines: list[str] = []
-        self.env: dict[str, Any] = {"_PAD": _PAD, "_np": np, "_asarray": np.asarray, "_ndarray": np.ndarray}
+        self.env: dict[str, Any] = {"_PAD": _PAD, "_contiguous": _contiguous, "_ndarray": np.ndarray}
         self.run: list[tuple[str, str]] = []  # pending scalar run: (expression, struct char)
         self.n = 0
         self.helpers: dict[str, str] = {}
@@ -317,19 +321,21 @@ class _CdrGen:
                 self.run.append((f"len({local})", "I"))
             if sub[0] == 1 and sub[1][0] in _SCALAR_FMT:
                 self.flush(indent)
-                dtype = np.dtype(_NP_DTYPES[sub[1][0]]).newbyteorder("<")
+                dtype = np.dtype(_NP_DTYPES[sub[1][0]])  # native: the generator is only used on little-endian hosts
                 size = dtype.itemsize
                 dt = self.var("_dt")
                 self.env[dt] = dtype
-                self.emit(f"if type({local}) is not _ndarray or {local}.dtype != {dt}:", indent)
-                self.emit(f"    {local} = _asarray({local}, {dt})", indent)
+                # the arrays msgs.make builds pass the identity test; anything else is converted
+                self.emit(f"if type({local}) is not _ndarray or ({local}.dtype is not {dt} and {local}.dtype != {dt}):",
+                          indent)
+                self.emit(f"    {local} = _contiguous({local}, {dt})", indent)
                 body = indent
                 if kind == 4:  # an empty sequence: no alignment of its (absent) elements
                     self.emit(f"if len({local}):", indent)
                     body = indent + 1
                 if size > 1:
                     self.emit(f"buf += _PAD[{size}][len(buf) & 7]", body)
-                self.emit(f"buf += {local}.tobytes()", body)
+                self.emit(f"buf += {local}.tobytes()", body)  # C order whatever the strides
             else:
                 self.flush(indent)
                 item = self.var("i")
@@ -343,6 +349,8 @@ class _CdrGen:
 @functools.lru_cache(maxsize=None)
 def _cdr_serializer(typename: str) -> Callable[[Any], bytes] | None:
     """The generated serializer of ``typename``, or None for a type left to rosbags."""
+    if sys.byteorder != "little":
+        return None
     gen = _CdrGen()
     try:
         gen.emit("def ser(msg):", 0)
