@@ -9,10 +9,40 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy.spatial.transform import Rotation
-
 from flexwing_ros import msgs
 from flexwing_ros.msgs import T_LOADS, T_STATE
+
+
+def quaternions(rotations: np.ndarray) -> np.ndarray:
+    """(K, 4) unit quaternions [x, y, z, w] of (K, 3, 3) rotation matrices.
+
+    scipy's ``Rotation.from_matrix(...).as_quat()`` (the same branch per matrix, so the same sign;
+    equal to round-off, test/nodes/test_convert.py) in a few vectorized operations: scipy's costs
+    ~100 us a call in array-API dispatch, once per step for /wing/state. A matrix that is not
+    orthogonal to 1e-12 (which scipy first projects with an SVD) goes to scipy.
+    """
+    C = np.asarray(rotations, dtype=float)
+    gram = np.einsum("kij,klj->kil", C, C)
+    if not np.allclose(gram, np.eye(3), rtol=0.0, atol=1e-12) or np.any(np.linalg.det(C) <= 0):
+        from scipy.spatial.transform import Rotation
+
+        return Rotation.from_matrix(C).as_quat()
+    d0, d1, d2 = C[:, 0, 0], C[:, 1, 1], C[:, 2, 2]
+    trace = d0 + d1 + d2
+    choice = np.argmax(np.stack([d0, d1, d2, trace], axis=1), axis=1)
+    q = np.empty((C.shape[0], 4))
+    # branch i < 3: the largest diagonal term; branch 3: the trace (Shepperd's method, as scipy)
+    cases = (
+        (1 - trace + 2 * d0, C[:, 1, 0] + C[:, 0, 1], C[:, 2, 0] + C[:, 0, 2], C[:, 2, 1] - C[:, 1, 2]),
+        (C[:, 1, 0] + C[:, 0, 1], 1 - trace + 2 * d1, C[:, 2, 1] + C[:, 1, 2], C[:, 0, 2] - C[:, 2, 0]),
+        (C[:, 2, 0] + C[:, 0, 2], C[:, 2, 1] + C[:, 1, 2], 1 - trace + 2 * d2, C[:, 1, 0] - C[:, 0, 1]),
+        (C[:, 2, 1] - C[:, 1, 2], C[:, 0, 2] - C[:, 2, 0], C[:, 1, 0] - C[:, 0, 1], 1 + trace),
+    )
+    for branch, comps in enumerate(cases):
+        rows = choice == branch
+        if rows.any():
+            q[rows] = np.stack(comps, axis=1)[rows]
+    return q / np.linalg.norm(q, axis=1)[:, None]
 
 
 def beam_state_msg(beam: Any, state: Any, step: int, *, iterations: int = 0, residual: float = 0.0,
@@ -20,7 +50,7 @@ def beam_state_msg(beam: Any, state: Any, step: int, *, iterations: int = 0, res
     """flexwing_msgs/BeamState (the truth) of a core :class:`~flexwing_ros.core.beam.BeamState`
     (``kinematics``: the state's nodal kinematics if the caller has them already)."""
     kin = beam.kinematics(state.q, state.qd, state.qdd) if kinematics is None else kinematics
-    quat = Rotation.from_matrix(kin.rotations).as_quat()  # [x, y, z, w], the ROS order
+    quat = quaternions(kin.rotations)  # [x, y, z, w], the ROS order
     return msgs.make(
         T_STATE, header=msgs.header(state.t, "wing"), step=step, num_elements=beam.n_elements,
         span=float(beam.sections.length),

@@ -53,3 +53,23 @@ def test_profile_gust_interpolates_along_the_stream():
     pts = np.array([[0.3, -0.05, 0.0], [0.5, 0.05, 0.01]])
     np.testing.assert_allclose(gust(pts, 0.0), [[0, 0, 0.5], [0, 0, 2.0]])
     assert gust.active
+
+
+def test_quaternions_are_scipys_branch_and_sign():
+    """convert.quaternions against scipy's from_matrix/as_quat: random rotations, and rotations
+    by nearly pi about each axis and by nearly 0 (where Shepperd's branch choice flips). Equal to
+    round-off of a dozen operations on O(1) values: 1e-15 absolute."""
+    from scipy.spatial.transform import Rotation
+
+    from flexwing_ros.convert import quaternions
+
+    rng = np.random.default_rng(4)
+    mats = [Rotation.random(200, random_state=5).as_matrix()]
+    for axis in np.eye(3):
+        for angle in (np.pi, np.pi - 1e-9, -np.pi + 1e-6, 1e-12, 0.0, 2.0):
+            mats.append(Rotation.from_rotvec(angle * (axis + rng.normal(0, 1e-3, 3)))
+                        .as_matrix()[None])
+    C = np.concatenate(mats)
+    np.testing.assert_allclose(quaternions(C), Rotation.from_matrix(C).as_quat(), rtol=0, atol=1e-15)
+    skewed = C[:3] * 1.001  # not orthogonal: scipy's projection
+    np.testing.assert_array_equal(quaternions(skewed), Rotation.from_matrix(skewed).as_quat())
