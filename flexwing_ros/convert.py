@@ -22,27 +22,34 @@ def quaternions(rotations: np.ndarray) -> np.ndarray:
     orthogonal to 1e-12 (which scipy first projects with an SVD) goes to scipy.
     """
     C = np.asarray(rotations, dtype=float)
-    gram = np.einsum("kij,klj->kil", C, C)
-    if not np.allclose(gram, np.eye(3), rtol=0.0, atol=1e-12) or np.any(np.linalg.det(C) <= 0):
+    off = C @ C.transpose(0, 2, 1) - _EYE  # scipy's own test: within 1e-12 of orthogonal (stricter here)
+    if C.shape[0] == 0 or np.abs(off).max() > 1e-12 or np.linalg.det(C).min() <= 0:
         from scipy.spatial.transform import Rotation
 
         return Rotation.from_matrix(C).as_quat()
-    d0, d1, d2 = C[:, 0, 0], C[:, 1, 1], C[:, 2, 2]
-    trace = d0 + d1 + d2
-    choice = np.argmax(np.stack([d0, d1, d2, trace], axis=1), axis=1)
+    diag = C[:, _AXES, _AXES]
+    trace = diag.sum(axis=1)
+    choice = np.argmax(np.column_stack((diag, trace)), axis=1)
+    # branch 3 (the trace largest: every small rotation) for all rows, then the others
     q = np.empty((C.shape[0], 4))
-    # branch i < 3: the largest diagonal term; branch 3: the trace (Shepperd's method, as scipy)
-    cases = (
-        (1 - trace + 2 * d0, C[:, 1, 0] + C[:, 0, 1], C[:, 2, 0] + C[:, 0, 2], C[:, 2, 1] - C[:, 1, 2]),
-        (C[:, 1, 0] + C[:, 0, 1], 1 - trace + 2 * d1, C[:, 2, 1] + C[:, 1, 2], C[:, 0, 2] - C[:, 2, 0]),
-        (C[:, 2, 0] + C[:, 0, 2], C[:, 2, 1] + C[:, 1, 2], 1 - trace + 2 * d2, C[:, 1, 0] - C[:, 0, 1]),
-        (C[:, 2, 1] - C[:, 1, 2], C[:, 0, 2] - C[:, 2, 0], C[:, 1, 0] - C[:, 0, 1], 1 + trace),
-    )
-    for branch, comps in enumerate(cases):
-        rows = choice == branch
-        if rows.any():
-            q[rows] = np.stack(comps, axis=1)[rows]
-    return q / np.linalg.norm(q, axis=1)[:, None]
+    q[:, 0] = C[:, 2, 1] - C[:, 1, 2]
+    q[:, 1] = C[:, 0, 2] - C[:, 2, 0]
+    q[:, 2] = C[:, 1, 0] - C[:, 0, 1]
+    q[:, 3] = 1.0 + trace
+    for row in np.flatnonzero(choice != 3):  # rotations past ~90 deg: rare, row by row as scipy
+        i = int(choice[row])
+        j, k = (i + 1) % 3, (i + 2) % 3
+        m = C[row]
+        q[row, i] = 1.0 - trace[row] + 2.0 * m[i, i]
+        q[row, j] = m[j, i] + m[i, j]
+        q[row, k] = m[k, i] + m[i, k]
+        q[row, 3] = m[k, j] - m[j, k]
+    q /= np.sqrt(np.einsum("ki,ki->k", q, q))[:, None]
+    return q
+
+
+_EYE = np.eye(3)
+_AXES = np.arange(3)
 
 
 def beam_state_msg(beam: Any, state: Any, step: int, *, iterations: int = 0, residual: float = 0.0,
