@@ -107,7 +107,13 @@ def with_duration(cfg: Config, duration: float) -> Config:
 
 @dataclass(frozen=True)
 class RunSummary:
-    """What ``flexwing run`` reports (its --json keys: bag, sim_time, wall_time, realtime_factor, steps)."""
+    """What ``flexwing run`` reports (its --json keys: bag, sim_time, wall_time, realtime_factor, steps, ...).
+
+    ``overruns`` and ``worst_lag_s`` are those of a paced run (``run.realtime_factor`` > 0): the
+    steps whose /clock went out later than one step's wall period after it was due, and the
+    largest lateness of any step (s). None when the run was not paced, or was paced where this
+    process cannot see the pacer (dds).
+    """
 
     bag: str | None  # None when the run failed before anything was recorded (no bag is left)
     sim_time: float
@@ -120,6 +126,8 @@ class RunSummary:
     stopped_by: str
     error: str | None = None
     setup_time: float = 0.0
+    overruns: int | None = None
+    worst_lag_s: float | None = None
 
     def as_json(self) -> dict[str, Any]:
         return {
@@ -127,6 +135,7 @@ class RunSummary:
             "realtime_factor": self.realtime_factor, "steps": self.steps, "transport": self.transport,
             "messages": self.messages, "topics": self.topics, "stopped_by": self.stopped_by,
             "error": self.error, "setup_time": self.setup_time,
+            "overruns": self.overruns, "worst_lag_s": self.worst_lag_s,
         }
 
 
@@ -198,11 +207,13 @@ def run_tunnel(
     wall = result.wall_time if result is not None else total
     steps = max(0, counts.get("/wing/state", 0) - 1)
     sim = steps * cfg.run.dt
+    pacing = result.pacing if result is not None else None
     summary = RunSummary(
         bag=str(out) if kept else None, sim_time=sim, wall_time=wall, realtime_factor=sim / wall if wall > 0 else 0.0,
         setup_time=max(0.0, total - wall),
         steps=steps, transport=transport, messages=sum(counts.values()), topics=dict(sorted(counts.items())),
         stopped_by=result.reason if result is not None else "error", error=str(error) if error else None,
+        overruns=pacing["overruns"] if pacing else None, worst_lag_s=pacing["worst_lag_s"] if pacing else None,
     )
     if error is not None:
         error.summary = summary  # type: ignore[attr-defined]

@@ -128,11 +128,18 @@ def _run(args: argparse.Namespace) -> int:
     line.close()
     print(f"done: {summary.steps} steps, {summary.sim_time:.3f} s simulated in {summary.wall_time:.2f} s wall "
           f"(real-time factor {summary.realtime_factor:.3f}; set-up {summary.setup_time:.1f} s), "
-          f"{summary.messages} messages")
+          f"{summary.messages} messages{pacing_note(summary, cfg.run.realtime_factor)}")
     print(f"bag: {summary.bag}")
     print(f"compare SDT with the truth: flexwing compare {summary.bag}")
     write_json(args.json, summary.as_json())
     return 0
+
+
+def pacing_note(summary: RunSummary, factor: float) -> str:
+    """", paced at 1x: 0 overruns, worst lag 0.21 ms" for a paced run, "" otherwise."""
+    if summary.overruns is None or summary.worst_lag_s is None:
+        return f", paced at {factor:g}x (lateness not measured on {summary.transport})" if factor > 0 else ""
+    return f", paced at {factor:g}x: {summary.overruns} overruns, worst lag {summary.worst_lag_s * 1e3:.2f} ms"
 
 
 def register_compare(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]

@@ -19,6 +19,9 @@ from flexwing_ros.nodes.common import (
 from flexwing_ros.transport.api import Context, Node
 from flexwing_ros.transport.pacing import RealtimePacer
 
+#: s before a paced step's due time at which the tunnel stops sleeping and polls the clock
+PACING_SPIN = 2e-4
+
 
 def schedule_index(cfg: Config, t: float) -> int:
     """Index of the schedule row in force at ``t`` (0 for a constant speed)."""
@@ -46,7 +49,9 @@ class TunnelNode(Node):
         self.condition_pub = self.create_publisher(T_CONDITION, CONDITION, CONDITION_QOS)
         self.create_subscription(T_STATE, WING_STATE, self.on_state, COUPLING_QOS)
         self._condition: tuple[float, int, str] | None = None
-        self.pacer = RealtimePacer(self.rtf, tolerance=self.dt / max(self.rtf, 1e-9))
+        # a step later than one step's wall period is an overrun; the last 0.2 ms before a due time
+        # is polled, not slept (sleep overshoots), costing at most a tenth of a core at 2 ms steps
+        self.pacer = RealtimePacer(self.rtf, tolerance=self.dt / max(self.rtf, 1e-9), spin=PACING_SPIN)
 
     def _publish_condition(self, t: float, phase: str | None = None) -> None:
         speed = tunnel_speed(self.cfg.tunnel, t) if self.cfg.tunnel is not None else 0.0
@@ -68,10 +73,11 @@ class TunnelNode(Node):
             self._publish_condition(t, "done")
             if self.pacer.overruns:
                 self.get_logger().warning(f"{self.pacer.overruns} steps fell behind the real-time factor {self.rtf} "
-                                          f"(worst lag {self.pacer.worst_lag:.3f} s)")
+                                          f"by more than {self.pacer.tolerance * 1e3:g} ms "
+                                          f"(worst lag {self.pacer.worst_lag * 1e3:.2f} ms)")
             return
         self._publish_condition(t)
-        self.pacer.wait(t)
+        self.pacer.wait(t)  # measures the step's lateness (the run summary's overruns / worst_lag_s)
         self.clock_pub.publish(msgs.make(T_CLOCK, clock=msgs.time_msg(t)))
 
 

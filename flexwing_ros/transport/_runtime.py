@@ -136,6 +136,17 @@ def clock_gate(typename: str, msg: Any, end_ns: int | None) -> bool:
     return end_ns is None or typename != CLOCK_TYPE or msgs.time_to_ns(msg.clock) <= end_ns
 
 
+def pacing_report(nodes: Any) -> dict[str, Any] | None:
+    """The report of the first node pacing the graph (an active ``pacer``: RealtimePacer), or None."""
+    from flexwing_ros.transport.pacing import RealtimePacer
+
+    for node in nodes:
+        pacer = getattr(node, "pacer", None)
+        if isinstance(pacer, RealtimePacer) and pacer.active:
+            return pacer.report()
+    return None
+
+
 def timed_out(timeout: float | None, sim_ns: int) -> TransportError:
     return TransportError(
         f"the graph did not finish within {timeout:g} s of wall time (at sim time {sim_ns * 1e-9:.6f} s)"

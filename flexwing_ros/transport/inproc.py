@@ -177,6 +177,7 @@ class InprocGraph:
                 f"interrupted ({rt.signal_name(exc)}) {who}at sim time {self.sim_ns * 1e-9:.6f} s"
             ) from None
         finally:
+            pacing = rt.pacing_report(s.node for s in self.slots)
             for slot in self.slots:
                 slot.node.destroy_node()
         if self.end_reached and reason == "quiescent":
@@ -191,6 +192,7 @@ class InprocGraph:
             published=dict(self.pub_counts),
             delivered=delivered,
             nodes=tuple(s.node.get_name() for s in self.slots),
+            pacing=pacing,
         )
 
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Any, Callable
 
 #: progress(sim_time_s, wall_time_s), called about twice a second and once at the end.
 Progress = Callable[[float, float], None]
@@ -22,6 +22,10 @@ class GraphResult:
         published: messages published per topic.
         delivered: callbacks' deliveries executed (inproc) or messages taken (dds, all nodes).
         nodes: node names in factory order.
+        pacing: the report of the node that paced the run against the wall clock (a
+            ``RealtimePacer``'s ``report()``: overruns, worst_lag_s, paced_steps, tolerance_s,
+            factor), None when nothing was paced or the transport cannot see it (dds: the pacer
+            lives in the tunnel's own process).
     """
 
     transport: str
@@ -31,6 +35,7 @@ class GraphResult:
     published: dict[str, int] = field(default_factory=dict)
     delivered: int = 0
     nodes: tuple[str, ...] = ()
+    pacing: dict[str, Any] | None = None
 
     @property
     def realtime_factor(self) -> float:

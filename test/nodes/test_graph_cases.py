@@ -92,6 +92,17 @@ def test_realtime_factor_paces_the_clock(small_cfg, tmp_path):
     assert summary.wall_time >= 0.75  # sleeps hold the pace; the solver alone needs ~0.05 s here
 
 
+def test_paced_run_reports_overruns_and_worst_lag(small_cfg, tmp_path):
+    """A paced run's summary (and --json) carry the pacer's overruns and worst lag; an unpaced one null."""
+    paced = run_tunnel(replace(small_cfg, run=replace(small_cfg.run, duration=0.01, realtime_factor=0.5)),
+                       tmp_path / "paced")
+    assert paced.overruns is not None and 0 <= paced.overruns <= paced.steps
+    assert paced.worst_lag_s is not None and paced.worst_lag_s >= 0.0
+    assert (paced.as_json()["overruns"], paced.as_json()["worst_lag_s"]) == (paced.overruns, paced.worst_lag_s)
+    fast = run_tunnel(replace(small_cfg, run=replace(small_cfg.run, duration=0.004)), tmp_path / "fast")
+    assert fast.overruns is None and fast.worst_lag_s is None and fast.as_json()["overruns"] is None
+
+
 def test_structure_start_delay_holds_the_first_state(small_cfg, tmp_path):
     """The start_delay parameter (for ros2 launch) delays step 0 by that much wall time, nothing else."""
     import time as _time

@@ -40,6 +40,45 @@ def test_pacer_holds_the_factor_and_counts_overruns() -> None:
     assert fast.wait(1e6) == 0.0 and len(clock.slept) == 1
 
 
+def test_pacer_measures_every_steps_lateness() -> None:
+    """Each paced step's lateness is measured when wait returns: a sleep that overshoots counts
+    as much as a step that arrived late; worst_lag is the largest of any step, overruns those
+    past the tolerance."""
+    clock = FakeClock()
+    overshoot = [3e-4, 0.0, 2.5e-3]
+
+    def late_sleep(dt: float) -> None:  # a sleep that wakes up late by the next overshoot
+        clock.sleep(dt + overshoot.pop(0))
+
+    pacer = RealtimePacer(1.0, tolerance=2e-3, clock=clock, sleep=late_sleep)
+    pacer.wait(0.0)
+    assert pacer.wait(0.002) == pytest.approx(3e-4)   # slept 2 ms, woke 0.3 ms late
+    assert pacer.wait(0.004) == pytest.approx(0.0, abs=1e-12)
+    clock.t += 0.0035                                 # the step itself took 3.5 ms
+    assert pacer.wait(0.006) == pytest.approx(1.5e-3)  # late on arrival: no sleep, not an overrun
+    assert pacer.wait(0.010) == pytest.approx(2.5e-3)  # an overshoot past the tolerance: an overrun
+    assert pacer.steps == 4 and pacer.overruns == 1
+    assert pacer.worst_lag == pytest.approx(2.5e-3)
+    assert pacer.report() == {"overruns": 1, "worst_lag_s": pacer.worst_lag, "paced_steps": 4,
+                              "tolerance_s": 2e-3, "factor": 1.0}
+
+
+def test_pacer_polls_the_last_stretch_instead_of_sleeping() -> None:
+    clock = FakeClock()
+    polls = []
+
+    def ticking() -> float:  # every read of the clock moves it 50 us on
+        polls.append(clock.t)
+        clock.t += 5e-5
+        return clock.t
+
+    pacer = RealtimePacer(1.0, tolerance=2e-3, spin=2e-4, clock=ticking, sleep=clock.sleep)
+    pacer.wait(0.0)
+    lag = pacer.wait(0.002)
+    assert clock.slept == [pytest.approx(2e-3 - 5e-5 - 2e-4)]  # slept to 0.2 ms short of the due time
+    assert 0.0 <= lag < 5e-5 + 1e-12 and len(polls) >= 5      # then polled up to it
+
+
 @pytest.mark.slow
 def test_partial_factories_cross_into_dds_processes() -> None:
     """functools.partial(NodeClass, config...) is how graphs pass configs; it must pickle."""
