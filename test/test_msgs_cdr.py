@@ -158,3 +158,29 @@ def test_builder_defaults_are_fresh_per_message() -> None:
     a, b = msgs.make(msgs.T_IMU), msgs.make(msgs.T_IMU)
     assert a.header is not b.header and a.orientation_covariance is not b.orientation_covariance
     assert msgs.make(msgs.T_STATE, positions=np.ones((2, 3))).positions.shape == (6,)
+
+
+# --- the inproc publisher's stamp rule, decided once per type, is api.record_stamp_ns's ----
+
+class _ClockNode:
+    class _Clock:
+        def now(self):
+            from flexwing_ros.transport.api import Time
+
+            return Time(777)
+
+    def get_clock(self):
+        return self._Clock()
+
+
+def test_stamp_rule_is_record_stamp_ns() -> None:
+    from flexwing_ros.transport import _runtime as rt
+    from flexwing_ros.transport.api import record_stamp_ns
+
+    rng = np.random.default_rng(7)
+    node = _ClockNode()
+    for typename in sorted(msgs.TYPESTORE.types):
+        msg = random_msg(typename, rng)
+        rule = rt.stamp_rule(typename)
+        got = rule(msg) if rule is not None else node.get_clock().now().nanoseconds
+        assert got == record_stamp_ns(node, typename, msg), typename

@@ -61,13 +61,15 @@ class Current:
     """Which node is executing (named when SIGINT interrupts the graph)."""
 
     node: str | None = None
-    sim_ns: int = 0
+    sim_ns: int = 0  # kept for callers that set it; the executors no longer do per callback
 
 
 def call(node: Node, current: Current, fn: Callable[..., Any], *args: Any) -> None:
-    """Run one callback of ``node``; any exception becomes a NodeFailure naming node and sim time."""
+    """Run one callback of ``node``; any exception becomes a NodeFailure naming node and sim time.
+
+    Runs once per delivery: it only names the node (the sim time is read when something fails).
+    """
     current.node = node.get_name()
-    current.sim_ns = node_time_ns(node)
     try:
         fn(*args)
     except (NodeFailure, HookFailure):
@@ -129,6 +131,17 @@ def check_topic_type(types: dict[str, str], topic: str, typename: str, where: st
     known = types.setdefault(topic, typename)
     if known != typename:
         raise TransportError(f"{where}: topic {topic} carries {known}, not {typename}")
+
+
+def stamp_rule(typename: str) -> Callable[[Any], int] | None:
+    """``api.record_stamp_ns``'s rule for ``typename``, decided once: the time a /clock message
+    carries, or the stamp of a message's ``header``; None: the publishing node's clock."""
+    if typename == CLOCK_TYPE:
+        return lambda msg: msgs.time_to_ns(msg.clock)
+    for name, ftype in msgs.TYPESTORE.get_msgdef(typename).fields:  # a `header` field with a `stamp`
+        if name == "header" and ftype[0] == 2 and any(f == "stamp" for f, _ in msgs.TYPESTORE.get_msgdef(ftype[1]).fields):
+            return lambda msg: msgs.time_to_ns(msg.header.stamp)
+    return None
 
 
 def clock_gate(typename: str, msg: Any, end_ns: int | None) -> bool:

@@ -13,8 +13,9 @@ a subscriber must treat what it receives as read-only.
 from __future__ import annotations
 
 import collections
+import functools
 import time
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 from flexwing_ros import msgs
 from flexwing_ros.errors import FlexwingError, TransportError
@@ -29,7 +30,6 @@ from flexwing_ros.transport.api import (
     StopPredicate,
     Subscription,
     Timer,
-    record_stamp_ns,
 )
 from flexwing_ros.transport.result import GraphResult, Progress, ProgressMeter
 
@@ -59,10 +59,7 @@ class _Backend:
         rt.check_topic_type(graph.types, pub.topic_name, pub.typename, pub.node.get_name())
         graph.pub_counts.setdefault(pub.topic_name, 0)
 
-        def send(msg: Any, pub: Publisher = pub) -> None:
-            graph._publish(pub, msg)
-
-        pub._send = send
+        pub._send = graph._sender(pub)
 
     def add_subscription(self, sub: Subscription) -> None:
         rt.check_not_started(self.graph.started, sub.node, "subscription")
@@ -108,27 +105,50 @@ class InprocGraph:
             targets.append(slot)
 
     def _publish(self, pub: Publisher, msg: Any) -> None:
-        if not self.started:
-            raise TransportError(
-                f"node '{pub.node.get_name()}' published on {pub.topic_name} before the graph "
-                "started; publish from start() or from a callback"
-            )
-        if not rt.clock_gate(pub.typename, msg, self.end_ns):
-            self.end_reached = True
-            return
-        topic = pub.topic_name
-        self.pub_counts[topic] += 1
-        if pub.typename == CLOCK_TYPE:
-            self.sim_ns = max(self.sim_ns, msgs.time_to_ns(msg.clock))
-        if self.recorder is not None or self.until is not None:
-            stamp = record_stamp_ns(pub.node, pub.typename, msg)
-            data = msgs.serialize(msg, pub.typename)
-            if self.recorder is not None:
-                rt.run_hook(self.recorder, topic, pub.typename, stamp, data)
-            if self.until is not None and rt.run_hook(self.until, topic, pub.typename, stamp, data):
-                self.stop_requested = True
-        for slot in self.routes.get(topic, ()):
-            self.queue.append((slot, topic, msg))
+        self._sender(pub)(msg)
+
+    def _sender(self, pub: Publisher) -> Callable[[Any], None]:
+        """The publish function of ``pub``: everything that depends only on the publisher (its
+        topic's routes, the stamp rule and serializer of its type, whether anything records)
+        decided once, so a publish costs the serialization and the bag write, little more."""
+        graph = self
+        topic, typename = pub.topic_name, pub.typename
+        routes = self.routes.setdefault(topic, [])  # filled in as subscriptions are made; same list
+        queue_append = self.queue.append
+        counts = self.pub_counts
+        is_clock = typename == CLOCK_TYPE
+        rule = rt.stamp_rule(typename)
+        serialize = functools.partial(msgs.serialize, typename=typename)
+
+        def send(msg: Any) -> None:
+            if not graph.started:
+                raise TransportError(
+                    f"node '{pub.node.get_name()}' published on {topic} before the graph "
+                    "started; publish from start() or from a callback"
+                )
+            if is_clock:
+                now = msgs.time_to_ns(msg.clock)
+                if graph.end_ns is not None and now > graph.end_ns:  # /clock beyond the end is held back
+                    graph.end_reached = True
+                    return
+                if now > graph.sim_ns:
+                    graph.sim_ns = now
+            counts[topic] += 1
+            recorder, until = graph.recorder, graph.until
+            if recorder is not None or until is not None:
+                stamp = rule(msg) if rule is not None else pub.node.get_clock().now().nanoseconds
+                data = serialize(msg)
+                try:
+                    if recorder is not None:
+                        recorder(topic, typename, stamp, data)
+                    if until is not None and until(topic, typename, stamp, data):
+                        graph.stop_requested = True
+                except Exception as exc:
+                    raise rt.HookFailure(exc) from exc
+            for slot in routes:
+                queue_append((slot, topic, msg))
+
+        return send
 
     def run(self, progress: Progress | None = None, timeout: float | None = None) -> GraphResult:
         """Start every node (factory order) and execute until quiescent, stopped or failed."""
