@@ -3,6 +3,7 @@
     .venv/bin/python benchmarks/bench_graph.py [--config config/meng2021.yaml] [--duration 1.0] [--dds]
         [--chunk-period S]
     .venv/bin/python benchmarks/bench_graph.py --busy 2 [--duration 1.0]
+    .venv/bin/python benchmarks/bench_graph.py --paced 60   # run.realtime_factor 1 for 60 s simulated
 
 ``--busy N`` runs the graph beside N busy loops (a shared machine), each case in a fresh process:
 the default ``run.blas_threads`` (1), one thread forced from the environment before numpy loads
@@ -12,10 +13,18 @@ and prints their ms/step and ratios to the forced case.
 Runs the default tunnel test for a short simulated time on inproc (and optionally on dds), reports
 the real-time factor of the running graph (set-up excluded), the wall time per coupled step, and,
 on inproc, the time each node spends in its callbacks per step (the rest is the executor, message
-construction and serialization, and the bag writer).
+construction and serialization, and the bag writer), the per-message cost of serializing the run's
+messages (flexwing_ros.msgs against rosbags) and of the bag writer, and the start-up before step
+0 in a fresh process, twice: with an empty numba cache (NUMBA_CACHE_DIR a new directory: every
+kernel compiled) and again with that cache warm. ``--paced S`` runs S simulated seconds at
+``run.realtime_factor: 1`` and prints the pacer's overruns and worst lag.
 """
 
 from __future__ import annotations
+
+import time
+
+T_START = time.perf_counter()  # the start-up figure counts from here (plus the interpreter's own start)
 
 import argparse
 import collections
@@ -24,7 +33,6 @@ import os
 import platform
 import shutil
 import tempfile
-import time
 from pathlib import Path
 
 from flexwing_ros.config import load_config
@@ -149,8 +157,100 @@ def bag_writer(src: Path, steps: int, dt: float, tmp: Path) -> None:
             rec.close()
         size = rec.mcap_path.stat().st_size
         chunks = bagmod.verify_bag(rec.path).chunks
-        print(f"  chunk period {period:g} s ({label:10s}) {1e6 * best / steps:7.1f} us/step  "
+        print(f"  chunk period {period:g} s ({label:10s}) {1e6 * best / steps:7.1f} us/step "
+              f"{1e6 * best / len(messages):5.1f} us/message "
               f"{chunks:5d} chunks  {size / 1e6:6.2f} MB")
+
+
+def message_path(src: Path) -> None:
+    """Per-message serialization of the run's messages: msgs.serialize (generated per type) and
+    rosbags' serialize_cdr (the reference), best of 3 over all of them."""
+    from flexwing_ros import bag as bagmod
+    from flexwing_ros import msgs
+
+    decoded = [(m.typename, msgs.deserialize(m.data, m.typename)) for m in bagmod.read_messages(src)]
+    print(f"\nserializing the run's {len(decoded)} messages (per message, best of 3):")
+    for label, fn in (("flexwing_ros.msgs.serialize", msgs.serialize), ("rosbags serialize_cdr", msgs.serialize_reference)):
+        best = float("inf")
+        for _ in range(3):
+            t0 = time.perf_counter()
+            for typename, msg in decoded:
+                fn(msg, typename)
+            best = min(best, time.perf_counter() - t0)
+        print(f"  {label:28s} {1e6 * best / len(decoded):7.2f} us/message")
+
+
+def _startup_child(config: str) -> None:
+    """Child mode: seconds from process start (interpreter included) to step 0 on the graph."""
+    import json
+
+    from flexwing_ros import bag as bagmod
+
+    first: list[float] = []
+    write = bagmod.BagRecorder.write
+
+    def spy(self, topic, *rest):  # the structure's step 0 reaching the bag
+        if topic == "/wing/state" and not first:
+            first.append(time.perf_counter())
+        return write(self, topic, *rest)
+
+    bagmod.BagRecorder.write = spy
+    cfg = load_config(config)
+    tmp = Path(tempfile.mkdtemp())
+    try:
+        s = run_tunnel(cfg, tmp / "run", duration=2 * cfg.run.dt)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    print(json.dumps({"to_step0": first[0] - T_START + _interpreter_start(), "setup": s.setup_time}))
+
+
+def _interpreter_start() -> float:
+    """s from the process start to this module's first line (the interpreter and site)."""
+    try:
+        with open(f"/proc/{os.getpid()}/stat") as fh:
+            started = int(fh.read().rsplit(")", 1)[1].split()[19]) / os.sysconf("SC_CLK_TCK")
+        with open("/proc/uptime") as fh:
+            now = float(fh.read().split()[0])
+        return max(0.0, (now - started) - (time.perf_counter() - T_START))
+    except (OSError, ValueError, IndexError):
+        return 0.0
+
+
+def startup(config: str) -> None:
+    """Start-up before step 0 in a fresh process: empty numba cache, then the same cache warm."""
+    import json
+    import subprocess
+    import sys
+
+    cache = Path(tempfile.mkdtemp(prefix="numba-cache-"))
+    try:
+        rows = []
+        for label in ("first run (numba cache empty)", "later run (numba cache warm)"):
+            out = subprocess.run([sys.executable, __file__, "--config", config, "--startup-child"],
+                                 env={**os.environ, "NUMBA_CACHE_DIR": str(cache)}, capture_output=True,
+                                 text=True, check=True, timeout=1800).stdout
+            rows.append((label, json.loads(out.strip().splitlines()[-1])))
+    finally:
+        shutil.rmtree(cache, ignore_errors=True)
+    print("\nstart-up before step 0 (fresh process: interpreter, imports, config, set-up, the initial equilibrium):")
+    for label, r in rows:
+        print(f"  {label:32s} {r['to_step0']:6.2f} s   (run_tunnel set-up {r['setup']:.2f} s)")
+
+
+def paced(config: str, duration: float) -> None:
+    """``run.realtime_factor: 1`` for ``duration`` simulated seconds: the pacer's overruns and worst lag."""
+    import dataclasses
+
+    cfg = load_config(config)
+    cfg = dataclasses.replace(cfg, run=dataclasses.replace(cfg.run, realtime_factor=1.0))
+    tmp = Path(tempfile.mkdtemp())
+    try:
+        run_tunnel(cfg, tmp / "warm", duration=10 * cfg.run.dt)
+        s = run_tunnel(cfg, tmp / "paced", duration=duration)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    print(f"\npaced at 1x, {s.steps} steps ({s.sim_time:g} s simulated) in {s.wall_time:.2f} s wall: "
+          f"{s.overruns} steps later than {1e3 * cfg.run.dt:g} ms, worst lag {1e3 * (s.worst_lag_s or 0.0):.3f} ms")
 
 
 def main() -> None:
@@ -160,6 +260,9 @@ def main() -> None:
     ap.add_argument("--dds", action="store_true", help="also run on dds")
     ap.add_argument("--busy", type=int, metavar="N", help="run beside N busy loops, per BLAS-thread setting")
     ap.add_argument("--case-threads", type=int, help=argparse.SUPPRESS)  # child mode of --busy
+    ap.add_argument("--startup-child", action="store_true", help=argparse.SUPPRESS)  # child mode of the start-up
+    ap.add_argument("--paced", type=float, metavar="S", help="only: S simulated seconds at run.realtime_factor 1")
+    ap.add_argument("--no-startup", action="store_true", help="skip the start-up figures (two fresh processes)")
     ap.add_argument("--chunk-period", type=float, metavar="S",
                     help="record with this bag chunk period (simulated s; default flexwing_ros.bag.CHUNK_PERIOD)")
     args = ap.parse_args()
@@ -170,8 +273,15 @@ def main() -> None:
     if args.case_threads is not None:
         _one_case(args.config, args.duration, args.case_threads or None)
         return
+    if args.startup_child:
+        _startup_child(args.config)
+        return
     cfg = load_config(args.config)
-    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, python {platform.python_version()}")
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, python {platform.python_version()}, "
+          f"load average {os.getloadavg()[0]:.2f}")
+    if args.paced is not None:
+        paced(args.config, args.paced)
+        return
     if args.busy:
         print(f"config {cfg.name}, {args.duration:g} s simulated, beside {args.busy} busy loops:")
         busy(args.config, args.duration, args.busy)
@@ -194,6 +304,9 @@ def main() -> None:
         print(f"  {'executor+bag+msgs':18s} {1e3 * rest / s.steps:8.3f} ms/step  {100 * rest / s.wall_time:5.1f} %")
         print("  (the bag writer runs inside each publishing callback: see the next figures)")
         bag_writer(tmp / "inproc", s.steps, cfg.run.dt, tmp)
+        message_path(tmp / "inproc")
+        if not args.no_startup:
+            startup(args.config)
         if args.dds:
             d = run_tunnel(cfg, tmp / "dds", duration=args.duration, transport="dds")
             print(f"\ndds: {d.steps} steps in {d.wall_time:.2f} s -> {1e3 * d.wall_time / d.steps:.2f} ms/step, "
