@@ -58,8 +58,8 @@ def beam_state_msg(beam: Any, state: Any, step: int, *, iterations: int = 0, res
     (``kinematics``: the state's nodal kinematics if the caller has them already)."""
     kin = beam.kinematics(state.q, state.qd, state.qdd) if kinematics is None else kinematics
     quat = quaternions(kin.rotations)  # [x, y, z, w], the ROS order
-    return msgs.make(
-        T_STATE, header=msgs.header(state.t, "wing"), step=step, num_elements=beam.n_elements,
+    return _STATE(
+        header=msgs.header(state.t, "wing"), step=step, num_elements=beam.n_elements,
         span=float(beam.sections.length),
         strains=beam.full_strains(state.q), strain_rates=beam.full_strains(state.qd),
         strain_accelerations=beam.full_strains(state.qdd),
@@ -88,14 +88,23 @@ def beam_state_of(beam: Any, msg: Any) -> Any:
 def aero_loads_msg(loads: Any, step: int, gust_velocity: float = 0.0) -> Any:
     """flexwing_msgs/AeroLoads of core aerodynamic loads (nodal forces and moments in B)."""
     res = loads.result
-    spanwise = np.asarray(getattr(res, "spanwise_cl", np.zeros(0)) if res is not None else np.zeros(0), float)
-    drag = float(getattr(res, "induced_drag", 0.0) or 0.0) if res is not None else 0.0
-    return msgs.make(
-        T_LOADS, header=msgs.header(loads.t, "wing"), step=step, node_forces=loads.forces,
-        node_moments=loads.moments, spanwise_cl=spanwise, lift=float(loads.lift), induced_drag=drag,
-        cl=float(loads.CL), cdi=float(getattr(res, "CDi", 0.0) or 0.0) if res is not None else 0.0,
-        cm=float(getattr(res, "CM", 0.0) or 0.0) if res is not None else 0.0, gust_velocity=gust_velocity,
+    if res is None:
+        spanwise, drag, cdi, cm = _EMPTY, 0.0, 0.0, 0.0
+    else:
+        spanwise = getattr(res, "spanwise_cl", _EMPTY)
+        drag = float(getattr(res, "induced_drag", 0.0) or 0.0)
+        cdi = float(getattr(res, "CDi", 0.0) or 0.0)
+        cm = float(getattr(res, "CM", 0.0) or 0.0)
+    return _LOADS(
+        header=msgs.header(loads.t, "wing"), step=step, node_forces=loads.forces, node_moments=loads.moments,
+        spanwise_cl=spanwise, lift=loads.lift, induced_drag=drag, cl=loads.CL, cdi=cdi, cm=cm,
+        gust_velocity=gust_velocity,
     )
+
+
+_EMPTY = np.zeros(0)
+_LOADS = msgs.builder(T_LOADS)
+_STATE = msgs.builder(T_STATE)
 
 
 def aero_loads_of(msg: Any, rotations: np.ndarray) -> Any:

@@ -83,10 +83,14 @@ def _cls(typename: str) -> type:
     return TYPESTORE.types[typename]
 
 
+_TIME = TYPESTORE.types["builtin_interfaces/msg/Time"]  # fields (sec, nanosec)
+_HEADER = TYPESTORE.types["std_msgs/msg/Header"]  # fields (stamp, frame_id)
+
+
 def time_msg(t: float) -> Any:
     """``builtin_interfaces/msg/Time`` for simulated time ``t`` seconds (t >= 0)."""
     ns = round(t * 1e9)
-    return _cls("builtin_interfaces/msg/Time")(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+    return _TIME(ns // 1_000_000_000, ns % 1_000_000_000)
 
 
 def time_to_ns(stamp: Any) -> int:
@@ -102,7 +106,8 @@ def stamp_seconds(stamp: Any) -> float:
 
 def header(t: float, frame_id: str = "wing") -> Any:
     """``std_msgs/msg/Header`` stamped at simulated time ``t``."""
-    return _cls("std_msgs/msg/Header")(stamp=time_msg(t), frame_id=frame_id)
+    ns = round(t * 1e9)
+    return _HEADER(_TIME(ns // 1_000_000_000, ns % 1_000_000_000), frame_id)
 
 
 def make(typename: str, **fields: Any) -> Any:

@@ -76,10 +76,11 @@ def preflight(cfg: Config) -> None:
                 where = "wing.section.inertia" if len(cfg.wing.section) == 1 else f"wing.section[{i}].inertia"
                 raise ConfigError("expected a positive torsional inertia for a time-domain run (with none, the "
                                   "twist degree of freedom has no mass and the step cannot be solved)", where)
-    assembly.structural_model(cfg)
     if cfg.aero is not None:
-        assembly.build_model(cfg)
+        assembly.build_model(cfg)  # builds the structure too (the same build_structure of cfg.wing)
         assembly.gust_generator(cfg)
+    else:
+        assembly.structural_model(cfg)
     if cfg.sensors is not None and cfg.sensors.fbg is not None:
         assembly.shape_sensing(cfg)
     if cfg.sensors is not None and cfg.sensors.adxl345 is not None:
