@@ -9,10 +9,47 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy.spatial.transform import Rotation
-
 from flexwing_ros import msgs
 from flexwing_ros.msgs import T_LOADS, T_STATE
+
+
+def quaternions(rotations: np.ndarray) -> np.ndarray:
+    """(K, 4) unit quaternions [x, y, z, w] of (K, 3, 3) rotation matrices.
+
+    scipy's ``Rotation.from_matrix(...).as_quat()`` (the same branch per matrix, so the same sign;
+    equal to round-off, test/nodes/test_convert.py) in a few vectorized operations: scipy's costs
+    ~100 us a call in array-API dispatch, once per step for /wing/state. A matrix that is not
+    orthogonal to 1e-12 (which scipy first projects with an SVD) goes to scipy.
+    """
+    C = np.asarray(rotations, dtype=float)
+    off = C @ C.transpose(0, 2, 1) - _EYE  # scipy's own test: within 1e-12 of orthogonal (stricter here)
+    if C.shape[0] == 0 or np.abs(off).max() > 1e-12 or np.linalg.det(C).min() <= 0:
+        from scipy.spatial.transform import Rotation
+
+        return Rotation.from_matrix(C).as_quat()
+    diag = C[:, _AXES, _AXES]
+    trace = diag.sum(axis=1)
+    choice = np.argmax(np.column_stack((diag, trace)), axis=1)
+    # branch 3 (the trace largest: every small rotation) for all rows, then the others
+    q = np.empty((C.shape[0], 4))
+    q[:, 0] = C[:, 2, 1] - C[:, 1, 2]
+    q[:, 1] = C[:, 0, 2] - C[:, 2, 0]
+    q[:, 2] = C[:, 1, 0] - C[:, 0, 1]
+    q[:, 3] = 1.0 + trace
+    for row in np.flatnonzero(choice != 3):  # rotations past ~90 deg: rare, row by row as scipy
+        i = int(choice[row])
+        j, k = (i + 1) % 3, (i + 2) % 3
+        m = C[row]
+        q[row, i] = 1.0 - trace[row] + 2.0 * m[i, i]
+        q[row, j] = m[j, i] + m[i, j]
+        q[row, k] = m[k, i] + m[i, k]
+        q[row, 3] = m[k, j] - m[j, k]
+    q /= np.sqrt(np.einsum("ki,ki->k", q, q))[:, None]
+    return q
+
+
+_EYE = np.eye(3)
+_AXES = np.arange(3)
 
 
 def beam_state_msg(beam: Any, state: Any, step: int, *, iterations: int = 0, residual: float = 0.0,
@@ -20,9 +57,9 @@ def beam_state_msg(beam: Any, state: Any, step: int, *, iterations: int = 0, res
     """flexwing_msgs/BeamState (the truth) of a core :class:`~flexwing_ros.core.beam.BeamState`
     (``kinematics``: the state's nodal kinematics if the caller has them already)."""
     kin = beam.kinematics(state.q, state.qd, state.qdd) if kinematics is None else kinematics
-    quat = Rotation.from_matrix(kin.rotations).as_quat()  # [x, y, z, w], the ROS order
-    return msgs.make(
-        T_STATE, header=msgs.header(state.t, "wing"), step=step, num_elements=beam.n_elements,
+    quat = quaternions(kin.rotations)  # [x, y, z, w], the ROS order
+    return _STATE(
+        header=msgs.header(state.t, "wing"), step=step, num_elements=beam.n_elements,
         span=float(beam.sections.length),
         strains=beam.full_strains(state.q), strain_rates=beam.full_strains(state.qd),
         strain_accelerations=beam.full_strains(state.qdd),
@@ -51,14 +88,23 @@ def beam_state_of(beam: Any, msg: Any) -> Any:
 def aero_loads_msg(loads: Any, step: int, gust_velocity: float = 0.0) -> Any:
     """flexwing_msgs/AeroLoads of core aerodynamic loads (nodal forces and moments in B)."""
     res = loads.result
-    spanwise = np.asarray(getattr(res, "spanwise_cl", np.zeros(0)) if res is not None else np.zeros(0), float)
-    drag = float(getattr(res, "induced_drag", 0.0) or 0.0) if res is not None else 0.0
-    return msgs.make(
-        T_LOADS, header=msgs.header(loads.t, "wing"), step=step, node_forces=loads.forces,
-        node_moments=loads.moments, spanwise_cl=spanwise, lift=float(loads.lift), induced_drag=drag,
-        cl=float(loads.CL), cdi=float(getattr(res, "CDi", 0.0) or 0.0) if res is not None else 0.0,
-        cm=float(getattr(res, "CM", 0.0) or 0.0) if res is not None else 0.0, gust_velocity=gust_velocity,
+    if res is None:
+        spanwise, drag, cdi, cm = _EMPTY, 0.0, 0.0, 0.0
+    else:
+        spanwise = getattr(res, "spanwise_cl", _EMPTY)
+        drag = float(getattr(res, "induced_drag", 0.0) or 0.0)
+        cdi = float(getattr(res, "CDi", 0.0) or 0.0)
+        cm = float(getattr(res, "CM", 0.0) or 0.0)
+    return _LOADS(
+        header=msgs.header(loads.t, "wing"), step=step, node_forces=loads.forces, node_moments=loads.moments,
+        spanwise_cl=spanwise, lift=loads.lift, induced_drag=drag, cl=loads.CL, cdi=cdi, cm=cm,
+        gust_velocity=gust_velocity,
     )
+
+
+_EMPTY = np.zeros(0)
+_LOADS = msgs.builder(T_LOADS)
+_STATE = msgs.builder(T_STATE)
 
 
 def aero_loads_of(msg: Any, rotations: np.ndarray) -> Any:
