@@ -7,7 +7,7 @@ CONFIG ?= config/meng2021.yaml
 # pytest workers: the suite is sized for the 2-core machines CI runs on
 JOBS ?= 2
 
-.PHONY: run test test-fast test-interop venv-ros bench install clean
+.PHONY: run test test-fast test-interop venv-ros sharpy-venv bench install clean
 
 $(STAMP): setup.py setup.cfg
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -48,6 +48,19 @@ venv-ros: $(ROS_STAMP)
 # Our dds graph against a real rclpy node, and the ros transport on rclpy (loopback only).
 test-interop: $(STAMP) $(ROS_STAMP)
 	$(PY) -m pytest -q -m interop test/transport test/nodes
+
+# SHARPy 2.4 for benchmarks/bench_sharpy.py, in a venv outside the repo (nothing of it is committed).
+# Its wheel carries prebuilt xbeam (Fortran) and UVLM (C++) libraries that need the system's LAPACK
+# and libgfortran. Its own dependency list drags in jupyterlab and an unpinned jax that pip cannot
+# resolve with its numpy<2; the packages a dynamic coupled run imports are installed instead.
+SHARPY_VENV ?= /work/sharpy-venv
+sharpy-venv:
+	@ldconfig -p | grep -q libgfortran.so.5 && ldconfig -p | grep -q liblapack.so.3 || \
+		{ echo "SHARPy's libraries need liblapack3 and libgfortran5 (apt-get install liblapack3 libgfortran5)"; exit 1; }
+	test -x $(SHARPY_VENV)/bin/python || $(PYTHON) -m venv $(SHARPY_VENV)
+	$(SHARPY_VENV)/bin/python -m pip install --quiet --no-deps ic-sharpy==2.4
+	$(SHARPY_VENV)/bin/python -m pip install --quiet 'numpy<2' 'scipy<1.14' configobj h5py sympy matplotlib \
+		colorama dill pandas control openpyxl lxml PySocks PyYAML 'jax<0.4.31' 'jaxlib<0.4.31'
 
 bench: $(STAMP)
 	@for b in benchmarks/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
