@@ -114,13 +114,17 @@ def flutter_search(
     scan_step: float | None = None,
     model: AeroelasticModel | None = None,
     on_probe: Callable[[FlutterProbe], None] | None = None,
+    workers: int = 1,
 ) -> tuple[dict[str, Any], FlutterResult]:
-    """The time-domain nonlinear flutter boundary between ``low`` and ``high`` m/s."""
+    """The time-domain nonlinear flutter boundary between ``low`` and ``high`` m/s.
+
+    ``workers`` > 1 runs the scan's transients in that many processes (the same probes and numbers
+    as ``workers`` 1, see :func:`~flexwing_ros.core.aeroelastic.flutter.flutter_boundary`)."""
     if not 0 < low < high:
         raise UsageError(f"need 0 < LO < HI, got {low} {high}")
     model = build_model(cfg) if model is None else model
     res = flutter_boundary(model, low, high, settings, tolerance=tolerance, max_probes=max_probes, scan_step=scan_step,
-                           on_probe=on_probe)
+                           on_probe=on_probe, workers=workers)
     b = res.boundary
     doc = {
         "config": cfg.name,

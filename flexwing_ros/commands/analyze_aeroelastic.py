@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import time
 
@@ -49,6 +50,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                    help="m/s between the scan probes from LO up (default 1; 0 = bracket from LO and HI only)")
     f.add_argument("--subiterations", type=int, default=0, help="predictor-corrector passes per step (default 0)")
     f.add_argument("--alpha-deg", type=float, default=None, help="root angle of attack, deg (default: the config's)")
+    f.add_argument("--workers", type=int, default=None,
+                   help="processes for the scan's transients (default: the cores available, at most 2; "
+                        "1 = serial; the result is the same)")
     add_output_args(f)
     f.set_defaults(func=_flutter)
 
@@ -62,6 +66,16 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     g.add_argument("--subiterations", type=int, default=0)
     add_output_args(g)
     g.set_defaults(func=_gust)
+
+
+def default_workers() -> int:
+    """The flutter scan's processes: one per available core, at most 2 (each probe is one core's
+    work; beyond 2 the speeds run ahead of the first unstable one are mostly wasted)."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        cores = os.cpu_count() or 1
+    return max(1, min(2, cores))
 
 
 def _positive(name: str, value: float | None) -> None:
@@ -127,6 +141,9 @@ def _flutter(args: argparse.Namespace) -> int:
                              skip=args.skip, subiterations=args.subiterations)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
+    workers = default_workers() if args.workers is None else args.workers
+    if workers < 1:
+        raise UsageError(f"--workers must be >= 1, got {workers}")
     lo, hi = args.speeds
     n_scan = int((hi - lo) / args.scan_step) + 1 if args.scan_step else 2
     prog = Progress("flutter", n_scan + args.max_probes)
@@ -138,10 +155,12 @@ def _flutter(args: argparse.Namespace) -> int:
 
     t0 = time.perf_counter()
     doc, res = flutter_search(cfg, lo, hi, st, tolerance=args.tolerance, max_probes=args.max_probes,
-                              scan_step=args.scan_step or None, model=model, on_probe=on_probe)
+                              scan_step=args.scan_step or None, model=model, on_probe=on_probe, workers=workers)
     prog.close()
     doc["search_wall_time"] = time.perf_counter() - t0
-    print(f"time-domain flutter search, {cfg.name} ({len(res.probes)} probes, {doc['search_wall_time']:.0f} s):")
+    doc["workers"] = workers
+    print(f"time-domain flutter search, {cfg.name} ({len(res.probes)} probes, {doc['search_wall_time']:.0f} s, "
+          f"{workers} process{'es' if workers > 1 else ''}):")
     for p in sorted(res.probes, key=lambda p: p.probe.speed):
         print(f"  {p.probe.speed:8.3f} m/s  growth {p.probe.growth_rate:+8.4f} 1/s  {p.probe.frequency_hz:6.2f} Hz  ({p.signal})")
     b = res.boundary

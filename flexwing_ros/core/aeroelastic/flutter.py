@@ -15,6 +15,8 @@ nonlinearity limits it: the limit-cycle amplitude is read from the end of the un
 from __future__ import annotations
 
 import logging
+import multiprocessing
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -119,6 +121,18 @@ def run_probe(
         callback: progress, ``callback(step, n_steps, state)``.
     """
     static = solve_static_aero(model, speed, q0=q0)
+    return probe_from_static(model, speed, settings, static, callback=callback)
+
+
+def probe_from_static(
+    model: AeroelasticModel,
+    speed: float,
+    settings: FlutterSettings,
+    static: StaticAeroResult,
+    *,
+    callback: Callable[[int, int, object], None] | None = None,
+) -> FlutterProbe:
+    """The disturbance, transient and growth rate of :func:`run_probe` from a solved ``static``."""
     stepper = CoupledStepper(model, speed, settings.dt, subiterations=settings.subiterations)
     state = stepper.initial_state(static.q, bending_disturbance(model, settings.disturbance))
     _, hist = run_transient(stepper, state, settings.duration, callback=callback, stop_on_failure=True)
@@ -214,6 +228,7 @@ def flutter_boundary(
     max_probes: int = 10,
     scan_step: float | None = None,
     on_probe: Callable[[FlutterProbe], None] | None = None,
+    workers: int = 1,
 ) -> FlutterResult:
     """Locate the lowest speed in [low, high] where the transient's growth rate crosses zero.
 
@@ -224,9 +239,20 @@ def flutter_boundary(
     between the last stable and the first unstable speed by the Illinois regula falsi
     (``max_probes`` more probes at most). Without ``scan_step`` the bracketing starts from the two
     ends. ``on_probe`` is called after every probe (progress reports).
+
+    With ``workers`` > 1 the scan's transients run in that many forked processes, up to
+    ``workers`` speeds ahead (:func:`_scan_in_processes`); the probes kept, their order and every
+    number are those of the serial search (``workers`` 1), and so is the refinement, which needs
+    each probe's growth rate before the next and runs in this process.
     """
     done: list[FlutterProbe] = []
     cache: dict[float, FlutterProbe] = {}
+
+    def commit(v: float, p: FlutterProbe) -> None:
+        done.append(p)
+        cache[round(float(v), 9)] = p
+        if on_probe is not None:
+            on_probe(p)
 
     def probe(v: float) -> Probe:
         key = round(float(v), 9)
@@ -234,25 +260,26 @@ def flutter_boundary(
             return cache[key].probe
         near = min(done, key=lambda p: abs(p.probe.speed - v)) if done else None
         p = run_probe(model, v, settings, q0=None if near is None else near.static.q)
-        done.append(p)
-        cache[key] = p
-        if on_probe is not None:
-            on_probe(p)
+        commit(v, p)
         return p.probe
 
+    if workers < 1:
+        raise ValueError("`workers` must be >= 1")
     lo_v, hi_v = low, high
     if scan_step is not None:
         if not scan_step > 0:
             raise ValueError("`scan_step` must be > 0")
-        speeds = np.arange(low, high + 1e-9 * high, scan_step)
-        prev = None
-        for v in speeds:
-            if probe(float(v)).growth_rate > 0:
-                lo_v, hi_v = (float(v), float(v)) if prev is None else (prev, float(v))
-                break
-            prev = float(v)
+        speeds = [float(v) for v in np.arange(low, high + 1e-9 * high, scan_step)]
+        first: int | None = None
+        if workers > 1 and len(speeds) > 1 and _can_fork():
+            first = _scan_in_processes(model, speeds, settings, workers, commit)
         else:
-            lo_v, hi_v = low, high
+            for k, v in enumerate(speeds):
+                if probe(v).growth_rate > 0:
+                    first = k
+                    break
+        if first is not None:
+            lo_v, hi_v = (speeds[0], speeds[0]) if first == 0 else (speeds[first - 1], speeds[first])
     if lo_v == hi_v:  # unstable already at the low end
         result = find_boundary(probe, low, high, tolerance=tolerance, max_probes=max_probes)
     else:
@@ -275,5 +302,65 @@ def flutter_boundary(
     return FlutterResult(result, tuple(done), lco, lco_v, sat)
 
 
+#: The model a forked scan worker probes (set in the parent just before the fork, inherited).
+_POOL_MODEL: AeroelasticModel | None = None
+
+
+def _can_fork() -> bool:
+    return "fork" in multiprocessing.get_all_start_methods()
+
+
+def _pool_probe(speed: float, settings: FlutterSettings, static: StaticAeroResult) -> FlutterProbe:
+    assert _POOL_MODEL is not None, "a scan worker runs only in a process forked by _scan_in_processes"
+    return probe_from_static(_POOL_MODEL, speed, settings, static)
+
+
+def _scan_in_processes(
+    model: AeroelasticModel,
+    speeds: list[float],
+    settings: FlutterSettings,
+    workers: int,
+    commit: Callable[[float, FlutterProbe], None],
+) -> int | None:
+    """The serial scan (probe ``speeds`` in order up to the first unstable one), its transients
+    run ``workers`` at a time in forked processes; returns the index of the first unstable speed.
+
+    Why it equals the serial scan exactly: each static equilibrium is solved here, in order, from
+    the previous speed's (as the serial scan warm-starts from its nearest, i.e. previous, probe);
+    a transient depends only on the model, the speed, the settings and that equilibrium, and runs
+    the same code with one BLAS thread in the worker; the probes are committed in speed order, and
+    those started beyond the first unstable one are discarded unseen (the pool is terminated).
+    """
+    global _POOL_MODEL
+    pending: deque = deque()
+    state = {"next": 0, "q": None}
+    _POOL_MODEL = model  # inherited by the forked workers: the model is never pickled
+    try:
+        with multiprocessing.get_context("fork").Pool(min(workers, len(speeds))) as pool:
+
+            def submit() -> None:
+                v = speeds[state["next"]]
+                state["next"] += 1
+                static = solve_static_aero(model, v, q0=state["q"])
+                state["q"] = static.q
+                pending.append((v, pool.apply_async(_pool_probe, (v, settings, static))))
+
+            while state["next"] < len(speeds) and len(pending) < workers:
+                submit()
+            k = 0
+            while pending:
+                v, job = pending.popleft()
+                p = job.get()
+                commit(v, p)
+                if p.probe.growth_rate > 0:
+                    return k  # leaving the block terminates the workers still on later speeds
+                k += 1
+                if state["next"] < len(speeds):
+                    submit()
+            return None
+    finally:
+        _POOL_MODEL = None
+
+
 __all__ = ["SIGNALS", "FlutterProbe", "FlutterResult", "FlutterSettings", "bending_disturbance",
-           "flutter_boundary", "run_probe"]
+           "flutter_boundary", "probe_from_static", "run_probe"]

@@ -1,0 +1,82 @@
+"""The flutter scan in worker processes gives the serial search's probes, in its order, bit for bit."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from wings import tunnel_wing
+
+import flexwing_ros.core.aeroelastic.flutter as fl
+from flexwing_ros.core.aeroelastic import FlutterSettings
+
+pytestmark = pytest.mark.skipif(not fl._can_fork(), reason="the parallel scan forks its workers")
+
+# The coarse alpha-0 wing without gravity flutters near 31 m/s, stable at 22 and unstable at 36 m/s
+# with these settings (test_flutter_gust.py): a scan from 22 m/s in 7 m/s steps probes 22 and 29
+# (stable) and 36 (unstable), with 43 m/s started ahead in the second worker and discarded; the
+# refinement then narrows 29-36 in this process.
+SETTINGS = FlutterSettings(duration=1.2, dt=0.004, skip=0.2, disturbance=0.02)
+
+
+def _search(workers: int):  # noqa: ANN202
+    m = tunnel_wing(alpha_deg=0.0, damping_ratio=0.01)
+    return fl.flutter_boundary(m, 22.0, 44.0, SETTINGS, tolerance=1.0, max_probes=2, scan_step=7.0, workers=workers)
+
+
+def _same_probe(a: fl.FlutterProbe, b: fl.FlutterProbe) -> None:
+    assert a.probe == b.probe and a.probe.extra == b.probe.extra
+    assert a.signal == b.signal and a.rates == b.rates and a.frequencies == b.frequencies
+    np.testing.assert_array_equal(a.static.q, b.static.q)
+    for name in ("t", "tip_displacement", "tip_twist", "curvature_flap", "lift"):
+        np.testing.assert_array_equal(getattr(a.history, name), getattr(b.history, name))
+    assert a.history.newton_iterations == b.history.newton_iterations and a.history.failure == b.history.failure
+    np.testing.assert_array_equal(a.amplitude, b.amplitude)
+
+
+def test_parallel_scan_equals_serial(monkeypatch):
+    calls = []
+    real = fl._scan_in_processes
+
+    def spy(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+        calls.append(args[1])
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(fl, "_scan_in_processes", spy)
+    serial = _search(1)
+    assert not calls  # workers 1: the serial path, as before
+    parallel = _search(2)
+    assert calls == [[22.0, 29.0, 36.0, 43.0]]  # the scan did run in processes
+    speeds = [p.probe.speed for p in serial.probes]
+    assert speeds[:3] == [22.0, 29.0, 36.0] and 43.0 not in speeds  # the premise: 36 is the first unstable
+    assert [p.probe.speed for p in parallel.probes] == speeds
+    for a, b in zip(serial.probes, parallel.probes):
+        _same_probe(a, b)
+    assert serial.boundary == parallel.boundary
+    assert serial.boundary.speed is not None and 29.0 < serial.boundary.speed < 36.0
+    np.testing.assert_array_equal(serial.lco_amplitude, parallel.lco_amplitude)
+    assert (serial.lco_speed, serial.lco_saturated) == (parallel.lco_speed, parallel.lco_saturated)
+
+
+def test_cli_flutter_workers_give_the_same_json(run_cli, tmp_path):
+    docs = []
+    for w in ("1", "2"):
+        out = tmp_path / f"f{w}.json"
+        code, stdout, _ = run_cli("analyze", "flutter", "config/meng2021.yaml", "--speeds", "10", "12", "--duration",
+                                  "0.6", "--dt", "0.005", "--skip", "0.1", "--max-probes", "1", "--scan-step", "1",
+                                  "--workers", w, "--json", out)
+        assert code == 0, stdout
+        doc = json.loads(out.read_text())
+        for k in ("search_wall_time", "wall_time", "workers"):
+            doc.pop(k, None)
+        for p in doc["probes"]:
+            p.pop("wall_time")
+        docs.append(doc)
+    assert docs[0] == docs[1]
+    assert [p["speed"] for p in docs[0]["probes"]] == [10.0, 11.0, 12.0]
+
+
+def test_cli_rejects_zero_workers(run_cli):
+    code, _, err = run_cli("analyze", "flutter", "config/meng2021.yaml", "--speeds", "10", "12", "--workers", "0")
+    assert code == 2 and "--workers" in err
