@@ -62,8 +62,28 @@ sharpy-venv:
 	$(SHARPY_VENV)/bin/python -m pip install --quiet 'numpy<2' 'scipy<1.14' configobj h5py sympy matplotlib \
 		colorama dill pandas control openpyxl lxml PySocks PyYAML 'jax<0.4.31' 'jaxlib<0.4.31'
 
+# Every bench once, each output also kept in a temporary directory (and the JSON of those that
+# write one), then the summary of issue 12's figures (benchmarks/bench_summary.py). Each bench also
+# runs alone. BENCH_BASELINE: the revision bench_sharpy times beside the work tree (empty: none).
+BENCH_BASELINE ?= fbdd1b4
 bench: $(STAMP)
-	@for b in benchmarks/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+	@d=$$(mktemp -d "$${TMPDIR:-/tmp}/flexwing-bench.XXXXXX"); \
+	for b in benchmarks/bench_*.py; do \
+		n=$$(basename $$b .py); \
+		case $$n in \
+			bench_summary) continue;; \
+			bench_graph) a="--duration 2 --dds";; \
+			bench_sharpy) a="--json $$d/sharpy.json $(if $(BENCH_BASELINE),--baseline $(BENCH_BASELINE))";; \
+			bench_flutter) a="--json $$d/flutter.json";; \
+			bench_pacing) a="--json $$d/pacing.json";; \
+			bench_startup) a="--json $$d/startup.json";; \
+			*) a="";; \
+		esac; \
+		echo "== $$b $$a"; \
+		{ $(PY) -u $$b $$a; echo $$? > $$d/$$n.rc; } 2>&1 | tee $$d/$$n.log; \
+		test "$$(cat $$d/$$n.rc)" = 0 || { echo "$$b failed; outputs in $$d"; exit 1; }; \
+	done; \
+	$(PY) benchmarks/bench_summary.py $$d; echo "bench outputs: $$d"
 
 clean:
 	rm -rf $(VENV) $(VENV_ROS) build *.egg-info .pytest_cache

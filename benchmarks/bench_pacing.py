@@ -1,0 +1,72 @@
+"""A paced tunnel run: ``run.realtime_factor: 1`` for 60 s simulated, its overruns and worst lag.
+
+Usage: ``python benchmarks/bench_pacing.py [CONFIG] [--duration 60] [--json FILE]``
+
+Runs ``flexwing run`` on a copy of CONFIG with ``run.realtime_factor: 1`` (the graph paced to the
+wall clock) and prints the ``overruns`` and ``worst_lag_s`` of its ``--json`` summary (issue 12:
+no step later than 2 ms on an idle machine). When the summary has no such keys (a revision
+before the paced-run report), says so and prints the real-time factor alone. Printed, never asserted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def machine_line() -> str:
+    load = os.getloadavg()
+    return (f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
+            f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("config", nargs="?", default="config/meng2021.yaml")
+    ap.add_argument("--duration", type=float, default=60.0, help="simulated s (default 60)")
+    ap.add_argument("--json", type=Path, default=None)
+    args = ap.parse_args()
+    data = yaml.safe_load((ROOT / args.config).read_text() if not Path(args.config).is_absolute()
+                          else Path(args.config).read_text())
+    data.setdefault("run", {})["realtime_factor"] = 1.0
+    print(f"paced run of {args.config}: run.realtime_factor 1, {args.duration:g} s simulated")
+    print("  " + machine_line())
+    with tempfile.TemporaryDirectory(prefix="flexwing-bench-pacing-") as tmp:
+        cfg, js = Path(tmp) / "paced.yaml", Path(tmp) / "run.json"
+        cfg.write_text(yaml.safe_dump(data, sort_keys=False))
+        t0 = time.perf_counter()
+        r = subprocess.run([sys.executable, "-m", "flexwing_ros.cli", "run", str(cfg), "--duration",
+                            f"{args.duration:g}", "--out", str(Path(tmp) / "bag"), "--json", str(js), "--quiet"],
+                           cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)}, capture_output=True, text=True)
+        wall = time.perf_counter() - t0
+        if r.returncode != 0 or not js.exists():
+            print(f"  run failed (exit {r.returncode}): {r.stderr.strip()[-800:]}")
+            return 1
+        doc = json.loads(js.read_text())
+    res = {"realtime_factor": doc.get("realtime_factor"), "steps": doc.get("steps"), "command_s": wall,
+           "overruns": doc.get("overruns"), "worst_lag_s": doc.get("worst_lag_s")}
+    print(f"  {doc['steps']} steps, {doc['sim_time']:.2f} s simulated in {doc['wall_time']:.2f} s wall "
+          f"(real-time factor {doc['realtime_factor']:.3f})")
+    if res["overruns"] is None or res["worst_lag_s"] is None:
+        print("  this revision's `flexwing run --json` has no `overruns` / `worst_lag_s`: not reported")
+    else:
+        print(f"  overruns {res['overruns']}, worst lag {1e3 * res['worst_lag_s']:.2f} ms (target: no step later than 2 ms)")
+    print("  " + machine_line())
+    if args.json is not None:
+        args.json.write_text(json.dumps({**res, "machine": machine_line()}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

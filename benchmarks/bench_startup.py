@@ -1,0 +1,80 @@
+"""Start-up before step 0 of ``flexwing run`` (issue 12: later runs <= 0.5 s with every kernel cached).
+
+Usage: ``python benchmarks/bench_startup.py [CONFIG] [--repeat N] [--json FILE]``
+
+Runs ``flexwing run CONFIG --duration <10 steps>`` in fresh processes with numba's kernel cache in a
+new directory (``NUMBA_CACHE_DIR``): the first run compiles every kernel (a fresh clone), the later
+runs (best and median of ``--repeat``) load them from that cache. Two figures per run: the set-up
+the run reports (``setup_time`` of ``--json``: from the graph's construction to its first step,
+the initial static equilibrium included) and the whole command's wall time less the graph's
+running time (so the interpreter's start and the imports too). Printed, never asserted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def machine_line() -> str:
+    load = os.getloadavg()
+    return (f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
+            f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
+
+
+def one_run(config: str, cache: Path, tmp: Path, k: int) -> dict:
+    from flexwing_ros.config import load_config
+
+    dt = load_config(config).run.dt
+    out, js = tmp / f"bag-{k}", tmp / f"run-{k}.json"
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "NUMBA_CACHE_DIR": str(cache)}
+    t0 = time.perf_counter()
+    r = subprocess.run([sys.executable, "-m", "flexwing_ros.cli", "run", config, "--duration", f"{10 * dt:.12g}",
+                        "--out", str(out), "--json", str(js), "--quiet"], cwd=ROOT, env=env, capture_output=True,
+                       text=True)
+    total = time.perf_counter() - t0
+    if r.returncode != 0:
+        raise RuntimeError(f"flexwing run failed: {r.stderr.strip()[-800:]}")
+    doc = json.loads(js.read_text())
+    return {"setup_s": doc["setup_time"], "to_first_step_s": total - doc["wall_time"], "command_s": total}
+
+
+def main() -> int:
+    sys.path.insert(0, str(ROOT))
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("config", nargs="?", default="config/meng2021.yaml")
+    ap.add_argument("--repeat", type=int, default=3, help="later runs (default 3)")
+    ap.add_argument("--json", type=Path, default=None)
+    args = ap.parse_args()
+    print(f"start-up of `flexwing run {args.config}` (10 steps), numba cache in a fresh directory")
+    print("  " + machine_line())
+    with tempfile.TemporaryDirectory(prefix="flexwing-bench-startup-") as tmp:
+        cache = Path(tmp) / "numba-cache"
+        first = one_run(args.config, cache, Path(tmp), 0)
+        later = [one_run(args.config, cache, Path(tmp), k + 1) for k in range(args.repeat)]
+    print(f"  first run (kernels compiled): set-up {first['setup_s']:.2f} s, "
+          f"process start to step 0 {first['to_first_step_s']:.2f} s")
+    ls = [r["setup_s"] for r in later]
+    lt = [r["to_first_step_s"] for r in later]
+    print(f"  later runs (cached), best / median of {len(later)}: set-up {min(ls):.2f} / {statistics.median(ls):.2f} s, "
+          f"process start to step 0 {min(lt):.2f} / {statistics.median(lt):.2f} s")
+    print("  " + machine_line())
+    if args.json is not None:
+        args.json.write_text(json.dumps({"first": first, "later": later, "later_setup_median_s": statistics.median(ls),
+                                         "later_to_first_step_median_s": statistics.median(lt),
+                                         "machine": machine_line()}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
