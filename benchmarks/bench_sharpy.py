@@ -184,7 +184,7 @@ def run_sharpy(python: Path, panels: int, args: argparse.Namespace) -> dict:
     return {"panels": panels, "median_s": statistics.median(per), "mean_s": statistics.fmean(per),
             "cpu_median_s": statistics.median(cpu),
             "steps": len(per), "version": doc["version"], "elements": args.sharpy_elements,
-            "coupling": args.sharpy_coupling}
+            "coupling": args.sharpy_coupling, "tip_z_static_end": doc.get("tip_z_static_end")}
 
 
 # ------------------------------------------------------------------------------------ report
@@ -277,6 +277,10 @@ def main() -> int:
         print(f"  SHARPy {s['version']}: {s['panels']}x32 lattice, {s['elements']} 3-node elements, "
               f"{s['coupling']} coupling, {s['steps']} steps timed: median {s['median_s']:.3f} s, "
               f"mean {s['mean_s']:.3f} s, median CPU {s['cpu_median_s']:.3f} s per step")
+        if s.get("tip_z_static_end"):
+            ours_tip = next(r["tip_uz"] for r in ours if r["panels"] == s["panels"])
+            print(f"    static tip flap displacement: SHARPy {s['tip_z_static_end'][0]:.4f} m, ours {ours_tip:.4f} m "
+                  f"(same wing, two models); SHARPy's at the last step {s['tip_z_static_end'][1]:.4f} m")
     if sharpy_note:
         print("  " + sharpy_note)
     print("  differences between the two models:")

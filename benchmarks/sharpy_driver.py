@@ -163,13 +163,16 @@ def main() -> int:
         path = write_case(route, "cantilever", p)
         t0 = time.perf_counter()
         sys.argv = ["sharpy", path]
-        sharpy.sharpy_main.main(["sharpy", path])
+        data = sharpy.sharpy_main.main(["sharpy", path])
         wall = time.perf_counter() - t0
+    steps = data.structure.timestep_info
+    # tip flap displacement (z, frame A) of the static equilibrium and at the end: the same wing as ours?
+    tip = [float(steps[0].pos[-1, 2]), float(steps[-1].pos[-1, 2])]
     per = [b[0] - a[0] for a, b in zip(stamps, stamps[1:])]
     cpu = [b[1] - a[1] for a, b in zip(stamps, stamps[1:])]
     import sharpy.version as sv
 
-    print(json.dumps({"per_step_s": per, "cpu_per_step_s": cpu, "steps": len(stamps), "total_wall_s": wall,
+    print(json.dumps({"per_step_s": per, "cpu_per_step_s": cpu, "steps": len(stamps), "total_wall_s": wall, "tip_z_static_end": tip,
                       "version": getattr(sv, "__version__", "?")}))
     return 0
 
