@@ -7,7 +7,8 @@ new directory (``NUMBA_CACHE_DIR``): the first run compiles every kernel (a fres
 runs (best and median of ``--repeat``) load them from that cache. Two figures per run: the set-up
 the run reports (``setup_time`` of ``--json``: from the graph's construction to its first step,
 the initial static equilibrium included) and the whole command's wall time less the graph's
-running time (so the interpreter's start and the imports too). Printed, never asserted.
+running time (the interpreter's start, the imports, the set-up and the bag's closing). Printed,
+never asserted.
 """
 
 from __future__ import annotations
@@ -46,7 +47,7 @@ def one_run(config: str, cache: Path, tmp: Path, k: int) -> dict:
     if r.returncode != 0:
         raise RuntimeError(f"flexwing run failed: {r.stderr.strip()[-800:]}")
     doc = json.loads(js.read_text())
-    return {"setup_s": doc["setup_time"], "to_first_step_s": total - doc["wall_time"], "command_s": total}
+    return {"setup_s": doc["setup_time"], "outside_graph_s": total - doc["wall_time"], "command_s": total}
 
 
 def main() -> int:
@@ -63,15 +64,15 @@ def main() -> int:
         first = one_run(args.config, cache, Path(tmp), 0)
         later = [one_run(args.config, cache, Path(tmp), k + 1) for k in range(args.repeat)]
     print(f"  first run (kernels compiled): set-up {first['setup_s']:.2f} s, "
-          f"process start to step 0 {first['to_first_step_s']:.2f} s")
+          f"command less the graph's run {first['outside_graph_s']:.2f} s")
     ls = [r["setup_s"] for r in later]
-    lt = [r["to_first_step_s"] for r in later]
+    lt = [r["outside_graph_s"] for r in later]
     print(f"  later runs (cached), best / median of {len(later)}: set-up {min(ls):.2f} / {statistics.median(ls):.2f} s, "
-          f"process start to step 0 {min(lt):.2f} / {statistics.median(lt):.2f} s")
+          f"command less the graph's run {min(lt):.2f} / {statistics.median(lt):.2f} s")
     print("  " + machine_line())
     if args.json is not None:
         args.json.write_text(json.dumps({"first": first, "later": later, "later_setup_median_s": statistics.median(ls),
-                                         "later_to_first_step_median_s": statistics.median(lt),
+                                         "later_outside_graph_median_s": statistics.median(lt),
                                          "machine": machine_line()}, indent=1))
     return 0
 

@@ -89,7 +89,7 @@ def main() -> int:
     st = _json(d, "startup.json")
     rows.append(("start-up before step 0, first / later runs",
                  "n/a" if st is None else f"{st['first']['setup_s']:.2f} / {st['later_setup_median_s']:.2f} s set-up "
-                 f"({st['first']['to_first_step_s']:.2f} / {st['later_to_first_step_median_s']:.2f} s from process start)",
+                 f"({st['first']['outside_graph_s']:.2f} / {st['later_outside_graph_median_s']:.2f} s the command less the graph's run)",
                  "later <= 0.5 s"))
     fl = _json(d, "flutter.json")
     if fl is None:
