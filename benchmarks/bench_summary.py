@@ -84,13 +84,20 @@ def main() -> int:
     d = Path(sys.argv[1])
     rows: list[tuple[str, str, str]] = []
     rows += graph_rows(_log(d, "bench_graph.log"))
-    rows += sharpy_rows(_json(d, "sharpy.json"))
+    try:
+        rows += sharpy_rows(_json(d, "sharpy.json"))
+    except (KeyError, TypeError) as exc:
+        rows.append(("SHARPy's wing", f"n/a (sharpy.json lacks {exc})", ">= 150x"))
     rows += uvlm_rows(_log(d, "bench_uvlm.log"))
     st = _json(d, "startup.json")
-    rows.append(("start-up before step 0, first / later runs",
-                 "n/a" if st is None else f"{st['first']['setup_s']:.2f} / {st['later_setup_median_s']:.2f} s set-up "
-                 f"({st['first']['outside_graph_s']:.2f} / {st['later_outside_graph_median_s']:.2f} s the command less the graph's run)",
-                 "later <= 0.5 s"))
+    try:
+        got = "n/a" if st is None else (
+            f"{st['first']['setup_s']:.2f} / {st['later_setup_median_s']:.2f} s set-up "
+            f"({st['first']['outside_graph_s']:.2f} / {st['later_outside_graph_median_s']:.2f} s the command less "
+            "the graph's run)")
+    except (KeyError, TypeError) as exc:
+        got = f"n/a (startup.json lacks {exc})"
+    rows.append(("start-up before step 0, first / later runs", got, "later <= 0.5 s"))
     fl = _json(d, "flutter.json")
     if fl is None:
         rows.append(("analyze flutter meng2021", "n/a", "<= 20 s on 2 cores"))
