@@ -10,6 +10,7 @@ from wings import tunnel_wing
 
 import flexwing_ros.core.aeroelastic.flutter as fl
 from flexwing_ros.core.aeroelastic import FlutterSettings
+from flexwing_ros.errors import ConvergenceError
 
 pytestmark = pytest.mark.skipif(not fl._can_fork(), reason="the parallel scan forks its workers")
 
@@ -80,3 +81,40 @@ def test_cli_flutter_workers_give_the_same_json(run_cli, tmp_path):
 def test_cli_rejects_zero_workers(run_cli):
     code, _, err = run_cli("analyze", "flutter", "config/meng2021.yaml", "--speeds", "10", "12", "--workers", "0")
     assert code == 2 and "--workers" in err
+
+
+def _fake_search(monkeypatch: pytest.MonkeyPatch, workers: int, static_fails_from: float):  # noqa: ANN202
+    """The search with a fake probe (growth > 0 from 20 m/s) whose static solve fails from a speed
+    on; the fakes are module attributes, so the forked workers see them too."""
+    import types
+
+    def fake_static(model, v, q0=None):  # noqa: ANN001, ANN202
+        if v >= static_fails_from:
+            raise ConvergenceError(f"no static equilibrium at {v} m/s")
+        return types.SimpleNamespace(q=np.array([v]))
+
+    def fake_transient(model, v, settings, static, callback=None):  # noqa: ANN001, ANN202
+        g = v - 19.5
+        p = fl.Probe(v, g, 7.5, {"signal": "tip_uz", "rates": {"tip_uz": g}, "frequencies": {"tip_uz": 7.5}})
+        h = types.SimpleNamespace(t=np.linspace(0, 3, 10), tip_displacement=np.zeros((10, 3)), wall_time=0.0)
+        return fl.FlutterProbe(p, "tip_uz", {"tip_uz": g}, {"tip_uz": 7.5}, static, h, np.zeros(3))
+
+    monkeypatch.setattr(fl, "solve_static_aero", fake_static)
+    monkeypatch.setattr(fl, "probe_from_static", fake_transient)
+    return fl.flutter_boundary(None, 14.0, 30.0, SETTINGS, tolerance=0.05, scan_step=1.0,  # type: ignore[arg-type]
+                               workers=workers)
+
+
+def test_a_failure_only_ahead_of_the_first_unstable_speed_is_never_seen(monkeypatch):
+    # 21 m/s is solved ahead while 20 (the first unstable) runs; the serial scan never reaches it
+    serial = _fake_search(monkeypatch, 1, 21.0)
+    parallel = _fake_search(monkeypatch, 2, 21.0)
+    assert [p.probe for p in parallel.probes] == [p.probe for p in serial.probes]
+    assert parallel.boundary == serial.boundary and serial.boundary.speed == pytest.approx(19.5)
+
+
+def test_a_failure_the_serial_scan_reaches_is_raised_alike(monkeypatch):
+    with pytest.raises(ConvergenceError, match="17.0 m/s"):
+        _fake_search(monkeypatch, 1, 17.0)
+    with pytest.raises(ConvergenceError, match="17.0 m/s"):
+        _fake_search(monkeypatch, 2, 17.0)

@@ -302,8 +302,9 @@ def flutter_boundary(
     return FlutterResult(result, tuple(done), lco, lco_v, sat)
 
 
-#: The model a forked scan worker probes (set in the parent just before the fork, inherited).
-_POOL_MODEL: AeroelasticModel | None = None
+#: The model a forked scan worker probes (set in the parent just before the fork, inherited):
+#: one item while a pool is open, none otherwise.
+_POOL_MODEL: list[AeroelasticModel] = []
 
 
 def _can_fork() -> bool:
@@ -311,8 +312,8 @@ def _can_fork() -> bool:
 
 
 def _pool_probe(speed: float, settings: FlutterSettings, static: StaticAeroResult) -> FlutterProbe:
-    assert _POOL_MODEL is not None, "a scan worker runs only in a process forked by _scan_in_processes"
-    return probe_from_static(_POOL_MODEL, speed, settings, static)
+    assert _POOL_MODEL, "a scan worker runs only in a process forked by _scan_in_processes"
+    return probe_from_static(_POOL_MODEL[0], speed, settings, static)
 
 
 def _scan_in_processes(
@@ -331,17 +332,21 @@ def _scan_in_processes(
     the same code with one BLAS thread in the worker; the probes are committed in speed order, and
     those started beyond the first unstable one are discarded unseen (the pool is terminated).
     """
-    global _POOL_MODEL
     pending: deque = deque()
     state = {"next": 0, "q": None}
-    _POOL_MODEL = model  # inherited by the forked workers: the model is never pickled
+    _POOL_MODEL[:] = [model]  # inherited by the forked workers: the model is never pickled
     try:
         with multiprocessing.get_context("fork").Pool(min(workers, len(speeds))) as pool:
 
             def submit() -> None:
                 v = speeds[state["next"]]
                 state["next"] += 1
-                static = solve_static_aero(model, v, q0=state["q"])
+                try:
+                    static = solve_static_aero(model, v, q0=state["q"])
+                except Exception as exc:  # noqa: BLE001 - raised when the serial scan would reach it
+                    state["next"] = len(speeds)  # the warm-start chain ends here, as the serial scan would
+                    pending.append((v, exc))
+                    return
                 state["q"] = static.q
                 pending.append((v, pool.apply_async(_pool_probe, (v, settings, static))))
 
@@ -350,6 +355,8 @@ def _scan_in_processes(
             k = 0
             while pending:
                 v, job = pending.popleft()
+                if isinstance(job, Exception):
+                    raise job
                 p = job.get()
                 commit(v, p)
                 if p.probe.growth_rate > 0:
@@ -359,7 +366,7 @@ def _scan_in_processes(
                     submit()
             return None
     finally:
-        _POOL_MODEL = None
+        _POOL_MODEL.clear()
 
 
 __all__ = ["SIGNALS", "FlutterProbe", "FlutterResult", "FlutterSettings", "bending_disturbance",
