@@ -1,11 +1,13 @@
 """Wall time of ``flexwing analyze flutter config/meng2021.yaml --speeds 14 30`` (issue 12: <= 20 s on 2 cores).
 
-Usage: ``python benchmarks/bench_flutter.py [CONFIG] [--speeds LO HI] [--workers N ...] [--no-warm] [--json FILE]``
+Usage: ``python benchmarks/bench_flutter.py [CONFIG] [--speeds LO HI] [--workers N ...] [--duration S] [--no-warm] [--json FILE]``
 
 Runs the CLI command in a subprocess, as a user would, once per ``--workers`` value (default: the
 CLI's default, i.e. the available cores up to 2; give ``--workers 1 2`` to see the serial figure
 beside it), after a short warm-up run that fills numba's kernel cache (a fresh clone compiles
-every kernel once). Prints the whole command's wall time, the search's own wall time, the probes
+every kernel once). Prints the whole command's wall time, the search's own wall time, the CPU time of the command and
+its workers (steadier than the wall time on a shared machine; the parallel scan adds the probe it
+ran ahead of the first unstable speed, then discarded), the probes
 and the flutter speed found (the same for every ``--workers``: the scan's processes change when a
 probe runs, not what it computes). Figures are printed, never asserted.
 """
@@ -16,6 +18,7 @@ import argparse
 import json
 import os
 import platform
+import resource
 import subprocess
 import sys
 import tempfile
@@ -43,6 +46,7 @@ def main() -> int:
     ap.add_argument("--speeds", type=float, nargs=2, default=[14.0, 30.0])
     ap.add_argument("--workers", type=int, nargs="+", default=[None],
                     help="--workers values to time (default: the CLI's default)")
+    ap.add_argument("--duration", type=float, default=None, help="s per probe (default: the CLI's, 3)")
     ap.add_argument("--no-warm", action="store_true", help="skip the warm-up run (time a cold kernel cache too)")
     ap.add_argument("--json", type=Path, default=None)
     args = ap.parse_args()
@@ -57,22 +61,26 @@ def main() -> int:
     with tempfile.TemporaryDirectory(prefix="flexwing-bench-flutter-") as tmp:
         for w in args.workers:
             out = Path(tmp) / f"flutter-{w}.json"
-            extra = [] if w is None else ["--workers", str(w)]
-            t0 = time.perf_counter()
+            extra = ([] if w is None else ["--workers", str(w)]) + \
+                ([] if args.duration is None else ["--duration", f"{args.duration:g}"])
+            t0, c0 = time.perf_counter(), resource.getrusage(resource.RUSAGE_CHILDREN)
             r = flexwing("analyze", "flutter", args.config, "--speeds", *(f"{v:g}" for v in args.speeds),
                          "--json", str(out), *extra)
             wall = time.perf_counter() - t0
+            c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cpu = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
             if r.returncode != 0:
                 print(f"  workers {w}: failed (exit {r.returncode}): {r.stderr.strip()[-500:]}")
                 return 1
             doc = json.loads(out.read_text())
             speeds = [p["speed"] for p in doc["probes"]]
-            res = {"workers": doc.get("workers", w), "wall_s": wall, "search_s": doc.get("search_wall_time"),
+            res = {"workers": doc.get("workers", w), "wall_s": wall, "cpu_s": cpu, "search_s": doc.get("search_wall_time"),
                    "probes": len(speeds), "flutter_speed": doc["flutter_speed"],
                    "flutter_frequency_hz": doc["flutter_frequency_hz"]}
             results.append(res)
             fs = "none" if doc["flutter_speed"] is None else f"{doc['flutter_speed']:.3f} m/s at {doc['flutter_frequency_hz']:.2f} Hz"
-            print(f"  workers {res['workers']}: {wall:.1f} s wall for the command (search {res['search_s']:.1f} s), "
+            print(f"  workers {res['workers']}: {wall:.1f} s wall for the command (search {res['search_s']:.1f} s; "
+                  f"CPU of all its processes {cpu:.1f} s), "
                   f"{len(speeds)} probes ({', '.join(f'{v:.3f}' for v in speeds)}), flutter {fs}")
     print("  " + machine_line())
     if args.json is not None:
