@@ -274,7 +274,7 @@ def main() -> int:
                 print(f"  {row['label']} merge {row['merge']:g}: SHARPy / {args.baseline} = "
                       f"{row['sharpy_over_baseline']:.0f}x wall [{row['sharpy_over_baseline_cpu']:.0f}x CPU]")
     for s in sharpy.values():
-        print(f"  SHARPy {s['version']}: {s['panels']}x32 lattice, {s['elements']} 3-node elements, "
+        print(f"  SHARPy {s['version']}: {s['panels']}x{2 * s['elements']} lattice, {s['elements']} 3-node elements, "
               f"{s['coupling']} coupling, {s['steps']} steps timed: median {s['median_s']:.3f} s, "
               f"mean {s['mean_s']:.3f} s, median CPU {s['cpu_median_s']:.3f} s per step")
         if s.get("tip_z_static_end"):
