@@ -7,7 +7,7 @@ CONFIG ?= config/meng2021.yaml
 # pytest workers: the suite is sized for the 2-core machines CI runs on
 JOBS ?= 2
 
-.PHONY: run test test-fast test-interop venv-ros bench install clean
+.PHONY: run test test-fast test-interop venv-ros sharpy-venv bench install clean
 
 $(STAMP): setup.py setup.cfg
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -49,8 +49,41 @@ venv-ros: $(ROS_STAMP)
 test-interop: $(STAMP) $(ROS_STAMP)
 	$(PY) -m pytest -q -m interop test/transport test/nodes
 
+# SHARPy 2.4 for benchmarks/bench_sharpy.py, in a venv outside the repo (nothing of it is committed).
+# Its wheel carries prebuilt xbeam (Fortran) and UVLM (C++) libraries that need the system's LAPACK
+# and libgfortran. Its own dependency list drags in jupyterlab and an unpinned jax that pip cannot
+# resolve with its numpy<2; the packages a dynamic coupled run imports are installed instead.
+SHARPY_VENV ?= /work/sharpy-venv
+sharpy-venv:
+	@ldconfig -p | grep -q libgfortran.so.5 && ldconfig -p | grep -q liblapack.so.3 || \
+		{ echo "SHARPy's libraries need liblapack3 and libgfortran5 (apt-get install liblapack3 libgfortran5)"; exit 1; }
+	test -x $(SHARPY_VENV)/bin/python || $(PYTHON) -m venv $(SHARPY_VENV)
+	$(SHARPY_VENV)/bin/python -m pip install --quiet --no-deps ic-sharpy==2.4
+	$(SHARPY_VENV)/bin/python -m pip install --quiet 'numpy<2' 'scipy<1.14' configobj h5py sympy matplotlib \
+		colorama dill pandas control openpyxl lxml PySocks PyYAML 'jax<0.4.31' 'jaxlib<0.4.31'
+
+# Every bench once, each output also kept in a temporary directory (and the JSON of those that
+# write one), then the summary of issue 12's figures (benchmarks/bench_summary.py). Each bench also
+# runs alone. BENCH_BASELINE: the revision bench_sharpy times beside the work tree (empty: none).
+BENCH_BASELINE ?= fbdd1b4
 bench: $(STAMP)
-	@for b in benchmarks/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+	@d=$$(mktemp -d "$${TMPDIR:-/tmp}/flexwing-bench.XXXXXX"); \
+	for b in benchmarks/bench_*.py; do \
+		n=$$(basename $$b .py); \
+		case $$n in \
+			bench_summary) continue;; \
+			bench_graph) a="--duration 2 --dds";; \
+			bench_sharpy) a="--json $$d/sharpy.json $(if $(BENCH_BASELINE),--baseline $(BENCH_BASELINE))";; \
+			bench_flutter) a="--json $$d/flutter.json";; \
+			bench_pacing) a="--json $$d/pacing.json";; \
+			bench_startup) a="--json $$d/startup.json";; \
+			*) a="";; \
+		esac; \
+		echo "== $$b $$a"; \
+		{ $(PY) -u $$b $$a; echo $$? > $$d/$$n.rc; } 2>&1 | tee $$d/$$n.log; \
+		test "$$(cat $$d/$$n.rc)" = 0 || { echo "$$b failed; outputs in $$d"; exit 1; }; \
+	done; \
+	$(PY) benchmarks/bench_summary.py $$d; echo "bench outputs: $$d"
 
 clean:
 	rm -rf $(VENV) $(VENV_ROS) build *.egg-info .pytest_cache
