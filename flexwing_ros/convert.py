@@ -71,6 +71,40 @@ def beam_state_msg(beam: Any, state: Any, step: int, *, iterations: int = 0, res
     )
 
 
+def rotation_matrices(quat: Any) -> np.ndarray:
+    """(K, 3, 3) rotation matrices of flat unit quaternions [x, y, z, w] (4K,), the inverse of
+    :func:`quaternions` to round-off (normalized first)."""
+    q = np.asarray(quat, dtype=float).reshape(-1, 4)
+    q = q / np.sqrt(np.einsum("ki,ki->k", q, q))[:, None]
+    x, y, z, w = q.T
+    out = np.empty((q.shape[0], 3, 3))
+    out[:, 0, 0] = 1.0 - 2.0 * (y * y + z * z)
+    out[:, 0, 1] = 2.0 * (x * y - z * w)
+    out[:, 0, 2] = 2.0 * (x * z + y * w)
+    out[:, 1, 0] = 2.0 * (x * y + z * w)
+    out[:, 1, 1] = 1.0 - 2.0 * (x * x + z * z)
+    out[:, 1, 2] = 2.0 * (y * z - x * w)
+    out[:, 2, 0] = 2.0 * (x * z - y * w)
+    out[:, 2, 1] = 2.0 * (y * z + x * w)
+    out[:, 2, 2] = 1.0 - 2.0 * (x * x + y * y)
+    return out
+
+
+def wing_kinematics_of(msg: Any) -> Any:
+    """The nodal kinematics a BeamState message carries (positions, C_BG, velocities, angular
+    velocities, frame B) as the aerodynamics' :class:`WingKinematics`: what the structure computed
+    for the state, so a reader need not run the beam recursion again."""
+    from flexwing_ros.core.aeroelastic.coupling import WingKinematics
+
+    return WingKinematics(
+        msgs.stamp_seconds(msg.header.stamp),
+        np.asarray(msg.positions, dtype=float).reshape(-1, 3),
+        rotation_matrices(msg.orientations),
+        np.asarray(msg.velocities, dtype=float).reshape(-1, 3),
+        np.asarray(msg.angular_velocities, dtype=float).reshape(-1, 3),
+    )
+
+
 def beam_state_of(beam: Any, msg: Any) -> Any:
     """The core BeamState carried by a BeamState message (rigid strains dropped)."""
     from flexwing_ros.core.beam import BeamState

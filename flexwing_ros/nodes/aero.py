@@ -14,7 +14,7 @@ from flexwing_ros.config import Config, tunnel_speed
 from flexwing_ros.nodes.common import (
     AERO_LOADS, COUPLING_QOS, GUST_FIELD, T_FIELD, T_LOADS, T_STATE, WING_STATE, node_config,
 )
-from flexwing_ros.convert import ProfileGust, aero_loads_msg, beam_state_of
+from flexwing_ros.convert import ProfileGust, aero_loads_msg, wing_kinematics_of
 from flexwing_ros.transport.api import Context, Node
 from flexwing_ros.transport.sync import ExactTimeSynchronizer
 
@@ -25,9 +25,6 @@ class AeroNode(Node):
     def __init__(self, context: Context, cfg: Config | None = None) -> None:
         super().__init__("aero", context)
         from flexwing_ros.assembly import build_model
-        from flexwing_ros.core.aeroelastic.coupling import WingKinematics
-
-        self._kinematics = WingKinematics.of_beam
         self.cfg = node_config(self, cfg)
         self.dt = self.cfg.run.dt
         self.model = build_model(self.cfg)
@@ -41,8 +38,7 @@ class AeroNode(Node):
 
     def on_pair(self, state_msg: object, field_msg: object) -> None:
         t = msgs.stamp_seconds(state_msg.header.stamp)  # type: ignore[attr-defined]
-        state = beam_state_of(self.beam, state_msg)
-        kin = self._kinematics(self.beam, state.q, state.qd, t)
+        kin = wing_kinematics_of(state_msg)  # the structure's own nodal kinematics of the state
         speed = tunnel_speed(self.cfg.tunnel, t)
         gust = ProfileGust(field_msg)
         if self.part is None or speed != self.speed:
