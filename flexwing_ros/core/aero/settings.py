@@ -83,6 +83,10 @@ class UVLMConfig:
             circulations still convect row by row. Default 0.25 (0 uses every row): it changes
             Theodorsen's lift by < 0.07 % and 0.02 deg and the gust lift by 0.2 % of its
             amplitude while cutting an 8 x 16, 20-chord step from 7 to 2.2 ms (docs/uvlm.md).
+        step_kernel: how :class:`UnsteadyVLM` takes a step: "compiled" (the whole step in two
+            numba kernels with a held inverse refined to 1e-13, :mod:`.aero._step`),
+            "reference" (the numpy engine, factorizing every new geometry) or "auto" (compiled
+            when ``kernel`` resolves to numba, so ``kernel="numpy"`` keeps the reference path).
     """
 
     density: float = 1.225
@@ -100,6 +104,7 @@ class UVLMConfig:
     lift_axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
     dgamma_order: int = 2
     wake_merge_ratio: float = 0.25
+    step_kernel: str = "auto"
 
     def __post_init__(self) -> None:
         if not self.density > 0.0:
@@ -116,6 +121,8 @@ class UVLMConfig:
             raise ValueError(f"`wake_merge_ratio` must be in [0, 1], got {self.wake_merge_ratio}")
         if self.dgamma_order not in (1, 2):
             raise ValueError(f"`dgamma_order` must be 1 or 2, got {self.dgamma_order}")
+        if self.step_kernel not in ("auto", "compiled", "reference"):
+            raise ValueError(f"`step_kernel` must be 'auto', 'compiled' or 'reference', got {self.step_kernel!r}")
         from flexwing_ros.core.aero.biot_savart import resolve_kernel  # here: the kernels load numba
 
         resolve_kernel(self.kernel)

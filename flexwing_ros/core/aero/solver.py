@@ -47,6 +47,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
 
+from flexwing_ros.core.aero import _step
 from flexwing_ros.core.aero.biot_savart import resolve_kernel, segment_influence, segment_velocity_numpy
 from flexwing_ros.core.aero.lattice import (
     VortexLattice,
@@ -512,11 +513,37 @@ class UnsteadyVLM:
         self.config = config or UVLMConfig()
         self._engine = _Engine(self.config)
         self._steady = SteadyVLM(self.config)
+        sk = self.config.step_kernel
+        #: True: steps run the compiled kernels of :mod:`._step`; False: the numpy engine.
+        self.compiled = sk == "compiled" or (sk == "auto" and self._engine.kernel == "numba")
+        self._buffers: _step.StepBuffers | None = None
+        # Work counters of the compiled step (_step.HAVE_INV ...), kept across lattice shapes.
+        self._counters = np.zeros(5, dtype=np.int64)
+        self._prm = np.zeros(7)
+        self._vecs = np.zeros((8, 3))
+        cfg = self.config
+        self._vecs[_step.V_R0 : _step.V_R0 + 3] = cfg.mirror.matrix()
+        self._vecs[_step.V_O] = cfg.mirror.point
+        self._vecs[_step.V_REF] = cfg.moment_point
+        self._vecs[_step.V_AXIS] = cfg.pitch_axis
+        self._vecs[_step.V_UP] = cfg.lift_axis
+        self._prm[_step.P_RHO] = cfg.density
+        self._prm[_step.P_MIRROR] = 1.0 if cfg.mirror_root else 0.0
 
     @property
     def factorizations(self) -> int:
-        """How many influence matrices were factorized (a work counter)."""
-        return self._engine.factorizations
+        """How many influence matrices were factorized (the compiled step: inverted) (a work counter)."""
+        return self._engine.factorizations + int(self._counters[_step.FACTORIZATIONS])
+
+    @property
+    def refinement_sweeps(self) -> int:
+        """Iterative-refinement sweeps of the compiled step's held inverse, in all (a work counter)."""
+        return int(self._counters[_step.SWEEPS])
+
+    @property
+    def compiled_solves(self) -> int:
+        """Solves taken by the compiled step (a work counter)."""
+        return int(self._counters[_step.SOLVES])
 
     @property
     def wake_matrix_builds(self) -> int:
@@ -681,6 +708,8 @@ class UnsteadyVLM:
             state = self.resample_wake(state, u * dt, dt)
         t_new = state.t + dt if t is None else float(t)
         g = check_grid(grid)
+        if self.compiled:
+            return self._step_compiled(state, g, grid_velocity, dt, v_inf, gust, t_new)
         lat = VortexLattice.from_grid(g)
         if lat.shape != state.gamma.shape:
             raise ValueError(f"grid has {lat.shape} panels, the state {state.gamma.shape}")
@@ -703,5 +732,82 @@ class UnsteadyVLM:
         new_state = replace(
             state, t=t_new, step=state.step + 1, freestream=v_inf.copy(), gamma=gamma, gamma_prev=state.gamma,
             smooth=min(2, state.smooth + 1), gamma_wake=gamma_wake,
+        )
+        return AeroStep(new_state, result)
+
+    def _buffers_for(self, state: AeroState) -> _step.StepBuffers:
+        m, n = state.gamma.shape
+        k = state.gamma_wake.shape[0]
+        buf = self._buffers
+        if buf is not None and buf.shape[0] == m and buf.shape[1] == n and buf.shape[2] == k:
+            return buf
+        rows = k - (1 if self.config.far_wake == "horseshoe" else 0)
+        ratio = self.config.wake_merge_ratio
+        starts = list(merge_starts(rows, ratio)) if ratio > 0.0 else list(range(rows))
+        if self.config.far_wake == "horseshoe":
+            starts.append(rows)  # the far row stays a group of its own
+        if buf is not None and (buf.shape[0], buf.shape[1]) != (m, n):
+            self._counters[_step.HAVE_INV] = 0  # another lattice: the held inverse is not its own
+        new = _step.StepBuffers(m, n, k, np.asarray(starts))
+        if buf is not None and (buf.shape[0], buf.shape[1]) == (m, n):
+            new.minv_t[:] = buf.minv_t  # same lattice, resampled wake: the inverse still holds
+        self._buffers = new
+        return new
+
+    def _step_compiled(
+        self,
+        state: AeroState,
+        g: FloatArray,
+        grid_velocity: FloatArray | None,
+        dt: float,
+        v_inf: FloatArray,
+        gust: Gust | None,
+        t_new: float,
+    ) -> AeroStep:
+        """:meth:`step` in the kernels of :mod:`._step` (same arithmetic as the numpy engine)."""
+        m, n = state.gamma.shape
+        if g.shape != (m + 1, n + 1, 3):
+            raise ValueError(f"grid has {(g.shape[0] - 1, g.shape[1] - 1)} panels, the state {state.gamma.shape}")
+        buf = self._buffers_for(state)
+        cfg = self.config
+        moving = grid_velocity is not None
+        if moving:
+            gv = np.asarray(grid_velocity, dtype=np.float64)
+            if gv.shape != g.shape:
+                raise ValueError(f"`grid_velocity` must have shape {g.shape}, got {gv.shape}")
+        else:
+            gv = buf.zeros_grid
+        if _step.geometry_kernel(g, gv, moving, v_inf, buf.rings, buf.colloc, buf.normals, buf.areas, buf.kin):
+            raise ValueError("degenerate panel: zero-length edge or zero area")
+        if gust is not None:
+            w = np.asarray(gust(buf.colloc.reshape(-1, 3).copy(), t_new), dtype=np.float64)
+            if w.shape != (m * n, 3):
+                raise ValueError(f"the gust returned shape {w.shape}, expected ({m * n}, 3)")
+            buf.kin += w.reshape(m, n, 3)
+        chord = cfg.chord(g)
+        prm = self._prm
+        prm[_step.P_CORE] = cfg.core_radius * chord
+        prm[_step.P_DT] = dt
+        prm[_step.P_SECOND] = 1.0 if (cfg.dgamma_order == 2 and state.smooth >= 2) else 0.0
+        prm[_step.P_AREA] = cfg.reference_area or 0.0
+        prm[_step.P_CHORD] = chord
+        self._vecs[_step.V_INF] = v_inf
+        (gamma, dgdt, gamma_wake, velocity, forces, pts, couples, total, moment, sc, spanwise, delta_p,
+         _converged) = _step.solve_kernel(
+            g, buf.rings, buf.colloc, buf.normals, buf.areas, buf.kin, state.gamma, state.gamma_prev,
+            state.gamma_wake, state.wake_grid, buf.starts, prm, self._vecs, buf.infl, buf.img, buf.aic_t,
+            buf.minv_t, self._counters, buf.seg_a, buf.seg_b, buf.wa, buf.wb, buf.ws, buf.work,
+        )
+        result = AeroResult(
+            t=t_new, gamma=gamma, dgamma_dt=dgdt, delta_p=delta_p, panel_forces=forces, panel_points=pts,
+            panel_moments=couples, force=total, moment=moment, lift=float(sc[0]), drag=float(sc[1]),
+            CL=float(sc[2]), CDi=float(sc[3]), CM=float(sc[4]), spanwise_cl=spanwise,
+            dynamic_pressure=float(sc[5]), reference_area=float(sc[6]), reference_chord=float(sc[7]),
+            collocation_velocity=velocity,
+        )
+        new_state = AeroState(
+            t=t_new, step=state.step + 1, dt=state.dt, freestream=v_inf.copy(), gamma=gamma,
+            gamma_prev=state.gamma, smooth=min(2, state.smooth + 1), wake_grid=state.wake_grid,
+            gamma_wake=gamma_wake,
         )
         return AeroStep(new_state, result)

@@ -1,0 +1,619 @@
+"""The unsteady vortex-lattice step compiled whole (docs/uvlm.md, "The compiled step").
+
+Two kernels per step, with the buffers of one lattice shape allocated once (:class:`StepBuffers`):
+
+* :func:`geometry_kernel`: rings, collocation points, normals, areas and the kinematic velocity
+  V_inf - v_motion at the collocation points (the gust, a Python callable, is added between the
+  two kernels);
+* :func:`solve_kernel`: the bound segments' unit influences (each segment once, shared by the two
+  rings it bounds), the influence matrix, the wake convection and merge (``wake_merge_ratio``),
+  the velocity of the merged wake's segments at the collocation points (each unique segment once,
+  carrying its net circulation), the solve with a held inverse and iterative refinement, the
+  velocity of Eq. 55, dGamma/dt and the Eq. 55 loads.
+
+Everything is the arithmetic of the numpy engine in :mod:`.solver` (the reference, kept and
+selectable with ``UVLMConfig.step_kernel = "reference"``), in the same order where it matters;
+``test/aero/test_aero_compiled_step.py`` holds the two equal.
+
+The solve. The lattice deforms every step, so its influence matrix A changes, but only a little.
+The kernel keeps the inverse M of an earlier A and solves the current one exactly by iterative
+refinement x <- x + M (b - A x) until ||b - A x|| <= REFINE_TOL ||b||. The contraction per sweep is
+||I - M A||, small while the geometry stays close to the factored one; when REFINE_SWEEPS sweeps
+do not reach the tolerance, or a sweep stops contracting (the residual falls by less than half),
+A is inverted afresh. REFINE_TOL = 1e-13: ten times the round-off floor of the residual of a
+64..256-square system with O(1) entries (~sqrt(P) eps |A| |x|), and below the round-off of a fresh
+LU solve (cond(A) eps ~ 1e-14), so the refined solution is as good as a fresh one.
+
+The Biot-Savart loops run over the evaluation points innermost (structure of arrays): each point
+accumulates its own sum in segment order, so the loop vectorizes without reassociating any sum
+(fastmath only contracts multiply-adds, allows reciprocals and ignores the sign of zero).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from flexwing_ros.core._backend import njit
+
+FOUR_PI = 4.0 * math.pi
+#: Relative residual the refined solve reaches (module doc).
+REFINE_TOL = 1.0e-13
+#: Refinement sweeps allowed before the held inverse is renewed.
+REFINE_SWEEPS = 3
+
+_FM = {"contract", "arcp", "nsz"}
+
+# Indices of the int64 counter array held by StepBuffers.
+HAVE_INV, FACTORIZATIONS, SWEEPS, LAST_SWEEPS, SOLVES = 0, 1, 2, 3, 4
+# Indices of the float parameter array passed to solve_kernel.
+P_CORE, P_RHO, P_DT, P_SECOND, P_MIRROR, P_AREA, P_CHORD = 0, 1, 2, 3, 4, 5, 6
+# Rows of the (8, 3) vector array: v_inf, mirror matrix (3 rows), mirror point, moment point, pitch axis,
+# lift axis.
+V_INF, V_R0, V_O, V_REF, V_AXIS, V_UP = 0, 1, 4, 5, 6, 7
+
+
+@njit(cache=True, nogil=True, fastmath=_FM)
+def unit_influence(px, py, pz, ax, ay, az, bx, by, bz, core2, out, s):  # type: ignore[no-untyped-def]
+    """out[s, :, p]: velocity at the points (px, py, pz) of the unit segment a -> b (1/m)."""
+    n_p = px.shape[0]
+    for p in range(n_p):
+        r1x = px[p] - ax
+        r1y = py[p] - ay
+        r1z = pz[p] - az
+        r2x = px[p] - bx
+        r2y = py[p] - by
+        r2z = pz[p] - bz
+        r0x = r1x - r2x
+        r0y = r1y - r2y
+        r0z = r1z - r2z
+        cx = r1y * r2z - r1z * r2y
+        cy = r1z * r2x - r1x * r2z
+        cz = r1x * r2y - r1y * r2x
+        cr2 = cx * cx + cy * cy + cz * cz
+        n1sq = r1x * r1x + r1y * r1y + r1z * r1z
+        n2sq = r2x * r2x + r2y * r2y + r2z * r2z
+        ok = (cr2 > core2 * (r0x * r0x + r0y * r0y + r0z * r0z)) & (n1sq > core2) & (n2sq > core2)
+        cr2s = cr2 if ok else 1.0
+        n1 = math.sqrt(n1sq if ok else 1.0)
+        n2 = math.sqrt(n2sq if ok else 1.0)
+        proj = ((r0x * r1x + r0y * r1y + r0z * r1z) * n2 - (r0x * r2x + r0y * r2y + r0z * r2z) * n1) / (
+            FOUR_PI * cr2s * n1 * n2
+        )
+        f = proj if ok else 0.0
+        out[s, 0, p] = f * cx
+        out[s, 1, p] = f * cy
+        out[s, 2, p] = f * cz
+
+
+@njit(cache=True, nogil=True, fastmath=_FM)
+def add_velocity(px, py, pz, ax, ay, az, bx, by, bz, g, core2, vx, vy, vz):  # type: ignore[no-untyped-def]
+    """(vx, vy, vz)[p] += velocity at the points of the segment a -> b carrying g (m/s)."""
+    n_p = px.shape[0]
+    for p in range(n_p):
+        r1x = px[p] - ax
+        r1y = py[p] - ay
+        r1z = pz[p] - az
+        r2x = px[p] - bx
+        r2y = py[p] - by
+        r2z = pz[p] - bz
+        r0x = r1x - r2x
+        r0y = r1y - r2y
+        r0z = r1z - r2z
+        cx = r1y * r2z - r1z * r2y
+        cy = r1z * r2x - r1x * r2z
+        cz = r1x * r2y - r1y * r2x
+        cr2 = cx * cx + cy * cy + cz * cz
+        n1sq = r1x * r1x + r1y * r1y + r1z * r1z
+        n2sq = r2x * r2x + r2y * r2y + r2z * r2z
+        ok = (cr2 > core2 * (r0x * r0x + r0y * r0y + r0z * r0z)) & (n1sq > core2) & (n2sq > core2)
+        cr2s = cr2 if ok else 1.0
+        n1 = math.sqrt(n1sq if ok else 1.0)
+        n2 = math.sqrt(n2sq if ok else 1.0)
+        proj = ((r0x * r1x + r0y * r1y + r0z * r1z) * n2 - (r0x * r2x + r0y * r2y + r0z * r2z) * n1) / (
+            FOUR_PI * cr2s * n1 * n2
+        )
+        f = g * proj if ok else 0.0
+        vx[p] += f * cx
+        vy[p] += f * cy
+        vz[p] += f * cz
+
+
+@njit(cache=True, nogil=True)
+def geometry_kernel(grid, gvel, moving, v_inf, rings, colloc, normals, areas, kin):  # type: ignore[no-untyped-def]
+    """Lattice geometry of ``grid`` (M+1, N+1, 3) into the buffers, and V_inf - v_motion.
+
+    Returns 0, or 1 for a degenerate panel (zero area or zero-length edge).
+    """
+    m1, n1 = grid.shape[0], grid.shape[1]
+    m, n = m1 - 1, n1 - 1
+    for i in range(m):
+        for j in range(n1):
+            for k in range(3):
+                rings[i, j, k] = grid[i, j, k] + 0.25 * (grid[i + 1, j, k] - grid[i, j, k])
+    for j in range(n1):
+        for k in range(3):
+            rings[m, j, k] = grid[m, j, k] + 0.25 * (grid[m, j, k] - grid[m - 1, j, k])
+    bad = 0
+    for i in range(m):
+        for j in range(n):
+            for k in range(3):
+                a = grid[i, j, k] + 0.75 * (grid[i + 1, j, k] - grid[i, j, k])
+                b = grid[i, j + 1, k] + 0.75 * (grid[i + 1, j + 1, k] - grid[i, j + 1, k])
+                colloc[i, j, k] = 0.5 * (a + b)
+                if moving:
+                    va = gvel[i, j, k] + 0.75 * (gvel[i + 1, j, k] - gvel[i, j, k])
+                    vb = gvel[i, j + 1, k] + 0.75 * (gvel[i + 1, j + 1, k] - gvel[i, j + 1, k])
+                    kin[i, j, k] = v_inf[k] - 0.5 * (va + vb)
+                else:
+                    kin[i, j, k] = v_inf[k] - 0.0
+            d1x = grid[i + 1, j + 1, 0] - grid[i, j, 0]
+            d1y = grid[i + 1, j + 1, 1] - grid[i, j, 1]
+            d1z = grid[i + 1, j + 1, 2] - grid[i, j, 2]
+            d2x = grid[i, j + 1, 0] - grid[i + 1, j, 0]
+            d2y = grid[i, j + 1, 1] - grid[i + 1, j, 1]
+            d2z = grid[i, j + 1, 2] - grid[i + 1, j, 2]
+            cx = d2y * d1z - d2z * d1y
+            cy = d2z * d1x - d2x * d1z
+            cz = d2x * d1y - d2y * d1x
+            ar = 0.5 * math.sqrt(cx * cx + cy * cy + cz * cz)
+            if not ar > 0.0:
+                bad = 1
+                ar = 1.0
+            areas[i, j] = ar
+            normals[i, j, 0] = cx / (2.0 * ar)
+            normals[i, j, 1] = cy / (2.0 * ar)
+            normals[i, j, 2] = cz / (2.0 * ar)
+            ch = 0.0
+            sp = 0.0
+            for k in range(3):
+                c = 0.5 * ((grid[i + 1, j, k] + grid[i + 1, j + 1, k]) - (grid[i, j, k] + grid[i, j + 1, k]))
+                s = 0.5 * ((grid[i, j + 1, k] + grid[i + 1, j + 1, k]) - (grid[i, j, k] + grid[i + 1, j, k]))
+                ch += c * c
+                sp += s * s
+            if not (ch > 0.0 and sp > 0.0):
+                bad = 1
+    return bad
+
+
+@njit(cache=True, nogil=True)
+def _cross(ax, ay, az, bx, by, bz):  # type: ignore[no-untyped-def]
+    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+
+
+@njit(cache=True, nogil=True, fastmath=_FM)
+def _segment_field(pts, vecs, mirror, core2, seg_a, seg_b, n_seg, infl, img, imgpts):  # type: ignore[no-untyped-def]
+    """infl[s, :, p] for the n_seg segments (3, S) a -> b: unit influences, with the image wing."""
+    px, py, pz = pts[0], pts[1], pts[2]
+    for s in range(n_seg):
+        unit_influence(px, py, pz, seg_a[0, s], seg_a[1, s], seg_a[2, s], seg_b[0, s], seg_b[1, s], seg_b[2, s],
+                       core2, infl, s)
+    if mirror:
+        qx, qy, qz = imgpts[0], imgpts[1], imgpts[2]
+        n_p = px.shape[0]
+        for s in range(n_seg):
+            unit_influence(qx, qy, qz, seg_a[0, s], seg_a[1, s], seg_a[2, s], seg_b[0, s], seg_b[1, s],
+                           seg_b[2, s], core2, img, 0)
+            for k in range(3):
+                r0 = vecs[V_R0, k]
+                r1 = vecs[V_R0 + 1, k]
+                r2 = vecs[V_R0 + 2, k]
+                for p in range(n_p):
+                    # (seg_img @ R)[k] = sum_l seg_img[l] R[l, k]
+                    infl[s, k, p] = infl[s, k, p] + (img[0, 0, p] * r0 + img[0, 1, p] * r1 + img[0, 2, p] * r2)
+
+
+@njit(cache=True, nogil=True)
+def _matvec_t(mat_t, x, out):  # type: ignore[no-untyped-def]
+    """out = mat @ x with mat held transposed (mat_t[l, p] = mat[p, l])."""
+    n = x.shape[0]
+    for p in range(out.shape[0]):
+        out[p] = 0.0
+    for l in range(n):
+        xl = x[l]
+        for p in range(out.shape[0]):
+            out[p] += mat_t[l, p] * xl
+
+
+@njit(cache=True, nogil=True)
+def _norm(v):  # type: ignore[no-untyped-def]
+    s = 0.0
+    for i in range(v.shape[0]):
+        s += v[i] * v[i]
+    return math.sqrt(s)
+
+
+@njit(cache=True, nogil=True)
+def _held_solve(aic_t, minv_t, b, counters, x, r, dx):  # type: ignore[no-untyped-def]
+    """x = A^-1 b by refinement with the held inverse (module doc); A and M held transposed."""
+    nb = _norm(b)
+    fresh = counters[HAVE_INV] == 0
+    done = False
+    sweeps = 0
+    for attempt in range(2):
+        if fresh:
+            # minv_t = inv(A^T) = inv(A)^T
+            minv_t[:, :] = np.linalg.inv(aic_t)
+            counters[HAVE_INV] = 1
+            counters[FACTORIZATIONS] += 1
+        # x = M b with M = minv_t^T
+        _apply_inv(minv_t, b, x)
+        prev = math.inf
+        sweeps = 0
+        while True:
+            _matvec_t(aic_t, x, r)
+            for p in range(b.shape[0]):
+                r[p] = b[p] - r[p]
+            nr = _norm(r)
+            if nr <= REFINE_TOL * nb:
+                done = True
+                break
+            if sweeps >= REFINE_SWEEPS or nr > 0.5 * prev:
+                break
+            _apply_inv(minv_t, r, dx)
+            for p in range(b.shape[0]):
+                x[p] += dx[p]
+            sweeps += 1
+            prev = nr
+        if done or fresh:
+            break
+        fresh = True
+    counters[SWEEPS] += sweeps
+    counters[LAST_SWEEPS] = sweeps
+    counters[SOLVES] += 1
+    return done
+
+
+@njit(cache=True, nogil=True)
+def _apply_inv(minv_t, r, out):  # type: ignore[no-untyped-def]
+    """out = M r with M = minv_t^T: out[l] = sum_p minv_t[p, l] r[p]."""
+    n = r.shape[0]
+    for l in range(n):
+        out[l] = 0.0
+    for p in range(n):
+        rp = r[p]
+        for l in range(n):
+            out[l] += minv_t[p, l] * rp
+
+
+@njit(cache=True, nogil=True)
+def solve_kernel(grid, rings, colloc, normals, areas, kin, gamma_old, gamma_prev, gw_old, wake_grid, starts,
+                 prm, vecs, infl, img, aic_t, minv_t, counters, seg_a, seg_b, wa, wb, ws, work):  # type: ignore[no-untyped-def]
+    """The rest of the unsteady step (module doc); returns fresh arrays (none is a buffer):
+
+    gamma (M, N), dgamma_dt (M, N), gamma_wake (K, N), velocity (M, N, 3), forces (M, N, 3),
+    points (M, N, 3), couples (M, N, 3), force (3,), moment (3,), scalars (8,) = (lift, drag, CL,
+    CDi, CM, q, area, chord), spanwise_cl (N,), delta_p (M, N), converged (bool).
+    """
+    m, n = gamma_old.shape
+    n_p = m * n
+    core = prm[P_CORE]
+    core2 = core * core
+    mirror = prm[P_MIRROR] != 0.0
+    # Points as structure of arrays, and their images.
+    pts = work[0:3]
+    ipts = work[3:6]
+    for i in range(m):
+        for j in range(n):
+            p = i * n + j
+            for k in range(3):
+                pts[k, p] = colloc[i, j, k]
+    if mirror:
+        for p in range(n_p):
+            d0 = pts[0, p] - vecs[V_O, 0]
+            d1 = pts[1, p] - vecs[V_O, 1]
+            d2 = pts[2, p] - vecs[V_O, 2]
+            for k in range(3):
+                ipts[k, p] = d0 * vecs[V_R0, k] + d1 * vecs[V_R0 + 1, k] + d2 * vecs[V_R0 + 2, k] + vecs[V_O, k]
+    # Bound segments (lattice.grid_segments order): spanwise (i, j) r[i, j+1] -> r[i, j], then
+    # chordwise (i, j) r[i, j] -> r[i+1, j].
+    n_span = (m + 1) * n
+    s = 0
+    for i in range(m + 1):
+        for j in range(n):
+            for k in range(3):
+                seg_a[k, s] = rings[i, j + 1, k]
+                seg_b[k, s] = rings[i, j, k]
+            s += 1
+    for i in range(m):
+        for j in range(n + 1):
+            for k in range(3):
+                seg_a[k, s] = rings[i, j, k]
+                seg_b[k, s] = rings[i + 1, j, k]
+            s += 1
+    n_bound = s
+    _segment_field(pts, vecs, mirror, core2, seg_a, seg_b, n_bound, infl, img, ipts)
+    # Influence matrix, transposed: aic_t[l, p] = (ring l's velocity at p) . n_p.
+    for i in range(m):
+        for j in range(n):
+            l = i * n + j
+            s_lead = i * n + j
+            s_back = (i + 1) * n + j
+            s_left = n_span + i * (n + 1) + j
+            s_right = s_left + 1
+            for q in range(m):
+                for r_ in range(n):
+                    p = q * n + r_
+                    acc = 0.0
+                    for k in range(3):
+                        v = infl[s_lead, k, p] - infl[s_back, k, p] + infl[s_left, k, p] - infl[s_right, k, p]
+                        acc += v * normals[q, r_, k]
+                    aic_t[l, p] = acc
+    # Convect the wake: row k takes row k-1, the row just shed the old trailing-edge circulation.
+    kw = gw_old.shape[0]
+    gamma_wake = np.empty((kw, n))
+    for j in range(n):
+        gamma_wake[0, j] = gamma_old[m - 1, j]
+    for r_ in range(1, kw):
+        for j in range(n):
+            gamma_wake[r_, j] = gw_old[r_ - 1, j]
+    # Merged groups: coarse ring grid rows wake[starts] + wake[kw] (row 0 on the trailing edge).
+    n_groups = starts.shape[0]
+    cg = np.empty((n_groups + 1, n + 1, 3))
+    cgam = np.empty((n_groups, n))
+    for gi in range(n_groups + 1):
+        row = starts[gi] if gi < n_groups else kw
+        for j in range(n + 1):
+            for k in range(3):
+                cg[gi, j, k] = rings[m, j, k] if row == 0 else wake_grid[row, j, k]
+    for gi in range(n_groups):
+        lo = starts[gi]
+        hi = starts[gi + 1] if gi + 1 < n_groups else kw
+        for j in range(n):
+            acc = 0.0
+            for r_ in range(lo, hi):
+                acc += gamma_wake[r_, j]
+            cgam[gi, j] = acc / (hi - lo)
+    # Wake segments with non-zero net circulation (lattice.segment_strengths order).
+    sw = 0
+    for gi in range(n_groups + 1):
+        for j in range(n):
+            g = (cgam[gi, j] if gi < n_groups else 0.0) - (cgam[gi - 1, j] if gi > 0 else 0.0)
+            if g != 0.0:
+                for k in range(3):
+                    wa[k, sw] = cg[gi, j + 1, k]
+                    wb[k, sw] = cg[gi, j, k]
+                ws[sw] = g
+                sw += 1
+    for gi in range(n_groups):
+        for j in range(n + 1):
+            g = (cgam[gi, j] if j < n else 0.0) - (cgam[gi, j - 1] if j > 0 else 0.0)
+            if g != 0.0:
+                for k in range(3):
+                    wa[k, sw] = cg[gi, j, k]
+                    wb[k, sw] = cg[gi + 1, j, k]
+                ws[sw] = g
+                sw += 1
+    vw = work[6:9]
+    vi = work[9:12]
+    vw[:, :] = 0.0
+    for s2 in range(sw):
+        add_velocity(pts[0], pts[1], pts[2], wa[0, s2], wa[1, s2], wa[2, s2], wb[0, s2], wb[1, s2], wb[2, s2],
+                     ws[s2], core2, vw[0], vw[1], vw[2])
+    if mirror:
+        vi[:, :] = 0.0
+        for s2 in range(sw):
+            add_velocity(ipts[0], ipts[1], ipts[2], wa[0, s2], wa[1, s2], wa[2, s2], wb[0, s2], wb[1, s2],
+                         wb[2, s2], ws[s2], core2, vi[0], vi[1], vi[2])
+        for p in range(n_p):
+            a0, a1, a2 = vi[0, p], vi[1, p], vi[2, p]
+            for k in range(3):
+                vw[k, p] += a0 * vecs[V_R0, k] + a1 * vecs[V_R0 + 1, k] + a2 * vecs[V_R0 + 2, k]
+    # Right-hand side and the solve.
+    b = work[12]
+    x = work[13]
+    r = work[14]
+    dx = work[15]
+    for i in range(m):
+        for j in range(n):
+            p = i * n + j
+            acc = 0.0
+            for k in range(3):
+                acc += (kin[i, j, k] + vw[k, p]) * normals[i, j, k]
+            b[p] = -acc
+    converged = _held_solve(aic_t, minv_t, b, counters, x, r, dx)
+    gamma = np.empty((m, n))
+    for i in range(m):
+        for j in range(n):
+            gamma[i, j] = x[i * n + j]
+    # Velocity of Eq. 55: kinematic + wake + bound chordwise segments + trailing-edge segments.
+    velocity = np.empty((m, n, 3))
+    for p in range(n_p):
+        for k in range(3):
+            vi[k, p] = 0.0
+    for i in range(m):
+        for j in range(n + 1):
+            g = (gamma[i, j] if j < n else 0.0) - (gamma[i, j - 1] if j > 0 else 0.0)
+            s2 = n_span + i * (n + 1) + j
+            for k in range(3):
+                for p in range(n_p):
+                    vi[k, p] += infl[s2, k, p] * g
+    ind = work[16:19]
+    for p in range(n_p):
+        for k in range(3):
+            ind[k, p] = 0.0
+    for j in range(n):
+        g = -gamma[m - 1, j]
+        s2 = m * n + j
+        for k in range(3):
+            for p in range(n_p):
+                ind[k, p] += infl[s2, k, p] * g
+    for i in range(m):
+        for j in range(n):
+            p = i * n + j
+            for k in range(3):
+                velocity[i, j, k] = kin[i, j, k] + ((vw[k, p] + vi[k, p]) + ind[k, p])
+    # dGamma/dt.
+    dt = prm[P_DT]
+    dgdt = np.empty((m, n))
+    for i in range(m):
+        for j in range(n):
+            if prm[P_SECOND] != 0.0:
+                dgdt[i, j] = (3.0 * gamma[i, j] - 4.0 * gamma_old[i, j] + gamma_prev[i, j]) / (2.0 * dt)
+            else:
+                dgdt[i, j] = (gamma[i, j] - gamma_old[i, j]) / dt
+    out = loads_kernel(grid, rings, normals, areas, gamma, dgdt, velocity, prm, vecs)
+    return (gamma, dgdt, gamma_wake, velocity) + out + (converged,)
+
+
+@njit(cache=True, nogil=True)
+def loads_kernel(grid, rings, normals, areas, gamma, dgdt, velocity, prm, vecs):  # type: ignore[no-untyped-def]
+    """The Eq. 55 loads of :meth:`.solver._Engine.loads`, term by term in the same order."""
+    m, n = gamma.shape
+    rho = prm[P_RHO]
+    mirror = prm[P_MIRROR] != 0.0
+    vx, vy, vz = vecs[V_INF, 0], vecs[V_INF, 1], vecs[V_INF, 2]
+    u = math.sqrt(vx * vx + vy * vy + vz * vz)
+    ex, ey, ez = vx / u, vy / u, vz / u
+    q = 0.5 * rho * u * u
+    # Chordwise segments' forces and midpoints (m, n+1).
+    f_chord = np.empty((m, n + 1, 3))
+    mid_chord = np.empty((m, n + 1, 3))
+    for i in range(m):
+        for j in range(n + 1):
+            d = (gamma[i, j] if j < n else 0.0) - (gamma[i, j - 1] if j > 0 else 0.0)
+            if mirror and j == 0:
+                d = 0.0
+            if j == 0:
+                wx, wy, wz = velocity[i, 0, 0], velocity[i, 0, 1], velocity[i, 0, 2]
+            elif j == n:
+                wx, wy, wz = velocity[i, n - 1, 0], velocity[i, n - 1, 1], velocity[i, n - 1, 2]
+            else:
+                wx = 0.5 * (velocity[i, j, 0] + velocity[i, j - 1, 0])
+                wy = 0.5 * (velocity[i, j, 1] + velocity[i, j - 1, 1])
+                wz = 0.5 * (velocity[i, j, 2] + velocity[i, j - 1, 2])
+            lx = rings[i + 1, j, 0] - rings[i, j, 0]
+            ly = rings[i + 1, j, 1] - rings[i, j, 1]
+            lz = rings[i + 1, j, 2] - rings[i, j, 2]
+            cx, cy, cz = _cross(wx, wy, wz, lx, ly, lz)
+            f = rho * d
+            f_chord[i, j, 0] = f * cx
+            f_chord[i, j, 1] = f * cy
+            f_chord[i, j, 2] = f * cz
+            for k in range(3):
+                mid_chord[i, j, k] = 0.5 * (rings[i + 1, j, k] + rings[i, j, k])
+    forces = np.empty((m, n, 3))
+    couples = np.empty((m, n, 3))
+    pts = np.empty((m, n, 3))
+    delta_p = np.empty((m, n))
+    fl = np.empty(3)
+    ff = np.empty(3)
+    fb = np.empty(3)
+    fcl = np.empty(3)
+    fcr = np.empty(3)
+    ax = np.empty(3)
+    bx = np.empty(3)
+    for i in range(m):
+        for j in range(n):
+            d_lead = gamma[i, j] - (gamma[i - 1, j] if i > 0 else 0.0)
+            lx = rings[i, j, 0] - rings[i, j + 1, 0]
+            ly = rings[i, j, 1] - rings[i, j + 1, 1]
+            lz = rings[i, j, 2] - rings[i, j + 1, 2]
+            cx, cy, cz = _cross(velocity[i, j, 0], velocity[i, j, 1], velocity[i, j, 2], lx, ly, lz)
+            f = rho * d_lead
+            fl[0], fl[1], fl[2] = f * cx, f * cy, f * cz
+            front = dgdt[i - 1, j] if i > 0 else 0.0
+            a_front = rho * (0.25 * front * areas[i, j])
+            a_back = rho * (0.75 * dgdt[i, j] * areas[i, j])
+            sl = 1.0 if j == 0 else 0.5
+            sr = 1.0 if j == n - 1 else 0.5
+            for k in range(3):
+                ff[k] = a_front * normals[i, j, k]
+                fb[k] = a_back * normals[i, j, k]
+                fcl[k] = sl * f_chord[i, j, k]
+                fcr[k] = sr * f_chord[i, j + 1, k]
+                forces[i, j, k] = fl[k] + (ff[k] + fb[k]) + fcl[k] + fcr[k]
+                pts[i, j, k] = 0.5 * (rings[i, j, k] + rings[i, j + 1, k])
+            for k in range(3):
+                le = 0.5 * (grid[i, j, k] + grid[i, j + 1, k])
+                te = 0.5 * (grid[i + 1, j, k] + grid[i + 1, j + 1, k])
+                ax[k] = le + 0.125 * (te - le) - pts[i, j, k]
+                bx[k] = le + 0.625 * (te - le) - pts[i, j, k]
+            c1 = _cross(ax[0], ax[1], ax[2], ff[0], ff[1], ff[2])
+            c2 = _cross(bx[0], bx[1], bx[2], fb[0], fb[1], fb[2])
+            c3 = _cross(mid_chord[i, j, 0] - pts[i, j, 0], mid_chord[i, j, 1] - pts[i, j, 1],
+                        mid_chord[i, j, 2] - pts[i, j, 2], fcl[0], fcl[1], fcl[2])
+            c4 = _cross(mid_chord[i, j + 1, 0] - pts[i, j, 0], mid_chord[i, j + 1, 1] - pts[i, j, 1],
+                        mid_chord[i, j + 1, 2] - pts[i, j, 2], fcr[0], fcr[1], fcr[2])
+            for k in range(3):
+                couples[i, j, k] = c1[k] + c2[k] + c3[k] + c4[k]
+            delta_p[i, j] = (forces[i, j, 0] * normals[i, j, 0] + forces[i, j, 1] * normals[i, j, 1]
+                             + forces[i, j, 2] * normals[i, j, 2]) / areas[i, j]
+    total = np.zeros(3)
+    moment = np.zeros(3)
+    for i in range(m):
+        for j in range(n):
+            for k in range(3):
+                total[k] += forces[i, j, k]
+            c = _cross(pts[i, j, 0] - vecs[V_REF, 0], pts[i, j, 1] - vecs[V_REF, 1], pts[i, j, 2] - vecs[V_REF, 2],
+                       forces[i, j, 0], forces[i, j, 1], forces[i, j, 2])
+            for k in range(3):
+                moment[k] += c[k] + couples[i, j, k]
+    upx, upy, upz = vecs[V_UP, 0], vecs[V_UP, 1], vecs[V_UP, 2]
+    de = upx * ex + upy * ey + upz * ez
+    lx, ly, lz = upx - de * ex, upy - de * ey, upz - de * ez
+    ln = math.sqrt(lx * lx + ly * ly + lz * lz)
+    lx, ly, lz = lx / ln, ly / ln, lz / ln
+    area = prm[P_AREA]
+    if not area > 0.0:
+        area = 0.0
+        for i in range(m):
+            for j in range(n):
+                area += areas[i, j]
+    chord = prm[P_CHORD]
+    axx, axy, axz = vecs[V_AXIS, 0], vecs[V_AXIS, 1], vecs[V_AXIS, 2]
+    an = math.sqrt(axx * axx + axy * axy + axz * axz)
+    lift = total[0] * lx + total[1] * ly + total[2] * lz
+    drag = total[0] * ex + total[1] * ey + total[2] * ez
+    cm = (moment[0] * axx / an + moment[1] * axy / an + moment[2] * axz / an) / (q * area * chord)
+    spanwise = np.empty(n)
+    for j in range(n):
+        sl_ = 0.0
+        sa = 0.0
+        for i in range(m):
+            sl_ += forces[i, j, 0] * lx + forces[i, j, 1] * ly + forces[i, j, 2] * lz
+            sa += areas[i, j]
+        spanwise[j] = sl_ / (q * sa)
+    scalars = np.empty(8)
+    scalars[0] = lift
+    scalars[1] = drag
+    scalars[2] = lift / (q * area)
+    scalars[3] = drag / (q * area)
+    scalars[4] = cm
+    scalars[5] = q
+    scalars[6] = area
+    scalars[7] = chord
+    return forces, pts, couples, total, moment, scalars, spanwise, delta_p
+
+
+class StepBuffers:
+    """Work arrays of one lattice shape (M, N) and wake (K rows, ``starts`` groups), and the held
+    inverse. Only the kernels write them; no array handed out aliases them."""
+
+    def __init__(self, m: int, n: int, k_wake: int, starts: np.ndarray) -> None:
+        p = m * n
+        self.shape = (m, n, k_wake, tuple(int(s) for s in starts))
+        self.starts = np.ascontiguousarray(starts, dtype=np.int64)
+        g = self.starts.shape[0]
+        n_bound = (m + 1) * n + m * (n + 1)
+        n_wake = (g + 1) * n + g * (n + 1)
+        self.rings = np.empty((m + 1, n + 1, 3))
+        self.colloc = np.empty((m, n, 3))
+        self.normals = np.empty((m, n, 3))
+        self.areas = np.empty((m, n))
+        self.kin = np.empty((m, n, 3))
+        self.infl = np.empty((n_bound, 3, p))
+        self.img = np.empty((1, 3, p))
+        self.aic_t = np.empty((p, p))
+        self.minv_t = np.empty((p, p))
+        self.seg_a = np.empty((3, n_bound))
+        self.seg_b = np.empty((3, n_bound))
+        self.wa = np.empty((3, n_wake))
+        self.wb = np.empty((3, n_wake))
+        self.ws = np.empty(n_wake)
+        self.work = np.empty((19, p))
+        self.zeros_grid = np.zeros((m + 1, n + 1, 3))
+
+
+__all__ = ["REFINE_SWEEPS", "REFINE_TOL", "StepBuffers", "geometry_kernel", "loads_kernel", "solve_kernel"]
