@@ -80,3 +80,36 @@ def test_strips_coinciding_with_elements_split_in_halves():
     transfer = StripTransfer.build(node_s, node_s)
     np.testing.assert_allclose(transfer.weight, 0.5)
     np.testing.assert_array_equal(transfer.element, np.arange(4))
+
+
+def test_compiled_surface_grid_equals_the_reference():
+    # Same arithmetic term by term (one product and one sum per component): equal to 1e-15.
+    from flexwing_ros.core.aeroelastic.mapping import surface_grid_kernel
+
+    rng = np.random.default_rng(7)
+    pos, rot = _random_beam(rng)
+    v, omega = rng.normal(0, 1, pos.shape), rng.normal(0, 2, pos.shape)
+    lay = ChordwiseLayout.uniform(0.12, 0.4, 3)
+    g_ref, v_ref = surface_grid(pos, rot, lay, v, omega)
+    g, vel = surface_grid_kernel(pos, rot, lay.xi, v, omega)
+    np.testing.assert_allclose(g, g_ref, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(vel, v_ref, rtol=0, atol=1e-14)
+
+
+@pytest.mark.parametrize("strips_per_element", [1, 3])
+def test_compiled_transfer_equals_the_reference(strips_per_element):
+    # Sums of <= 4 panels per strip in the same order, and at most 2 x strips_per_element terms
+    # per node in another order: round-off of O(1) values, 1e-13.
+    from flexwing_ros.core.aeroelastic.mapping import transfer_loads_kernel
+
+    rng = np.random.default_rng(10 + strips_per_element)
+    n = 5
+    pos, _ = _random_beam(rng, n)
+    node_s = np.linspace(0, 1.0, n + 1)
+    transfer = StripTransfer.build(np.linspace(0, 1.0, n * strips_per_element + 1), node_s)
+    m, s = 4, n * strips_per_element
+    forces, points, couples = rng.normal(0, 1, (m, s, 3)), rng.normal(0, 0.5, (m, s, 3)), rng.normal(0, 0.1, (m, s, 3))
+    f_ref, m_ref = transfer_loads(forces, points, pos, transfer, couples)
+    f, mo = transfer_loads_kernel(forces, points, pos, transfer.element, transfer.weight, couples)
+    np.testing.assert_allclose(f, f_ref, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(mo, m_ref, rtol=0, atol=1e-13)

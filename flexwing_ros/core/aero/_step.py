@@ -26,7 +26,9 @@ LU solve (cond(A) eps ~ 1e-14), so the refined solution is as good as a fresh on
 
 The Biot-Savart loops run over the evaluation points innermost (structure of arrays): each point
 accumulates its own sum in segment order, so the loop vectorizes without reassociating any sum
-(fastmath only contracts multiply-adds, allows reciprocals and ignores the sign of zero).
+(fastmath only contracts multiply-adds, allows reciprocals and ignores the sign of zero), and
+``error_model="numpy"`` drops the division-by-zero check that would otherwise keep every loop
+scalar (the denominators are guarded: the cut-off, the panel-area check).
 """
 
 from __future__ import annotations
@@ -54,7 +56,7 @@ P_CORE, P_RHO, P_DT, P_SECOND, P_MIRROR, P_AREA, P_CHORD = 0, 1, 2, 3, 4, 5, 6
 V_INF, V_R0, V_O, V_REF, V_AXIS, V_UP = 0, 1, 4, 5, 6, 7
 
 
-@njit(cache=True, nogil=True, fastmath=_FM)
+@njit(cache=True, nogil=True, fastmath=_FM, error_model="numpy")
 def unit_influence(px, py, pz, ax, ay, az, bx, by, bz, core2, out, s):  # type: ignore[no-untyped-def]
     """out[s, :, p]: velocity at the points (px, py, pz) of the unit segment a -> b (1/m)."""
     n_p = px.shape[0]
@@ -87,7 +89,7 @@ def unit_influence(px, py, pz, ax, ay, az, bx, by, bz, core2, out, s):  # type: 
         out[s, 2, p] = f * cz
 
 
-@njit(cache=True, nogil=True, fastmath=_FM)
+@njit(cache=True, nogil=True, fastmath=_FM, error_model="numpy")
 def add_velocity(px, py, pz, ax, ay, az, bx, by, bz, g, core2, vx, vy, vz):  # type: ignore[no-untyped-def]
     """(vx, vy, vz)[p] += velocity at the points of the segment a -> b carrying g (m/s)."""
     n_p = px.shape[0]
@@ -120,7 +122,7 @@ def add_velocity(px, py, pz, ax, ay, az, bx, by, bz, g, core2, vx, vy, vz):  # t
         vz[p] += f * cz
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def geometry_kernel(grid, gvel, moving, v_inf, rings, colloc, normals, areas, kin):  # type: ignore[no-untyped-def]
     """Lattice geometry of ``grid`` (M+1, N+1, 3) into the buffers, and V_inf - v_motion.
 
@@ -177,12 +179,12 @@ def geometry_kernel(grid, gvel, moving, v_inf, rings, colloc, normals, areas, ki
     return bad
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _cross(ax, ay, az, bx, by, bz):  # type: ignore[no-untyped-def]
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 
-@njit(cache=True, nogil=True, fastmath=_FM)
+@njit(cache=True, nogil=True, fastmath=_FM, error_model="numpy")
 def _segment_field(pts, vecs, mirror, core2, seg_a, seg_b, n_seg, infl, img, imgpts):  # type: ignore[no-untyped-def]
     """infl[s, :, p] for the n_seg segments (3, S) a -> b: unit influences, with the image wing."""
     px, py, pz = pts[0], pts[1], pts[2]
@@ -204,7 +206,7 @@ def _segment_field(pts, vecs, mirror, core2, seg_a, seg_b, n_seg, infl, img, img
                     infl[s, k, p] = infl[s, k, p] + (img[0, 0, p] * r0 + img[0, 1, p] * r1 + img[0, 2, p] * r2)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _matvec_t(mat_t, x, out):  # type: ignore[no-untyped-def]
     """out = mat @ x with mat held transposed (mat_t[l, p] = mat[p, l])."""
     n = x.shape[0]
@@ -216,7 +218,7 @@ def _matvec_t(mat_t, x, out):  # type: ignore[no-untyped-def]
             out[p] += mat_t[l, p] * xl
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _norm(v):  # type: ignore[no-untyped-def]
     s = 0.0
     for i in range(v.shape[0]):
@@ -224,7 +226,7 @@ def _norm(v):  # type: ignore[no-untyped-def]
     return math.sqrt(s)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _held_solve(aic_t, minv_t, b, counters, x, r, dx):  # type: ignore[no-untyped-def]
     """x = A^-1 b by refinement with the held inverse (module doc); A and M held transposed."""
     nb = _norm(b)
@@ -265,7 +267,7 @@ def _held_solve(aic_t, minv_t, b, counters, x, r, dx):  # type: ignore[no-untype
     return done
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _apply_inv(minv_t, r, out):  # type: ignore[no-untyped-def]
     """out = M r with M = minv_t^T: out[l] = sum_p minv_t[p, l] r[p]."""
     n = r.shape[0]
@@ -277,7 +279,7 @@ def _apply_inv(minv_t, r, out):  # type: ignore[no-untyped-def]
             out[l] += minv_t[p, l] * rp
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def solve_kernel(grid, rings, colloc, normals, areas, kin, gamma_old, gamma_prev, gw_old, wake_grid, starts,
                  prm, vecs, infl, img, aic_t, minv_t, counters, seg_a, seg_b, wa, wb, ws, work):  # type: ignore[no-untyped-def]
     """The rest of the unsteady step (module doc); returns fresh arrays (none is a buffer):
@@ -457,7 +459,7 @@ def solve_kernel(grid, rings, colloc, normals, areas, kin, gamma_old, gamma_prev
     return (gamma, dgdt, gamma_wake, velocity) + out + (converged,)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def loads_kernel(grid, rings, normals, areas, gamma, dgdt, velocity, prm, vecs):  # type: ignore[no-untyped-def]
     """The Eq. 55 loads of :meth:`.solver._Engine.loads`, term by term in the same order."""
     m, n = gamma.shape

@@ -26,7 +26,14 @@ from flexwing_ros.core.beam import BeamLoads, BeamState, NewmarkIntegrator, Stra
 from flexwing_ros.core.beam import StepResult as BeamStepResult
 from flexwing_ros.errors import ConvergenceError
 
-from .mapping import ChordwiseLayout, StripTransfer, surface_grid, transfer_loads
+from .mapping import (
+    ChordwiseLayout,
+    StripTransfer,
+    surface_grid,
+    surface_grid_kernel,
+    transfer_loads,
+    transfer_loads_kernel,
+)
 
 Array = NDArray[np.float64]
 Gust = object  # any callable velocity(points (K, 3), t) -> (K, 3), m/s (see core.aero.gust)
@@ -123,6 +130,9 @@ class AeroPart:
         self.transfer = StripTransfer.build(self.node_s, self.node_s)
         self.steady = SteadyVLM(config)
         self.unsteady = UnsteadyVLM(config)
+        #: the compiled mapping and transfer run with the compiled step (the numpy ones otherwise)
+        self.compiled = self.unsteady.compiled
+        self._xi = np.ascontiguousarray(layout.xi, dtype=np.float64)
 
     @property
     def speed(self) -> float:
@@ -130,10 +140,24 @@ class AeroPart:
 
     def grid(self, kin: WingKinematics) -> tuple[Array, Array]:
         """Lattice grid (M+1, N+1, 3) and its velocity, frame B (Eq. 56)."""
+        if self.compiled:
+            pos = np.ascontiguousarray(kin.positions, dtype=np.float64)
+            zero = np.zeros_like(pos)
+            vel = zero if kin.velocities is None else np.ascontiguousarray(kin.velocities, dtype=np.float64)
+            om = zero if kin.angular_velocities is None else np.ascontiguousarray(kin.angular_velocities, dtype=np.float64)
+            return surface_grid_kernel(  # type: ignore[no-any-return]
+                pos, np.ascontiguousarray(kin.rotations, dtype=np.float64), self._xi, vel, om
+            )
         return surface_grid(kin.positions, kin.rotations, self.layout, kin.velocities, kin.angular_velocities)
 
     def _loads(self, res: AeroResult, kin: WingKinematics) -> AeroLoads:
-        f, m = transfer_loads(res.panel_forces, res.panel_points, kin.positions, self.transfer, res.panel_moments)
+        if self.compiled:
+            f, m = transfer_loads_kernel(
+                res.panel_forces, res.panel_points, np.ascontiguousarray(kin.positions, dtype=np.float64),
+                self.transfer.element, self.transfer.weight, res.panel_moments,
+            )
+        else:
+            f, m = transfer_loads(res.panel_forces, res.panel_points, kin.positions, self.transfer, res.panel_moments)
         return AeroLoads(kin.t, f, m, kin.rotations, res.lift, res.CL, res.force, res)
 
     def steady_loads(self, kin: WingKinematics, *, moving: bool = False) -> AeroLoads:

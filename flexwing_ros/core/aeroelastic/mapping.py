@@ -18,6 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from flexwing_ros.core._backend import njit
+
 Array = NDArray[np.float64]
 
 
@@ -144,10 +146,74 @@ def transfer_loads(
     return forces, moments
 
 
+@njit(cache=True, nogil=True)
+def surface_grid_kernel(positions, rotations, xi, velocities, angular_velocities):  # type: ignore[no-untyped-def]
+    """Compiled :func:`surface_grid` with velocities (same arithmetic): fresh (grid, velocity)."""
+    k_st = positions.shape[0]
+    m1 = xi.shape[0]
+    grid = np.empty((m1, k_st, 3))
+    vel = np.empty((m1, k_st, 3))
+    for i in range(m1):
+        for k in range(k_st):
+            a0 = xi[i] * rotations[k, 0, 1]
+            a1 = xi[i] * rotations[k, 1, 1]
+            a2 = xi[i] * rotations[k, 2, 1]
+            grid[i, k, 0] = positions[k, 0] + a0
+            grid[i, k, 1] = positions[k, 1] + a1
+            grid[i, k, 2] = positions[k, 2] + a2
+            w0, w1, w2 = angular_velocities[k, 0], angular_velocities[k, 1], angular_velocities[k, 2]
+            vel[i, k, 0] = (0.0 + velocities[k, 0]) + (w1 * a2 - w2 * a1)
+            vel[i, k, 1] = (0.0 + velocities[k, 1]) + (w2 * a0 - w0 * a2)
+            vel[i, k, 2] = (0.0 + velocities[k, 2]) + (w0 * a1 - w1 * a0)
+    return grid, vel
+
+
+@njit(cache=True, nogil=True)
+def transfer_loads_kernel(panel_forces, panel_points, node_positions, element, weight, panel_moments):  # type: ignore[no-untyped-def]
+    """Compiled :func:`transfer_loads` (same arithmetic, sums in the same order): fresh
+    (forces, moments) at the nodes."""
+    m, n_s = panel_forces.shape[0], panel_forces.shape[1]
+    forces = np.zeros_like(node_positions)
+    moments = np.zeros_like(node_positions)
+    thr = np.empty(3)
+    sf = np.empty(3)
+    sm = np.empty(3)
+    for s in range(n_s):
+        e = element[s]
+        w = weight[s]
+        for k in range(3):
+            thr[k] = (1.0 - w) * node_positions[e, k] + w * node_positions[e + 1, k]
+            sf[k] = 0.0
+            sm[k] = 0.0
+        for i in range(m):
+            rx = panel_points[i, s, 0] - thr[0]
+            ry = panel_points[i, s, 1] - thr[1]
+            rz = panel_points[i, s, 2] - thr[2]
+            fx, fy, fz = panel_forces[i, s, 0], panel_forces[i, s, 1], panel_forces[i, s, 2]
+            sf[0] += fx
+            sf[1] += fy
+            sf[2] += fz
+            sm[0] += ry * fz - rz * fy
+            sm[1] += rz * fx - rx * fz
+            sm[2] += rx * fy - ry * fx
+        for k in range(3):
+            c = 0.0
+            for i in range(m):
+                c += panel_moments[i, s, k]
+            mk = sm[k] + c
+            forces[e, k] += (1.0 - w) * sf[k]
+            forces[e + 1, k] += w * sf[k]
+            moments[e, k] += (1.0 - w) * mk
+            moments[e + 1, k] += w * mk
+    return forces, moments
+
+
 __all__ = [
     "ChordwiseLayout",
     "StripTransfer",
     "strip_resultants",
     "surface_grid",
+    "surface_grid_kernel",
     "transfer_loads",
+    "transfer_loads_kernel",
 ]
