@@ -1,10 +1,25 @@
-"""UVLM speed figures (printed, never asserted): python benchmarks/bench_uvlm.py [--quick] [--wall].
+"""UVLM speed figures (printed, never asserted):
+python benchmarks/bench_uvlm.py [--quick] [--wall] [--step] [--part].
 
 1. influence-matrix build + LU factorization versus panel count, numpy and numba kernels;
 2. one unsteady step versus wake length for the paper-sized lattices, geometry held (rigid wing:
-   cached factorization and wake matrix) and deforming (the aeroelastic case: everything rebuilt);
-3. achieved Biot-Savart throughput (segment-point interactions per second) beside an estimate of
-   this machine's limit for the kernel (measured BLAS flop rate / flops per interaction).
+   cached factorization and wake matrix) and deforming (the aeroelastic case: everything rebuilt),
+   on the reference engine and the compiled step;
+3. Biot-Savart throughput (segment-point interactions per second) of the loop the compiled step
+   runs on the wake (core/aero/_step.py segments_velocity; the older per-point kernel beside it),
+   and the share of this machine's limit it reaches. The limit: the best double-precision flop
+   rate a tight compiled loop reaches on one core (``peak_flops``: numba, fastmath, a degree-32
+   Horner recurrence (contraction only, so it cannot be folded) evaluated for 4 and for 8
+   independent arguments per element, the faster of the two over a 1024-element array
+   that stays in L1, so it is all fused multiply-adds, vectorized and interleaved; 2 flops per
+   FMA; best of several runs), divided by the flops of one interaction
+   (:data:`FLOPS_PER_INTERACTION`, counting each square root and the division as one flop, though
+   each costs several FMA slots: the limit is optimistic, the ratio conservative). The step's
+   kernels are serial, so the limit is one core's;
+4. AeroPart.solve per coupled step (mapping Eq. 56, UVLM step, Eq. 55 loads, transfer Eqs.
+   57-58) on a deforming wing, compiled vs reference in one run: the default config
+   (config/meng2021.yaml, with its sinusoidal gust) and SHARPy's cantilever lattices 4 x 32 and
+   8 x 32 (0.9 m x 0.1 m, 10-chord wake, dt = c / (M V), 14 m/s, no gust).
 """
 
 from __future__ import annotations
@@ -31,9 +46,11 @@ QUICK = "--quick" in sys.argv
 STEP_ONLY = "--step" in sys.argv
 KERNELS = ["numpy"] + (["numba"] if HAVE_NUMBA else [])
 SPAN, CHORD, SPEED = 0.9, 0.1, 14.0  # the paper's wing (config/meng2021.yaml) at the gust-test speed
-#: Flops of one segment-point interaction in the kernel: 3 differences x 3, a cross product (9),
-#: three dot products and two norms (~25), two square roots, two divisions, the scaling (~8).
-FLOPS_PER_INTERACTION = 50
+#: Flops of one segment-point interaction of _step.add_velocity: r1, r2, r0 (9), the cross
+#: product (9), |r1 x r2|^2, |r1|^2, |r2|^2, |r0|^2 and the cut-off product (21), two square roots
+#: (2), two dot products (10), the numerator (3), the denominator (3), one division (1), the
+#: strength (1), the three accumulations (6): 65.
+FLOPS_PER_INTERACTION = 65
 
 
 #: "cpu" (default): process CPU time, which a busy shared machine inflates far less than wall
@@ -77,12 +94,16 @@ def bench_influence() -> None:
 
 def bench_step() -> None:
     print("\n2. one unsteady step (dt = chord panel / V), paper wing 0.9 m x 0.1 m at 14 m/s")
-    print(f"{'M x N':>7} {'wake c':>7} {'rows':>5} {'kernel':>7} {'merge':>6} {'held ms':>9} {'deforming ms':>13}")
+    print(f"{'M x N':>7} {'wake c':>7} {'rows':>5} {'kernel':>7} {'step':>9} {'merge':>6} {'held ms':>9} {'deforming ms':>13}")
     for m, n in [(4, 16), (8, 16)]:
         g0 = wing(m, n)
         for wake in (10.0, 20.0) if QUICK else (5.0, 10.0, 20.0, 40.0):
-            for kernel, merge in [(k, 0.0) for k in KERNELS] + ([("numba", 0.25)] if HAVE_NUMBA else []):
-                sol = UnsteadyVLM(UVLMConfig(kernel=kernel, wake_length_chords=wake, wake_merge_ratio=merge))
+            variants = [("numpy", "reference", 0.0)]
+            if HAVE_NUMBA:
+                variants += [("numba", sk, r) for r in (0.0, 0.25) for sk in ("reference", "compiled")]
+            for kernel, step_kernel, merge in variants:
+                sol = UnsteadyVLM(UVLMConfig(kernel=kernel, wake_length_chords=wake, wake_merge_ratio=merge,
+                                             step_kernel=step_kernel))
                 st0 = sol.initialize(g0, np.array([0.0, SPEED, 0.0]))
                 rows = st0.gamma_wake.shape[0] - 1
                 gv = np.zeros_like(g0)
@@ -104,44 +125,184 @@ def bench_step() -> None:
                 deforming()
                 t_def = best_of(deforming, repeat=5, number=10)
                 mark = "  <= 2 ms" if t_def <= 2e-3 else ""
-                print(f"{m:>3} x {n:<3} {wake:>7.0f} {rows:>5} {kernel:>7} {merge:>6.2f} {t_held * 1e3:>9.3f} {t_def * 1e3:>13.3f}{mark}")
+                print(f"{m:>3} x {n:<3} {wake:>7.0f} {rows:>5} {kernel:>7} {step_kernel:>9} {merge:>6.2f} {t_held * 1e3:>9.3f}"
+                      f" {t_def * 1e3:>13.3f}{mark}")
 
 
 def machine_flops() -> float:
-    """Measured double-precision flop rate of a large matrix product (all cores), flop/s."""
+    """Measured double-precision flop rate of a large matrix product (all cores, BLAS), flop/s."""
     a = np.random.default_rng(0).normal(size=(1500, 1500))
     a @ a
     t = best_of(lambda: a @ a, repeat=3)
     return 2.0 * 1500**3 / t
 
 
+if HAVE_NUMBA:
+    from flexwing_ros.core._backend import njit
+
+    @njit(cache=True, fastmath={"contract"}, error_model="numpy")
+    def _horner4(x, out, reps, c, d):  # type: ignore[no-untyped-def]
+        # Four independent degree-32 Horner chains per element (128 FMAs per element per rep).
+        # Contraction only: no reassociation, so the compiler cannot fold the chains.
+        for _ in range(reps):
+            for i in range(x.shape[0]):
+                xi = x[i]
+                a0, a1, a2, a3 = xi, xi + 1.0, xi + 2.0, xi + 3.0
+                for _k in range(32):
+                    a0 = a0 * c + d
+                    a1 = a1 * c + d
+                    a2 = a2 * c + d
+                    a3 = a3 * c + d
+                out[i] = (a0 + a1) + (a2 + a3)
+        return out
+
+    @njit(cache=True, fastmath={"contract"}, error_model="numpy")
+    def _horner8(x, out, reps, c, d):  # type: ignore[no-untyped-def]
+        # Eight chains (256 FMAs per element per rep): more independent work to hide the latency.
+        for _ in range(reps):
+            for i in range(x.shape[0]):
+                xi = x[i]
+                a0, a1, a2, a3 = xi, xi + 1.0, xi + 2.0, xi + 3.0
+                a4, a5, a6, a7 = xi + 4.0, xi + 5.0, xi + 6.0, xi + 7.0
+                for _k in range(32):
+                    a0 = a0 * c + d
+                    a1 = a1 * c + d
+                    a2 = a2 * c + d
+                    a3 = a3 * c + d
+                    a4 = a4 * c + d
+                    a5 = a5 * c + d
+                    a6 = a6 * c + d
+                    a7 = a7 * c + d
+                out[i] = ((a0 + a1) + (a2 + a3)) + ((a4 + a5) + (a6 + a7))
+        return out
+
+
+def peak_flops() -> float:
+    """Best flop rate of the compiled FMA loops on one core (module doc, 3.), flop/s."""
+    if not HAVE_NUMBA:
+        return float("nan")
+    x = np.random.default_rng(0).uniform(size=1024)
+    out = np.empty_like(x)
+    reps = 200
+    best = 0.0
+    for fn, chains in ((_horner4, 4), (_horner8, 8)):
+        fn(x, out, 1, 0.999, 1e-3)
+        t = best_of(lambda fn=fn: fn(x, out, reps, 0.999, 1e-3), repeat=7)
+        best = max(best, 2.0 * chains * 32 * x.shape[0] * reps / t)
+    return best
+
+
 def bench_throughput() -> None:
-    print("\n3. Biot-Savart throughput (segment-point interactions per second)")
+    print("\n3. Biot-Savart throughput (segment-point interactions per second, one core)")
     rng = np.random.default_rng(1)
     p, s = 64, 5000
     pts = rng.normal(size=(p, 3))
     a = rng.normal(size=(s, 3)) + 5.0
     b = a + rng.normal(scale=0.1, size=(s, 3))
     g = rng.normal(size=s)
-    peak = machine_flops()
+    peak = peak_flops()
     limit = peak / FLOPS_PER_INTERACTION
-    print(f"machine: {os.cpu_count()} cores, matrix-product rate {peak / 1e9:.1f} GFLOP/s"
-          f" -> kernel limit ~{limit / 1e6:.0f} M interactions/s at {FLOPS_PER_INTERACTION} flops each")
-    for name, fn in (("numpy", segment_velocity_numpy), ("numba", segment_velocity_numba)):
-        if name == "numba" and not HAVE_NUMBA:
-            continue
-        fn(pts, a, b, g, 1e-6)
-        t = best_of(lambda fn=fn: fn(pts, a, b, g, 1e-6), repeat=5)
+    print(f"machine: {os.cpu_count()} cores; compiled FMA loop, one core: {peak / 1e9:.1f} GFLOP/s"
+          f" (BLAS matrix product, all cores: {machine_flops() / 1e9:.1f} GFLOP/s)")
+    print(f"limit: {limit / 1e6:.0f} M interactions/s at {FLOPS_PER_INTERACTION} flops each")
+    rows = [("numpy reference", lambda: segment_velocity_numpy(pts, a, b, g, 1e-6))]
+    if HAVE_NUMBA:
+        from flexwing_ros.core.aero import _step
+
+        pt, at, bt = np.ascontiguousarray(pts.T), np.ascontiguousarray(a.T), np.ascontiguousarray(b.T)
+        v = np.zeros((3, p))
+        rows.append(("older kernel (per point)", lambda: segment_velocity_numba(pts, a, b, g, 1e-6)))
+        rows.append(("compiled step (wake loop)", lambda: _step.segments_velocity(pt, at, bt, g, s, 1e-12, v)))
+    for name, fn in rows:
+        fn()
+        t = best_of(fn, repeat=7)
         rate = p * s / t
-        print(f"{name:>6}: {rate / 1e6:8.1f} M interactions/s  ({100 * rate / limit:5.1f} % of the estimate)")
+        print(f"{name:>26}: {rate / 1e6:8.1f} M interactions/s  ({100 * rate / limit:5.1f} % of the limit)")
+
+
+def _kinematics(node_s: np.ndarray, t: float):
+    """A bending, twisting wing (2 Hz): nodal kinematics in frame B."""
+    from flexwing_ros.core.aeroelastic.coupling import WingKinematics
+
+    x = node_s / node_s[-1]
+    w = 2.0 * math.pi * 2.0
+    pos = np.zeros((len(node_s), 3))
+    pos[:, 0] = node_s
+    pos[:, 2] = 0.02 * math.sin(w * t) * x**2
+    vel = np.zeros_like(pos)
+    vel[:, 2] = 0.02 * w * math.cos(w * t) * x**2
+    th = math.radians(3.0) + 0.02 * math.sin(w * t) * x
+    rot = np.zeros((len(node_s), 3, 3))
+    rot[:, 0, 0] = 1.0
+    rot[:, 1, 1], rot[:, 2, 1], rot[:, 1, 2], rot[:, 2, 2] = np.cos(th), np.sin(th), -np.sin(th), np.cos(th)
+    om = np.zeros_like(pos)
+    om[:, 0] = 0.02 * w * math.cos(w * t) * x
+    return WingKinematics(t, pos, rot, vel, om)
+
+
+def _part_step(layout, node_s, uvlm, dt: float, gust, steps: int) -> tuple[float, object]:
+    from flexwing_ros.core.aeroelastic.coupling import AeroPart
+
+    part = AeroPart(layout, node_s, uvlm, np.array([0.0, SPEED, 0.0]))
+    kins = [_kinematics(node_s, k * dt) for k in range(steps + 1)]
+    st0, _ = part.initialize(kins[0], dt)
+    state = [st0]
+
+    def run() -> None:
+        s = st0
+        for k in range(1, steps + 1):
+            s, _ = part.solve(s, kins[k], gust)
+        state[0] = s
+
+    run()  # compile / warm
+    return best_of(run, repeat=3 if QUICK else 5) / steps, part
+
+
+def bench_aero_part() -> None:
+    from dataclasses import replace
+
+    from flexwing_ros.assembly.aeroelastic import build_model
+    from flexwing_ros.config import load_config
+    from flexwing_ros.core.aero import SinusoidalGust
+    from flexwing_ros.core.aeroelastic.mapping import ChordwiseLayout
+
+    print("\n4. AeroPart.solve per coupled step, deforming wing (compiled vs reference, one run)")
+    print(f"{'case':>28} {'bound':>6} {'wake rows':>9} {'reference ms':>13} {'compiled ms':>12} {'speed-up':>9}"
+          f" {'inversions':>10}")
+    root = os.path.join(os.path.dirname(__file__), "..", "config", "meng2021.yaml")
+    cfg = load_config(root)
+    model = build_model(cfg)
+    gust = SinusoidalGust(0.5, cfg.gust.frequency_hz, cfg.tunnel.speed, reference_y=-0.05)
+    cases = [("default (meng2021, gust)", model.layout, model.node_s, model.uvlm, cfg.run.dt, gust, 100)]
+    for m in (4, 8):
+        uv = UVLMConfig(wake_length_chords=10.0, reference_chord=CHORD, reference_area=CHORD * SPAN)
+        cases.append((f"SHARPy {m} x 32, 10 c wake", ChordwiseLayout.uniform(CHORD, 0.5, m),
+                      np.linspace(0.0, SPAN, 33), uv, CHORD / (m * SPEED), None, 40))
+    for name, lay, node_s, uv, dt, g, steps in cases:
+        times = {}
+        for sk in ("reference", "compiled"):
+            if sk == "compiled" and not HAVE_NUMBA:
+                times[sk] = (float("nan"), None)
+                continue
+            times[sk] = _part_step(lay, node_s, replace(uv, step_kernel=sk), dt, g, steps)
+        t_ref, part = times["reference"]
+        t_c, part_c = times["compiled"]
+        m, n = part.layout.xi.shape[0] - 1, len(node_s) - 1
+        rows = part.unsteady.initialize(part.grid(_kinematics(node_s, 0.0))[0], part.freestream, dt=dt).gamma_wake.shape[0]
+        inv = "-" if part_c is None else f"{part_c.unsteady.factorizations}/{part_c.unsteady.compiled_solves}"
+        print(f"{name:>28} {m * n:>6} {rows:>9} {t_ref * 1e3:>13.3f} {t_c * 1e3:>12.3f} {t_ref / t_c:>8.2f}x {inv:>10}")
 
 
 if __name__ == "__main__":
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"numba available: {HAVE_NUMBA}; load average {load:.1f} on {os.cpu_count()} cores;"
           f" times are {'wall' if CLOCK is time.perf_counter else 'process CPU'} seconds (best of several)")
+    if "--part" in sys.argv:
+        bench_aero_part()
+        sys.exit(0)
     if not STEP_ONLY:
         bench_influence()
     bench_step()
     if not STEP_ONLY:
         bench_throughput()
+        bench_aero_part()

@@ -123,6 +123,15 @@ def add_velocity(px, py, pz, ax, ay, az, bx, by, bz, g, core2, vx, vy, vz):  # t
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
+def segments_velocity(pts, sa, sb, gam, n_seg, core2, v):  # type: ignore[no-untyped-def]
+    """v (3, P) += velocity at the points pts (3, P) of the first n_seg segments (3, S) sa -> sb
+    carrying gam (S,): the wake's Biot-Savart loop (benchmarks/bench_uvlm.py times it)."""
+    for s in range(n_seg):
+        add_velocity(pts[0], pts[1], pts[2], sa[0, s], sa[1, s], sa[2, s], sb[0, s], sb[1, s], sb[2, s], gam[s],
+                     core2, v[0], v[1], v[2])
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
 def geometry_kernel(grid, gvel, moving, v_inf, rings, colloc, normals, areas, kin):  # type: ignore[no-untyped-def]
     """Lattice geometry of ``grid`` (M+1, N+1, 3) into the buffers, and V_inf - v_motion.
 
@@ -390,14 +399,10 @@ def solve_kernel(grid, rings, colloc, normals, areas, kin, gamma_old, gamma_prev
     vw = work[6:9]
     vi = work[9:12]
     vw[:, :] = 0.0
-    for s2 in range(sw):
-        add_velocity(pts[0], pts[1], pts[2], wa[0, s2], wa[1, s2], wa[2, s2], wb[0, s2], wb[1, s2], wb[2, s2],
-                     ws[s2], core2, vw[0], vw[1], vw[2])
+    segments_velocity(pts, wa, wb, ws, sw, core2, vw)
     if mirror:
         vi[:, :] = 0.0
-        for s2 in range(sw):
-            add_velocity(ipts[0], ipts[1], ipts[2], wa[0, s2], wa[1, s2], wa[2, s2], wb[0, s2], wb[1, s2],
-                         wb[2, s2], ws[s2], core2, vi[0], vi[1], vi[2])
+        segments_velocity(ipts, wa, wb, ws, sw, core2, vi)
         for p in range(n_p):
             a0, a1, a2 = vi[0, p], vi[1, p], vi[2, p]
             for k in range(3):
@@ -618,4 +623,4 @@ class StepBuffers:
         self.zeros_grid = np.zeros((m + 1, n + 1, 3))
 
 
-__all__ = ["REFINE_SWEEPS", "REFINE_TOL", "StepBuffers", "geometry_kernel", "loads_kernel", "solve_kernel"]
+__all__ = ["REFINE_SWEEPS", "REFINE_TOL", "StepBuffers", "geometry_kernel", "loads_kernel", "segments_velocity", "solve_kernel"]
