@@ -91,7 +91,7 @@ def test_compiled_surface_grid_equals_the_reference():
     v, omega = rng.normal(0, 1, pos.shape), rng.normal(0, 2, pos.shape)
     lay = ChordwiseLayout.uniform(0.12, 0.4, 3)
     g_ref, v_ref = surface_grid(pos, rot, lay, v, omega)
-    g, vel = surface_grid_kernel(pos, rot, lay.xi, v, omega)
+    g, vel = surface_grid_kernel(pos, rot, lay.xi, v, omega)  # one (2, M+1, K, 3) array
     np.testing.assert_allclose(g, g_ref, rtol=0, atol=1e-15)
     np.testing.assert_allclose(vel, v_ref, rtol=0, atol=1e-14)
 
@@ -110,6 +110,6 @@ def test_compiled_transfer_equals_the_reference(strips_per_element):
     m, s = 4, n * strips_per_element
     forces, points, couples = rng.normal(0, 1, (m, s, 3)), rng.normal(0, 0.5, (m, s, 3)), rng.normal(0, 0.1, (m, s, 3))
     f_ref, m_ref = transfer_loads(forces, points, pos, transfer, couples)
-    f, mo = transfer_loads_kernel(forces, points, pos, transfer.element, transfer.weight, couples)
+    f, mo = transfer_loads_kernel(forces, points, pos, transfer.element, transfer.weight, couples)  # (2, N+1, 3)
     np.testing.assert_allclose(f, f_ref, rtol=0, atol=1e-13)
     np.testing.assert_allclose(mo, m_ref, rtol=0, atol=1e-13)

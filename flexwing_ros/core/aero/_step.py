@@ -135,10 +135,26 @@ def segments_velocity(pts, sa, sb, gam, n_seg, core2, v):  # type: ignore[no-unt
 def geometry_kernel(grid, gvel, moving, v_inf, rings, colloc, normals, areas, kin):  # type: ignore[no-untyped-def]
     """Lattice geometry of ``grid`` (M+1, N+1, 3) into the buffers, and V_inf - v_motion.
 
-    Returns 0, or 1 for a degenerate panel (zero area or zero-length edge).
+    Returns the grid's mean chord (settings.mean_chord), m, or -2.0 for a non-finite grid, -1.0
+    for a degenerate panel (zero area or zero-length edge).
     """
     m1, n1 = grid.shape[0], grid.shape[1]
     m, n = m1 - 1, n1 - 1
+    finite = True
+    for i in range(m1):
+        for j in range(n1):
+            for k in range(3):
+                if not math.isfinite(grid[i, j, k]):
+                    finite = False
+    if not finite:
+        return -2.0
+    chord = 0.0
+    for j in range(n1):
+        dx = grid[m, j, 0] - grid[0, j, 0]
+        dy = grid[m, j, 1] - grid[0, j, 1]
+        dz = grid[m, j, 2] - grid[0, j, 2]
+        chord += math.sqrt(dx * dx + dy * dy + dz * dz)
+    chord /= n1
     for i in range(m):
         for j in range(n1):
             for k in range(3):
@@ -185,7 +201,7 @@ def geometry_kernel(grid, gvel, moving, v_inf, rings, colloc, normals, areas, ki
                 sp += s * s
             if not (ch > 0.0 and sp > 0.0):
                 bad = 1
-    return bad
+    return -1.0 if bad else chord
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -289,14 +305,49 @@ def _apply_inv(minv_t, r, out):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
+def packed_size(m, n, kw):  # type: ignore[no-untyped-def]
+    """Length of the one array :func:`solve_kernel` returns (one boxed result, not twelve)."""
+    return 2 * m * n + kw * n + 12 * m * n + m * n + 3 + 3 + 9 + n
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def unpack(flat, m, n, kw):  # type: ignore[no-untyped-def]
+    """Views of the packed result: gamma, dgamma_dt (M, N), gamma_wake (K, N), velocity, forces,
+    points, couples (M, N, 3), delta_p (M, N), force, moment (3,), scalars (9,) (the loads'
+    eight, then 1.0 when the refined solve converged), spanwise_cl (N,)."""
+    mn = m * n
+    o = 0
+    gamma = flat[o : o + mn].reshape((m, n))
+    o += mn
+    dgdt = flat[o : o + mn].reshape((m, n))
+    o += mn
+    gw = flat[o : o + kw * n].reshape((kw, n))
+    o += kw * n
+    vel = flat[o : o + 3 * mn].reshape((m, n, 3))
+    o += 3 * mn
+    forces = flat[o : o + 3 * mn].reshape((m, n, 3))
+    o += 3 * mn
+    pts = flat[o : o + 3 * mn].reshape((m, n, 3))
+    o += 3 * mn
+    couples = flat[o : o + 3 * mn].reshape((m, n, 3))
+    o += 3 * mn
+    delta_p = flat[o : o + mn].reshape((m, n))
+    o += mn
+    total = flat[o : o + 3]
+    o += 3
+    moment = flat[o : o + 3]
+    o += 3
+    scalars = flat[o : o + 9]
+    o += 9
+    spanwise = flat[o : o + n]
+    return gamma, dgdt, gw, vel, forces, pts, couples, delta_p, total, moment, scalars, spanwise
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
 def solve_kernel(grid, rings, colloc, normals, areas, kin, gamma_old, gamma_prev, gw_old, wake_grid, starts,
                  prm, vecs, infl, img, aic_t, minv_t, counters, seg_a, seg_b, wa, wb, ws, work):  # type: ignore[no-untyped-def]
-    """The rest of the unsteady step (module doc); returns fresh arrays (none is a buffer):
-
-    gamma (M, N), dgamma_dt (M, N), gamma_wake (K, N), velocity (M, N, 3), forces (M, N, 3),
-    points (M, N, 3), couples (M, N, 3), force (3,), moment (3,), scalars (8,) = (lift, drag, CL,
-    CDi, CM, q, area, chord), spanwise_cl (N,), delta_p (M, N), converged (bool).
-    """
+    """The rest of the unsteady step (module doc); returns one fresh array (not a buffer) that
+    :func:`unpack` splits into the step's results."""
     m, n = gamma_old.shape
     n_p = m * n
     core = prm[P_CORE]
@@ -353,7 +404,9 @@ def solve_kernel(grid, rings, colloc, normals, areas, kin, gamma_old, gamma_prev
                     aic_t[l, p] = acc
     # Convect the wake: row k takes row k-1, the row just shed the old trailing-edge circulation.
     kw = gw_old.shape[0]
-    gamma_wake = np.empty((kw, n))
+    flat = np.empty(packed_size(m, n, kw))
+    views = unpack(flat, m, n, kw)
+    gamma, dgdt, gamma_wake, velocity = views[0], views[1], views[2], views[3]
     for j in range(n):
         gamma_wake[0, j] = gamma_old[m - 1, j]
     for r_ in range(1, kw):
@@ -420,12 +473,10 @@ def solve_kernel(grid, rings, colloc, normals, areas, kin, gamma_old, gamma_prev
                 acc += (kin[i, j, k] + vw[k, p]) * normals[i, j, k]
             b[p] = -acc
     converged = _held_solve(aic_t, minv_t, b, counters, x, r, dx)
-    gamma = np.empty((m, n))
     for i in range(m):
         for j in range(n):
             gamma[i, j] = x[i * n + j]
     # Velocity of Eq. 55: kinematic + wake + bound chordwise segments + trailing-edge segments.
-    velocity = np.empty((m, n, 3))
     for p in range(n_p):
         for k in range(3):
             vi[k, p] = 0.0
@@ -453,20 +504,24 @@ def solve_kernel(grid, rings, colloc, normals, areas, kin, gamma_old, gamma_prev
                 velocity[i, j, k] = kin[i, j, k] + ((vw[k, p] + vi[k, p]) + ind[k, p])
     # dGamma/dt.
     dt = prm[P_DT]
-    dgdt = np.empty((m, n))
     for i in range(m):
         for j in range(n):
             if prm[P_SECOND] != 0.0:
                 dgdt[i, j] = (3.0 * gamma[i, j] - 4.0 * gamma_old[i, j] + gamma_prev[i, j]) / (2.0 * dt)
             else:
                 dgdt[i, j] = (gamma[i, j] - gamma_old[i, j]) / dt
-    out = loads_kernel(grid, rings, normals, areas, gamma, dgdt, velocity, prm, vecs)
-    return (gamma, dgdt, gamma_wake, velocity) + out + (converged,)
+    loads_kernel(grid, rings, normals, areas, gamma, dgdt, velocity, prm, vecs, views[4], views[5], views[6],
+                 views[7], views[8], views[9], views[10], views[11])
+    views[10][8] = 1.0 if converged else 0.0
+    return flat
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def loads_kernel(grid, rings, normals, areas, gamma, dgdt, velocity, prm, vecs):  # type: ignore[no-untyped-def]
-    """The Eq. 55 loads of :meth:`.solver._Engine.loads`, term by term in the same order."""
+def loads_kernel(grid, rings, normals, areas, gamma, dgdt, velocity, prm, vecs, forces, pts, couples, delta_p,
+                 total, moment, scalars, spanwise):  # type: ignore[no-untyped-def]
+    """The Eq. 55 loads of :meth:`.solver._Engine.loads`, term by term in the same order, into
+    forces, pts, couples (M, N, 3), delta_p (M, N), total, moment (3,), scalars (8+) = (lift,
+    drag, CL, CDi, CM, q, area, chord) and spanwise (N,)."""
     m, n = gamma.shape
     rho = prm[P_RHO]
     mirror = prm[P_MIRROR] != 0.0
@@ -500,10 +555,6 @@ def loads_kernel(grid, rings, normals, areas, gamma, dgdt, velocity, prm, vecs):
             f_chord[i, j, 2] = f * cz
             for k in range(3):
                 mid_chord[i, j, k] = 0.5 * (rings[i + 1, j, k] + rings[i, j, k])
-    forces = np.empty((m, n, 3))
-    couples = np.empty((m, n, 3))
-    pts = np.empty((m, n, 3))
-    delta_p = np.empty((m, n))
     fl = np.empty(3)
     ff = np.empty(3)
     fb = np.empty(3)
@@ -547,8 +598,8 @@ def loads_kernel(grid, rings, normals, areas, gamma, dgdt, velocity, prm, vecs):
                 couples[i, j, k] = c1[k] + c2[k] + c3[k] + c4[k]
             delta_p[i, j] = (forces[i, j, 0] * normals[i, j, 0] + forces[i, j, 1] * normals[i, j, 1]
                              + forces[i, j, 2] * normals[i, j, 2]) / areas[i, j]
-    total = np.zeros(3)
-    moment = np.zeros(3)
+    total[:] = 0.0
+    moment[:] = 0.0
     for i in range(m):
         for j in range(n):
             for k in range(3):
@@ -574,7 +625,6 @@ def loads_kernel(grid, rings, normals, areas, gamma, dgdt, velocity, prm, vecs):
     lift = total[0] * lx + total[1] * ly + total[2] * lz
     drag = total[0] * ex + total[1] * ey + total[2] * ez
     cm = (moment[0] * axx / an + moment[1] * axy / an + moment[2] * axz / an) / (q * area * chord)
-    spanwise = np.empty(n)
     for j in range(n):
         sl_ = 0.0
         sa = 0.0
@@ -582,7 +632,6 @@ def loads_kernel(grid, rings, normals, areas, gamma, dgdt, velocity, prm, vecs):
             sl_ += forces[i, j, 0] * lx + forces[i, j, 1] * ly + forces[i, j, 2] * lz
             sa += areas[i, j]
         spanwise[j] = sl_ / (q * sa)
-    scalars = np.empty(8)
     scalars[0] = lift
     scalars[1] = drag
     scalars[2] = lift / (q * area)
@@ -591,7 +640,7 @@ def loads_kernel(grid, rings, normals, areas, gamma, dgdt, velocity, prm, vecs):
     scalars[5] = q
     scalars[6] = area
     scalars[7] = chord
-    return forces, pts, couples, total, moment, scalars, spanwise, delta_p
+    return 0
 
 
 class StepBuffers:
@@ -621,6 +670,19 @@ class StepBuffers:
         self.ws = np.empty(n_wake)
         self.work = np.empty((19, p))
         self.zeros_grid = np.zeros((m + 1, n + 1, 3))
+        # Python slices of the packed result (solve_kernel / unpack), computed once.
+        mn = m * n
+        sizes = [(mn, (m, n)), (mn, (m, n)), (k_wake * n, (k_wake, n))] + [(3 * mn, (m, n, 3))] * 4 + [
+            (mn, (m, n)), (3, (3,)), (3, (3,)), (9, (9,)), (n, (n,))]
+        self._slices = []
+        o = 0
+        for size, shape in sizes:
+            self._slices.append((o, o + size, shape))
+            o += size
+
+    def unpack(self, flat: np.ndarray) -> list[np.ndarray]:
+        """Views of the packed result in :func:`unpack`'s order (one fresh array per step)."""
+        return [flat[a:b].reshape(shape) for a, b, shape in self._slices]
 
 
 __all__ = ["REFINE_SWEEPS", "REFINE_TOL", "StepBuffers", "geometry_kernel", "loads_kernel", "segments_velocity", "solve_kernel"]

@@ -699,6 +699,8 @@ class UnsteadyVLM:
         Returns:
             (new state, loads at t_{n+1}).
         """
+        if self.compiled:
+            return self._step_compiled(state, grid, grid_velocity, dt, freestream, gust, t)
         dt = state.dt if dt is None else float(dt)
         v_inf = state.freestream if freestream is None else _freestream(freestream)[0]
         u = float(np.linalg.norm(v_inf))
@@ -708,8 +710,6 @@ class UnsteadyVLM:
             state = self.resample_wake(state, u * dt, dt)
         t_new = state.t + dt if t is None else float(t)
         g = check_grid(grid)
-        if self.compiled:
-            return self._step_compiled(state, g, grid_velocity, dt, v_inf, gust, t_new)
         lat = VortexLattice.from_grid(g)
         if lat.shape != state.gamma.shape:
             raise ValueError(f"grid has {lat.shape} panels, the state {state.gamma.shape}")
@@ -757,34 +757,53 @@ class UnsteadyVLM:
     def _step_compiled(
         self,
         state: AeroState,
-        g: FloatArray,
+        grid: FloatArray,
         grid_velocity: FloatArray | None,
-        dt: float,
-        v_inf: FloatArray,
+        dt: float | None,
+        freestream: FloatArray | None,
         gust: Gust | None,
-        t_new: float,
+        t: float | None,
     ) -> AeroStep:
-        """:meth:`step` in the kernels of :mod:`._step` (same arithmetic as the numpy engine)."""
+        """:meth:`step` in the kernels of :mod:`._step` (the arithmetic of the numpy engine), with
+        the argument checks of :meth:`step` in as few Python operations as they allow."""
+        dt = state.dt if dt is None else float(dt)
+        if not (dt > 0.0 and math.isfinite(dt)):
+            raise ValueError(f"`dt` must be positive, got {dt}")
+        if freestream is None and dt == state.dt:
+            v_inf = state.freestream  # the wake's own row length: no resampling to check
+        else:
+            v_inf = state.freestream if freestream is None else _freestream(freestream)[0]
+            u = float(np.linalg.norm(v_inf))
+            if not math.isclose(u * dt, float(np.linalg.norm(state.freestream)) * state.dt, rel_tol=1e-9):
+                state = self.resample_wake(state, u * dt, dt)
+        t_new = state.t + dt if t is None else float(t)
         m, n = state.gamma.shape
+        g = grid
+        if not (type(g) is np.ndarray and g.dtype == np.float64 and g.ndim == 3 and g.flags.c_contiguous):
+            g = np.ascontiguousarray(check_grid(grid))
         if g.shape != (m + 1, n + 1, 3):
+            g = check_grid(g)
             raise ValueError(f"grid has {(g.shape[0] - 1, g.shape[1] - 1)} panels, the state {state.gamma.shape}")
         buf = self._buffers_for(state)
         cfg = self.config
         moving = grid_velocity is not None
         if moving:
-            gv = np.asarray(grid_velocity, dtype=np.float64)
+            gv = np.ascontiguousarray(grid_velocity, dtype=np.float64)
             if gv.shape != g.shape:
                 raise ValueError(f"`grid_velocity` must have shape {g.shape}, got {gv.shape}")
         else:
             gv = buf.zeros_grid
-        if _step.geometry_kernel(g, gv, moving, v_inf, buf.rings, buf.colloc, buf.normals, buf.areas, buf.kin):
+        mean = _step.geometry_kernel(g, gv, moving, v_inf, buf.rings, buf.colloc, buf.normals, buf.areas, buf.kin)
+        if mean < 0.0:
+            if mean == -2.0:
+                check_grid(g)  # raises its message
             raise ValueError("degenerate panel: zero-length edge or zero area")
         if gust is not None:
             w = np.asarray(gust(buf.colloc.reshape(-1, 3).copy(), t_new), dtype=np.float64)
             if w.shape != (m * n, 3):
                 raise ValueError(f"the gust returned shape {w.shape}, expected ({m * n}, 3)")
             buf.kin += w.reshape(m, n, 3)
-        chord = cfg.chord(g)
+        chord = cfg.reference_chord or mean
         prm = self._prm
         prm[_step.P_CORE] = cfg.core_radius * chord
         prm[_step.P_DT] = dt
@@ -792,17 +811,19 @@ class UnsteadyVLM:
         prm[_step.P_AREA] = cfg.reference_area or 0.0
         prm[_step.P_CHORD] = chord
         self._vecs[_step.V_INF] = v_inf
-        (gamma, dgdt, gamma_wake, velocity, forces, pts, couples, total, moment, sc, spanwise, delta_p,
-         _converged) = _step.solve_kernel(
+        flat = _step.solve_kernel(
             g, buf.rings, buf.colloc, buf.normals, buf.areas, buf.kin, state.gamma, state.gamma_prev,
             state.gamma_wake, state.wake_grid, buf.starts, prm, self._vecs, buf.infl, buf.img, buf.aic_t,
             buf.minv_t, self._counters, buf.seg_a, buf.seg_b, buf.wa, buf.wb, buf.ws, buf.work,
         )
+        gamma, dgdt, gamma_wake, velocity, forces, pts, couples, delta_p, total, moment, sc, spanwise = (
+            buf.unpack(flat)
+        )
+        lift, drag, cl, cdi, cm, q, area, ref_chord = sc[:8].tolist()
         result = AeroResult(
             t=t_new, gamma=gamma, dgamma_dt=dgdt, delta_p=delta_p, panel_forces=forces, panel_points=pts,
-            panel_moments=couples, force=total, moment=moment, lift=float(sc[0]), drag=float(sc[1]),
-            CL=float(sc[2]), CDi=float(sc[3]), CM=float(sc[4]), spanwise_cl=spanwise,
-            dynamic_pressure=float(sc[5]), reference_area=float(sc[6]), reference_chord=float(sc[7]),
+            panel_moments=couples, force=total, moment=moment, lift=lift, drag=drag, CL=cl, CDi=cdi, CM=cm,
+            spanwise_cl=spanwise, dynamic_pressure=q, reference_area=area, reference_chord=ref_chord,
             collocation_velocity=velocity,
         )
         new_state = AeroState(

@@ -142,20 +142,20 @@ class AeroPart:
         """Lattice grid (M+1, N+1, 3) and its velocity, frame B (Eq. 56)."""
         if self.compiled:
             pos = np.ascontiguousarray(kin.positions, dtype=np.float64)
-            zero = np.zeros_like(pos)
-            vel = zero if kin.velocities is None else np.ascontiguousarray(kin.velocities, dtype=np.float64)
-            om = zero if kin.angular_velocities is None else np.ascontiguousarray(kin.angular_velocities, dtype=np.float64)
-            return surface_grid_kernel(  # type: ignore[no-any-return]
-                pos, np.ascontiguousarray(kin.rotations, dtype=np.float64), self._xi, vel, om
-            )
+            vel = np.zeros_like(pos) if kin.velocities is None else np.ascontiguousarray(kin.velocities, dtype=np.float64)
+            om = (np.zeros_like(pos) if kin.angular_velocities is None
+                  else np.ascontiguousarray(kin.angular_velocities, dtype=np.float64))
+            out = surface_grid_kernel(pos, np.ascontiguousarray(kin.rotations, dtype=np.float64), self._xi, vel, om)
+            return out[0], out[1]
         return surface_grid(kin.positions, kin.rotations, self.layout, kin.velocities, kin.angular_velocities)
 
     def _loads(self, res: AeroResult, kin: WingKinematics) -> AeroLoads:
         if self.compiled:
-            f, m = transfer_loads_kernel(
+            out = transfer_loads_kernel(
                 res.panel_forces, res.panel_points, np.ascontiguousarray(kin.positions, dtype=np.float64),
                 self.transfer.element, self.transfer.weight, res.panel_moments,
             )
+            f, m = out[0], out[1]
         else:
             f, m = transfer_loads(res.panel_forces, res.panel_points, kin.positions, self.transfer, res.panel_moments)
         return AeroLoads(kin.t, f, m, kin.rotations, res.lift, res.CL, res.force, res)

@@ -148,11 +148,13 @@ def transfer_loads(
 
 @njit(cache=True, nogil=True)
 def surface_grid_kernel(positions, rotations, xi, velocities, angular_velocities):  # type: ignore[no-untyped-def]
-    """Compiled :func:`surface_grid` with velocities (same arithmetic): fresh (grid, velocity)."""
+    """Compiled :func:`surface_grid` with velocities (same arithmetic): one fresh (2, M+1, K, 3)
+    array, [0] the grid and [1] its velocity (one boxed result instead of two)."""
     k_st = positions.shape[0]
     m1 = xi.shape[0]
-    grid = np.empty((m1, k_st, 3))
-    vel = np.empty((m1, k_st, 3))
+    out = np.empty((2, m1, k_st, 3))
+    grid = out[0]
+    vel = out[1]
     for i in range(m1):
         for k in range(k_st):
             a0 = xi[i] * rotations[k, 0, 1]
@@ -165,16 +167,17 @@ def surface_grid_kernel(positions, rotations, xi, velocities, angular_velocities
             vel[i, k, 0] = (0.0 + velocities[k, 0]) + (w1 * a2 - w2 * a1)
             vel[i, k, 1] = (0.0 + velocities[k, 1]) + (w2 * a0 - w0 * a2)
             vel[i, k, 2] = (0.0 + velocities[k, 2]) + (w0 * a1 - w1 * a0)
-    return grid, vel
+    return out
 
 
 @njit(cache=True, nogil=True)
 def transfer_loads_kernel(panel_forces, panel_points, node_positions, element, weight, panel_moments):  # type: ignore[no-untyped-def]
-    """Compiled :func:`transfer_loads` (same arithmetic, sums in the same order): fresh
-    (forces, moments) at the nodes."""
+    """Compiled :func:`transfer_loads` (same arithmetic, sums in the same order): one fresh
+    (2, N+1, 3) array, [0] the nodal forces and [1] the nodal moments."""
     m, n_s = panel_forces.shape[0], panel_forces.shape[1]
-    forces = np.zeros_like(node_positions)
-    moments = np.zeros_like(node_positions)
+    out = np.zeros((2, node_positions.shape[0], 3))
+    forces = out[0]
+    moments = out[1]
     thr = np.empty(3)
     sf = np.empty(3)
     sm = np.empty(3)
@@ -205,7 +208,7 @@ def transfer_loads_kernel(panel_forces, panel_points, node_positions, element, w
             forces[e + 1, k] += w * sf[k]
             moments[e, k] += (1.0 - w) * mk
             moments[e + 1, k] += w * mk
-    return forces, moments
+    return out
 
 
 __all__ = [
