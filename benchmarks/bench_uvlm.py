@@ -294,9 +294,13 @@ def bench_aero_part() -> None:
 
 
 if __name__ == "__main__":
+    from flexwing_ros.blas import limit_blas_threads
+
+    limit_blas_threads(1)  # as every solver process runs (run.blas_threads): no spinning BLAS threads
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"numba available: {HAVE_NUMBA}; load average {load:.1f} on {os.cpu_count()} cores;"
-          f" times are {'wall' if CLOCK is time.perf_counter else 'process CPU'} seconds (best of several)")
+          f" times are {'wall' if CLOCK is time.perf_counter else 'process CPU'} seconds (best of several);"
+          " BLAS limited to 1 thread")
     if "--part" in sys.argv:
         bench_aero_part()
         sys.exit(0)
