@@ -118,6 +118,10 @@ class AeroPart:
             the nodes (one strip per element, the paper's mapping).
         config: UVLM settings.
         freestream: (3,) free-stream velocity in B, m/s (the tunnel blows along +Y).
+
+    With the compiled step (``config.step_kernel``, see docs/uvlm.md) the mapping (Eq. 56) and the
+    load transfer (Eqs. 57-58) run as compiled kernels too (mapping.surface_grid_kernel,
+    transfer_loads_kernel); otherwise the numpy references.
     """
 
     def __init__(self, layout: ChordwiseLayout, node_s: Array, config: UVLMConfig, freestream: Array) -> None:
