@@ -47,6 +47,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
 
+from flexwing_ros.core.aero import _step
 from flexwing_ros.core.aero.biot_savart import resolve_kernel, segment_influence, segment_velocity_numpy
 from flexwing_ros.core.aero.lattice import (
     VortexLattice,
@@ -512,11 +513,37 @@ class UnsteadyVLM:
         self.config = config or UVLMConfig()
         self._engine = _Engine(self.config)
         self._steady = SteadyVLM(self.config)
+        sk = self.config.step_kernel
+        #: True: steps run the compiled kernels of :mod:`._step`; False: the numpy engine.
+        self.compiled = sk == "compiled" or (sk == "auto" and self._engine.kernel == "numba")
+        self._buffers: _step.StepBuffers | None = None
+        # Work counters of the compiled step (_step.HAVE_INV ...), kept across lattice shapes.
+        self._counters = np.zeros(5, dtype=np.int64)
+        self._prm = np.zeros(7)
+        self._vecs = np.zeros((8, 3))
+        cfg = self.config
+        self._vecs[_step.V_R0 : _step.V_R0 + 3] = cfg.mirror.matrix()
+        self._vecs[_step.V_O] = cfg.mirror.point
+        self._vecs[_step.V_REF] = cfg.moment_point
+        self._vecs[_step.V_AXIS] = cfg.pitch_axis
+        self._vecs[_step.V_UP] = cfg.lift_axis
+        self._prm[_step.P_RHO] = cfg.density
+        self._prm[_step.P_MIRROR] = 1.0 if cfg.mirror_root else 0.0
 
     @property
     def factorizations(self) -> int:
-        """How many influence matrices were factorized (a work counter)."""
-        return self._engine.factorizations
+        """How many influence matrices were factorized (the compiled step: inverted) (a work counter)."""
+        return self._engine.factorizations + int(self._counters[_step.FACTORIZATIONS])
+
+    @property
+    def refinement_sweeps(self) -> int:
+        """Iterative-refinement sweeps of the compiled step's held inverse, in all (a work counter)."""
+        return int(self._counters[_step.SWEEPS])
+
+    @property
+    def compiled_solves(self) -> int:
+        """Solves taken by the compiled step (a work counter)."""
+        return int(self._counters[_step.SOLVES])
 
     @property
     def wake_matrix_builds(self) -> int:
@@ -672,6 +699,8 @@ class UnsteadyVLM:
         Returns:
             (new state, loads at t_{n+1}).
         """
+        if self.compiled:
+            return self._step_compiled(state, grid, grid_velocity, dt, freestream, gust, t)
         dt = state.dt if dt is None else float(dt)
         v_inf = state.freestream if freestream is None else _freestream(freestream)[0]
         u = float(np.linalg.norm(v_inf))
@@ -703,5 +732,103 @@ class UnsteadyVLM:
         new_state = replace(
             state, t=t_new, step=state.step + 1, freestream=v_inf.copy(), gamma=gamma, gamma_prev=state.gamma,
             smooth=min(2, state.smooth + 1), gamma_wake=gamma_wake,
+        )
+        return AeroStep(new_state, result)
+
+    def _buffers_for(self, state: AeroState) -> _step.StepBuffers:
+        m, n = state.gamma.shape
+        k = state.gamma_wake.shape[0]
+        buf = self._buffers
+        if buf is not None and buf.shape[0] == m and buf.shape[1] == n and buf.shape[2] == k:
+            return buf
+        rows = k - (1 if self.config.far_wake == "horseshoe" else 0)
+        ratio = self.config.wake_merge_ratio
+        starts = list(merge_starts(rows, ratio)) if ratio > 0.0 else list(range(rows))
+        if self.config.far_wake == "horseshoe":
+            starts.append(rows)  # the far row stays a group of its own
+        if buf is not None and (buf.shape[0], buf.shape[1]) != (m, n):
+            self._counters[_step.HAVE_INV] = 0  # another lattice: the held inverse is not its own
+        new = _step.StepBuffers(m, n, k, np.asarray(starts))
+        if buf is not None and (buf.shape[0], buf.shape[1]) == (m, n):
+            new.minv_t[:] = buf.minv_t  # same lattice, resampled wake: the inverse still holds
+        self._buffers = new
+        return new
+
+    def _step_compiled(
+        self,
+        state: AeroState,
+        grid: FloatArray,
+        grid_velocity: FloatArray | None,
+        dt: float | None,
+        freestream: FloatArray | None,
+        gust: Gust | None,
+        t: float | None,
+    ) -> AeroStep:
+        """:meth:`step` in the kernels of :mod:`._step` (the arithmetic of the numpy engine), with
+        the argument checks of :meth:`step` in as few Python operations as they allow."""
+        dt = state.dt if dt is None else float(dt)
+        if not (dt > 0.0 and math.isfinite(dt)):
+            raise ValueError(f"`dt` must be positive, got {dt}")
+        if freestream is None and dt == state.dt:
+            v_inf = state.freestream  # the wake's own row length: no resampling to check
+        else:
+            v_inf = state.freestream if freestream is None else _freestream(freestream)[0]
+            u = float(np.linalg.norm(v_inf))
+            if not math.isclose(u * dt, float(np.linalg.norm(state.freestream)) * state.dt, rel_tol=1e-9):
+                state = self.resample_wake(state, u * dt, dt)
+        t_new = state.t + dt if t is None else float(t)
+        m, n = state.gamma.shape
+        g = grid
+        if not (type(g) is np.ndarray and g.dtype == np.float64 and g.ndim == 3 and g.flags.c_contiguous):
+            g = np.ascontiguousarray(check_grid(grid))
+        if g.shape != (m + 1, n + 1, 3):
+            g = check_grid(g)
+            raise ValueError(f"grid has {(g.shape[0] - 1, g.shape[1] - 1)} panels, the state {state.gamma.shape}")
+        buf = self._buffers_for(state)
+        cfg = self.config
+        moving = grid_velocity is not None
+        if moving:
+            gv = np.ascontiguousarray(grid_velocity, dtype=np.float64)
+            if gv.shape != g.shape:
+                raise ValueError(f"`grid_velocity` must have shape {g.shape}, got {gv.shape}")
+        else:
+            gv = buf.zeros_grid
+        mean = _step.geometry_kernel(g, gv, moving, v_inf, buf.rings, buf.colloc, buf.normals, buf.areas, buf.kin)
+        if mean < 0.0:
+            if mean == -2.0:
+                check_grid(g)  # raises its message
+            raise ValueError("degenerate panel: zero-length edge or zero area")
+        if gust is not None:
+            w = np.asarray(gust(buf.colloc.reshape(-1, 3).copy(), t_new), dtype=np.float64)
+            if w.shape != (m * n, 3):
+                raise ValueError(f"the gust returned shape {w.shape}, expected ({m * n}, 3)")
+            buf.kin += w.reshape(m, n, 3)
+        chord = cfg.reference_chord or mean
+        prm = self._prm
+        prm[_step.P_CORE] = cfg.core_radius * chord
+        prm[_step.P_DT] = dt
+        prm[_step.P_SECOND] = 1.0 if (cfg.dgamma_order == 2 and state.smooth >= 2) else 0.0
+        prm[_step.P_AREA] = cfg.reference_area or 0.0
+        prm[_step.P_CHORD] = chord
+        self._vecs[_step.V_INF] = v_inf
+        flat = _step.solve_kernel(
+            g, buf.rings, buf.colloc, buf.normals, buf.areas, buf.kin, state.gamma, state.gamma_prev,
+            state.gamma_wake, state.wake_grid, buf.starts, prm, self._vecs, buf.infl, buf.img, buf.aic_t,
+            buf.minv_t, self._counters, buf.seg_a, buf.seg_b, buf.wa, buf.wb, buf.ws, buf.work,
+        )
+        gamma, dgdt, gamma_wake, velocity, forces, pts, couples, delta_p, total, moment, sc, spanwise = (
+            buf.unpack(flat)
+        )
+        lift, drag, cl, cdi, cm, q, area, ref_chord = sc[:8].tolist()
+        result = AeroResult(
+            t=t_new, gamma=gamma, dgamma_dt=dgdt, delta_p=delta_p, panel_forces=forces, panel_points=pts,
+            panel_moments=couples, force=total, moment=moment, lift=lift, drag=drag, CL=cl, CDi=cdi, CM=cm,
+            spanwise_cl=spanwise, dynamic_pressure=q, reference_area=area, reference_chord=ref_chord,
+            collocation_velocity=velocity,
+        )
+        new_state = AeroState(
+            t=t_new, step=state.step + 1, dt=state.dt, freestream=v_inf.copy(), gamma=gamma,
+            gamma_prev=state.gamma, smooth=min(2, state.smooth + 1), wake_grid=state.wake_grid,
+            gamma_wake=gamma_wake,
         )
         return AeroStep(new_state, result)

@@ -26,7 +26,14 @@ from flexwing_ros.core.beam import BeamLoads, BeamState, NewmarkIntegrator, Stra
 from flexwing_ros.core.beam import StepResult as BeamStepResult
 from flexwing_ros.errors import ConvergenceError
 
-from .mapping import ChordwiseLayout, StripTransfer, surface_grid, transfer_loads
+from .mapping import (
+    ChordwiseLayout,
+    StripTransfer,
+    surface_grid,
+    surface_grid_kernel,
+    transfer_loads,
+    transfer_loads_kernel,
+)
 
 Array = NDArray[np.float64]
 Gust = object  # any callable velocity(points (K, 3), t) -> (K, 3), m/s (see core.aero.gust)
@@ -111,6 +118,10 @@ class AeroPart:
             the nodes (one strip per element, the paper's mapping).
         config: UVLM settings.
         freestream: (3,) free-stream velocity in B, m/s (the tunnel blows along +Y).
+
+    With the compiled step (``config.step_kernel``, see docs/uvlm.md) the mapping (Eq. 56) and the
+    load transfer (Eqs. 57-58) run as compiled kernels too (mapping.surface_grid_kernel,
+    transfer_loads_kernel); otherwise the numpy references.
     """
 
     def __init__(self, layout: ChordwiseLayout, node_s: Array, config: UVLMConfig, freestream: Array) -> None:
@@ -123,6 +134,9 @@ class AeroPart:
         self.transfer = StripTransfer.build(self.node_s, self.node_s)
         self.steady = SteadyVLM(config)
         self.unsteady = UnsteadyVLM(config)
+        #: the compiled mapping and transfer run with the compiled step (the numpy ones otherwise)
+        self.compiled = self.unsteady.compiled
+        self._xi = np.ascontiguousarray(layout.xi, dtype=np.float64)
 
     @property
     def speed(self) -> float:
@@ -130,10 +144,24 @@ class AeroPart:
 
     def grid(self, kin: WingKinematics) -> tuple[Array, Array]:
         """Lattice grid (M+1, N+1, 3) and its velocity, frame B (Eq. 56)."""
+        if self.compiled:
+            pos = np.ascontiguousarray(kin.positions, dtype=np.float64)
+            vel = np.zeros_like(pos) if kin.velocities is None else np.ascontiguousarray(kin.velocities, dtype=np.float64)
+            om = (np.zeros_like(pos) if kin.angular_velocities is None
+                  else np.ascontiguousarray(kin.angular_velocities, dtype=np.float64))
+            out = surface_grid_kernel(pos, np.ascontiguousarray(kin.rotations, dtype=np.float64), self._xi, vel, om)
+            return out[0], out[1]
         return surface_grid(kin.positions, kin.rotations, self.layout, kin.velocities, kin.angular_velocities)
 
     def _loads(self, res: AeroResult, kin: WingKinematics) -> AeroLoads:
-        f, m = transfer_loads(res.panel_forces, res.panel_points, kin.positions, self.transfer, res.panel_moments)
+        if self.compiled:
+            out = transfer_loads_kernel(
+                res.panel_forces, res.panel_points, np.ascontiguousarray(kin.positions, dtype=np.float64),
+                self.transfer.element, self.transfer.weight, res.panel_moments,
+            )
+            f, m = out[0], out[1]
+        else:
+            f, m = transfer_loads(res.panel_forces, res.panel_points, kin.positions, self.transfer, res.panel_moments)
         return AeroLoads(kin.t, f, m, kin.rotations, res.lift, res.CL, res.force, res)
 
     def steady_loads(self, kin: WingKinematics, *, moving: bool = False) -> AeroLoads:
