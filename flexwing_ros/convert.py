@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 from flexwing_ros import msgs
+from flexwing_ros.core.beam import _kernels
 from flexwing_ros.msgs import T_LOADS, T_STATE
 
 
@@ -21,6 +22,16 @@ def quaternions(rotations: np.ndarray) -> np.ndarray:
     ~100 us a call in array-API dispatch, once per step for /wing/state. A matrix that is not
     orthogonal to 1e-12 (which scipy first projects with an SVD) goes to scipy.
     """
+    C = np.asarray(rotations, dtype=float)
+    if _kernels.AVAILABLE and C.ndim == 3 and C.shape[0]:
+        out = np.empty((C.shape[0], 4))
+        if _kernels.quaternions_kernel(np.ascontiguousarray(C), out):
+            return out
+    return quaternions_numpy(C)
+
+
+def quaternions_numpy(rotations: np.ndarray) -> np.ndarray:
+    """The numpy reference of :func:`quaternions` (the compiled kernel is held equal to it)."""
     C = np.asarray(rotations, dtype=float)
     off = C @ C.transpose(0, 2, 1) - _EYE  # scipy's own test: within 1e-12 of orthogonal (stricter here)
     if C.shape[0] == 0 or np.abs(off).max() > 1e-12 or np.linalg.det(C).min() <= 0:
@@ -74,6 +85,16 @@ def beam_state_msg(beam: Any, state: Any, step: int, *, iterations: int = 0, res
 def rotation_matrices(quat: Any) -> np.ndarray:
     """(K, 3, 3) rotation matrices of flat unit quaternions [x, y, z, w] (4K,), the inverse of
     :func:`quaternions` to round-off (normalized first)."""
+    q = np.ascontiguousarray(np.asarray(quat, dtype=float).reshape(-1, 4))
+    if _kernels.AVAILABLE:
+        out = np.empty((q.shape[0], 3, 3))
+        _kernels.rotations_kernel(q, out)
+        return out
+    return rotation_matrices_numpy(q)
+
+
+def rotation_matrices_numpy(quat: Any) -> np.ndarray:
+    """The numpy reference of :func:`rotation_matrices`."""
     q = np.asarray(quat, dtype=float).reshape(-1, 4)
     q = q / np.sqrt(np.einsum("ki,ki->k", q, q))[:, None]
     x, y, z, w = q.T

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from flexwing_ros import msgs
@@ -73,3 +75,44 @@ def test_quaternions_are_scipys_branch_and_sign():
     np.testing.assert_allclose(quaternions(C), Rotation.from_matrix(C).as_quat(), rtol=0, atol=1e-15)
     skewed = C[:3] * 1.001  # not orthogonal: scipy's projection
     np.testing.assert_array_equal(quaternions(skewed), Rotation.from_matrix(skewed).as_quat())
+
+
+def test_quaternion_kernels_equal_their_numpy_references():
+    """The compiled quaternion <-> matrix conversions of /wing/state against the numpy references
+    (the same formulas, one matrix at a time: round-off of a dozen operations on O(1) values,
+    1e-15 absolute), and the aero node's matrices from the message against the beam's own."""
+    from scipy.spatial.transform import Rotation
+
+    from flexwing_ros.convert import quaternions, quaternions_numpy, rotation_matrices, rotation_matrices_numpy
+
+    C = Rotation.random(300, random_state=9).as_matrix()
+    C = np.concatenate([C, np.eye(3)[None], Rotation.from_rotvec([[np.pi, 0, 0], [0, np.pi - 1e-9, 0]]).as_matrix()])
+    np.testing.assert_allclose(quaternions(C), quaternions_numpy(C), rtol=0, atol=1e-15)
+    q = quaternions(C).ravel()
+    np.testing.assert_allclose(rotation_matrices(q), rotation_matrices_numpy(q), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(rotation_matrices(q), C, rtol=0, atol=1e-14)  # the round trip
+    skewed = C[:4] * 1.001  # not a rotation: the kernel refuses, scipy's projection is used
+    np.testing.assert_array_equal(quaternions(skewed), quaternions_numpy(skewed))
+
+
+def test_wing_kinematics_of_a_state_message_are_the_beams():
+    """What the aero node reads from /wing/state equals the beam's own nodal kinematics (the
+    quaternion round trip: 1e-14 on O(1) matrices; positions and velocities are copied)."""
+    from flexwing_ros.assembly import initial_condition, structural_model
+    from flexwing_ros.config import load_config
+    from flexwing_ros.convert import beam_state_msg, wing_kinematics_of
+    from flexwing_ros.core.aeroelastic.coupling import WingKinematics
+
+    cfg = load_config(Path(__file__).parent / "small.yaml")
+    model = structural_model(cfg)
+    state = initial_condition(cfg, model)
+    rng = np.random.default_rng(3)
+    state = type(state)(state.q, rng.normal(0, 0.5, state.q.shape), state.qdd, 0.25)
+    kin = wing_kinematics_of(msgs.deserialize(msgs.serialize(beam_state_msg(model.beam, state, 3), msgs.T_STATE),
+                                              msgs.T_STATE))
+    ref = WingKinematics.of_beam(model.beam, state.q, state.qd, state.t)
+    assert kin.t == ref.t
+    np.testing.assert_array_equal(kin.positions, ref.positions)
+    np.testing.assert_array_equal(kin.velocities, ref.velocities)
+    np.testing.assert_array_equal(kin.angular_velocities, ref.angular_velocities)
+    np.testing.assert_allclose(kin.rotations, ref.rotations, rtol=0, atol=1e-14)

@@ -381,3 +381,64 @@ def station_jacobians_kernel(A, B, Rn, Rk, Ak, Bk, elem, JR, JT):  # type: ignor
             for j in range(6):
                 JR[k, i, 6 * e + j] = Ak[k, i, j]
                 JT[k, i, 6 * e + j] = Bk[k, i, j]
+
+
+@njit(cache=True, nogil=True)
+def quaternions_kernel(C, out):  # type: ignore[no-untyped-def]
+    """Unit quaternions [x, y, z, w] of rotation matrices C (K, 3, 3) into out (K, 4): the branch of
+    the largest of (C_00, C_11, C_22, trace) per matrix, scipy's choice (and so its sign).
+
+    Returns False (out unspecified) when a matrix is not within 1e-12 of a proper rotation
+    (scipy first projects those with an SVD: the caller falls back to it)."""
+    for r in range(C.shape[0]):
+        for i in range(3):
+            for j in range(3):
+                dot = C[r, i, 0] * C[r, j, 0] + C[r, i, 1] * C[r, j, 1] + C[r, i, 2] * C[r, j, 2]
+                if abs(dot - (1.0 if i == j else 0.0)) > 1e-12:
+                    return False
+        det = (C[r, 0, 0] * (C[r, 1, 1] * C[r, 2, 2] - C[r, 1, 2] * C[r, 2, 1])
+               - C[r, 0, 1] * (C[r, 1, 0] * C[r, 2, 2] - C[r, 1, 2] * C[r, 2, 0])
+               + C[r, 0, 2] * (C[r, 1, 0] * C[r, 2, 1] - C[r, 1, 1] * C[r, 2, 0]))
+        if not det > 0.0:
+            return False
+        tr = C[r, 0, 0] + C[r, 1, 1] + C[r, 2, 2]
+        best = 3
+        big = tr
+        for i in range(3):
+            if C[r, i, i] > big:
+                big = C[r, i, i]
+                best = i
+        if best == 3:
+            out[r, 0] = C[r, 2, 1] - C[r, 1, 2]
+            out[r, 1] = C[r, 0, 2] - C[r, 2, 0]
+            out[r, 2] = C[r, 1, 0] - C[r, 0, 1]
+            out[r, 3] = 1.0 + tr
+        else:
+            i = best
+            j = (i + 1) % 3
+            k = (i + 2) % 3
+            out[r, i] = 1.0 - tr + 2.0 * C[r, i, i]
+            out[r, j] = C[r, j, i] + C[r, i, j]
+            out[r, k] = C[r, k, i] + C[r, i, k]
+            out[r, 3] = C[r, k, j] - C[r, j, k]
+        s = math.sqrt(out[r, 0] ** 2 + out[r, 1] ** 2 + out[r, 2] ** 2 + out[r, 3] ** 2)
+        for c in range(4):
+            out[r, c] /= s
+    return True
+
+
+@njit(cache=True, nogil=True)
+def rotations_kernel(q, out):  # type: ignore[no-untyped-def]
+    """Rotation matrices (K, 3, 3) into out of quaternions q (K, 4) [x, y, z, w], normalized first."""
+    for r in range(q.shape[0]):
+        s = math.sqrt(q[r, 0] ** 2 + q[r, 1] ** 2 + q[r, 2] ** 2 + q[r, 3] ** 2)
+        x, y, z, w = q[r, 0] / s, q[r, 1] / s, q[r, 2] / s, q[r, 3] / s
+        out[r, 0, 0] = 1.0 - 2.0 * (y * y + z * z)
+        out[r, 0, 1] = 2.0 * (x * y - z * w)
+        out[r, 0, 2] = 2.0 * (x * z + y * w)
+        out[r, 1, 0] = 2.0 * (x * y + z * w)
+        out[r, 1, 1] = 1.0 - 2.0 * (x * x + z * z)
+        out[r, 1, 2] = 2.0 * (y * z - x * w)
+        out[r, 2, 0] = 2.0 * (x * z - y * w)
+        out[r, 2, 1] = 2.0 * (y * z + x * w)
+        out[r, 2, 2] = 1.0 - 2.0 * (x * x + y * y)
