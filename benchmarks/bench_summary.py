@@ -1,4 +1,4 @@
-"""The figures of issue 12's target table, gathered from one ``make bench`` run (printed, never asserted).
+"""The real-time targets' figures, gathered from one ``make bench`` run (printed, never asserted).
 
 Usage: ``python benchmarks/bench_summary.py DIR``
 
@@ -115,7 +115,7 @@ def main() -> int:
         rows.append(("paced run, 60 s simulated", f"overruns {pc['overruns']}, worst lag {1e3 * pc['worst_lag_s']:.2f} ms",
                      "no step later than 2 ms"))
     load = os.getloadavg()
-    print("\n== summary of issue 12's figures")
+    print("\n== summary of the real-time figures")
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
           f"load average now {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (each bench prints its own)")
     w0 = max(len(r[0]) for r in rows)
