@@ -117,3 +117,16 @@ def test_structure_start_delay_holds_the_first_state(small_cfg, tmp_path):
               parameters={"structure": {"start_delay": 0.5}})
     assert _time.perf_counter() - t0 >= 0.5
     assert sum(1 for r in rows if r[0] == "/wing/state") == 3  # step 0 and two steps: nothing lost
+
+
+@pytest.mark.slow
+def test_paced_dds_run_reports_overruns_and_worst_lag(small_cfg, tmp_path):
+    """On dds the pacing node (the tunnel, in its own process) reports its overruns and worst lag
+    to the launcher, so the summary carries them as on inproc; an unpaced dds run gives null."""
+    paced = run_tunnel(replace(small_cfg, run=replace(small_cfg.run, duration=0.01, realtime_factor=0.5)),
+                       tmp_path / "paced", transport="dds")
+    assert paced.overruns is not None and 0 <= paced.overruns <= paced.steps
+    assert paced.worst_lag_s is not None and paced.worst_lag_s >= 0.0
+    fast = run_tunnel(replace(small_cfg, run=replace(small_cfg.run, duration=0.004)), tmp_path / "fast",
+                      transport="dds")
+    assert fast.overruns is None and fast.worst_lag_s is None

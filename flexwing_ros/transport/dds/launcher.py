@@ -275,9 +275,12 @@ class Launcher:
         self.meter.update(self.sim_ns, force=True)
         published = _published(self.children)
         delivered = sum(sum(c.status.received.values()) for c in self.children if c.status)
+        # the pacing node's last report (its final Idle, the answer to Stop, came before this)
+        pacing = next((c.status.pacing for c in self.children if c.status and c.status.pacing), None)
         return GraphResult(
             transport="dds", reason=reason, sim_time=self.sim_ns * 1e-9, wall_time=wall,
             published=published, delivered=delivered, nodes=tuple(c.name for c in self.children),
+            pacing=pacing,
         )
 
 

@@ -272,7 +272,7 @@ class DdsContext:
         assert self.slot is not None
         conn.send(Idle(published=dict(self.pub_counts), received=dict(self.recv_counts),
                        timers=self._timers_pending(), ended=self.end_reached,
-                       clock_ns=rt.node_time_ns(self.slot.node)))
+                       clock_ns=rt.node_time_ns(self.slot.node), pacing=rt.pacing_report([self.slot.node])))
 
     def _timers_pending(self) -> bool:
         assert self.slot is not None

@@ -61,6 +61,7 @@ class Idle(NamedTuple):
         timers: whether a wall timer is pending.
         ended: whether it held back a sample past the run's end (``end_ns``).
         clock_ns: its node's clock, ns.
+        pacing: its node's pacer report (overruns, worst lag) when it paces the run, else None.
     """
 
     published: dict[str, int]
@@ -68,6 +69,7 @@ class Idle(NamedTuple):
     timers: bool
     ended: bool
     clock_ns: int
+    pacing: dict[str, Any] | None = None
 
 
 class Stop(NamedTuple):
