@@ -28,7 +28,6 @@ class AeroNode(Node):
         self.cfg = node_config(self, cfg)
         self.dt = self.cfg.run.dt
         self.model = build_model(self.cfg)
-        self.beam = self.model.beam
         self.speed: float | None = None
         self.part = None
         self.aero_state = None

@@ -364,19 +364,7 @@ class FbgInterrogator:
         valid = np.empty(g, dtype=np.bool_)
         _convert(lay.nominal_wavelengths, true_strain, noise, uniform, st.photoelastic, st.thermal_sensitivity,
                  float(st.temperature_offset), self._sigma, self._q, st.dropout_probability, lam, eps, valid)
-        return FbgSample(
-            stamp=t,
-            scan=scan,
-            grating_ids=lay.ids,
-            stations=lay.stations,
-            faces=lay.faces,
-            nominal_wavelengths=lay.nominal_wavelengths,
-            wavelengths=lam,
-            strains=eps,
-            true_strains=true_strain,
-            valid=valid,
-            temperature=st.reference_temperature_c,
-        )
+        return self._sample(scan, t, lam, eps, true_strain, valid)
 
     def measure_reference(self, scan: int, t: float, true_strain: FloatArray) -> FbgSample:
         """:meth:`measure` in numpy with a fresh ``default_rng([seed, scan])`` (the reference)."""
@@ -390,18 +378,16 @@ class FbgInterrogator:
         valid = rng.random(lam.size) >= st.dropout_probability
         lam = np.where(valid, lam, np.nan)
         eps = strain_from_wavelength(lay.nominal_wavelengths, lam, st.photoelastic)
+        return self._sample(scan, t, lam, eps, np.asarray(true_strain, dtype=float), valid)
+
+    def _sample(self, scan: int, t: float, lam: FloatArray, eps: FloatArray, true_strain: FloatArray,
+                valid: np.ndarray) -> FbgSample:
+        """The scan's sample: its readings with the layout and settings every scan shares."""
+        lay = self.layout
         return FbgSample(
-            stamp=t,
-            scan=scan,
-            grating_ids=lay.ids,
-            stations=lay.stations,
-            faces=lay.faces,
-            nominal_wavelengths=lay.nominal_wavelengths,
-            wavelengths=lam,
-            strains=eps,
-            true_strains=np.asarray(true_strain, dtype=float),
-            valid=valid,
-            temperature=st.reference_temperature_c,
+            stamp=t, scan=scan, grating_ids=lay.ids, stations=lay.stations, faces=lay.faces,
+            nominal_wavelengths=lay.nominal_wavelengths, wavelengths=lam, strains=eps,
+            true_strains=true_strain, valid=valid, temperature=self.settings.reference_temperature_c,
         )
 
     def step(
