@@ -149,8 +149,11 @@ def run_tunnel(
     progress: Callable[[float, float], None] | None = None,
     extra_factories: list[Callable[[Any], Any]] | None = None,
     dds_settings: Any = None,
+    inproc_threads: int | None = None,
 ) -> RunSummary:
     """Run the tunnel test of ``cfg`` and record every topic to the bag directory ``out``.
+
+    ``inproc_threads`` overrides ``run.inproc_threads`` (the bag is the same either way).
 
     Raises:
         FlexwingError: after closing the bag, when the run failed (a node raised, the solver
@@ -168,6 +171,12 @@ def run_tunnel(
 
         dds_settings = settings_of(cfg)
     factories = node_factories(cfg) + list(extra_factories or [])
+    if transport == "inproc":
+        from flexwing_ros.transport.inproc import auto_threads
+
+        threads = inproc_threads or cfg.run.inproc_threads or auto_threads()
+    else:
+        threads = 1
     custom = {"config": cfg.name, "seed": str(cfg.run.seed), "transport": transport, "dt": repr(cfg.run.dt),
               CONFIG_KEY: dump_yaml(cfg)}
     bag = BagRecorder(out, custom_data=custom)
@@ -189,7 +198,7 @@ def run_tunnel(
     try:
         with blas_threads(cfg.run.blas_threads):  # the inproc graph (and the launcher) in this process
             result = run_graph(factories, transport, recorder=record, until=cfg.run.duration, progress=progress,
-                               dds_settings=dds_settings)
+                               dds_settings=dds_settings, threads=threads)
     except FlexwingError as exc:
         error = exc
     except KeyboardInterrupt as exc:  # SIGINT, or SIGTERM through the CLI's handler

@@ -86,6 +86,7 @@ class NodeSlot:
 
     node: Node
     by_topic: dict[str, list[Subscription]] = field(default_factory=dict)
+    worker: bool = False  # inproc on two threads: this node's callbacks run on the worker
 
     def add(self, sub: Subscription) -> None:
         self.by_topic.setdefault(sub.topic_name, []).append(sub)

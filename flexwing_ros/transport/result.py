@@ -26,6 +26,8 @@ class GraphResult:
             ``RealtimePacer``'s ``report()``: overruns, worst_lag_s, paced_steps, tolerance_s,
             factor), None when nothing was paced or the transport cannot see it (dds: the pacer
             lives in the tunnel's own process).
+        threads: the threads the inproc executor ran the nodes on (1, or 2 with the sink nodes
+            on a worker); 1 on the other transports.
     """
 
     transport: str
@@ -36,6 +38,7 @@ class GraphResult:
     delivered: int = 0
     nodes: tuple[str, ...] = ()
     pacing: dict[str, Any] | None = None
+    threads: int = 1
 
     @property
     def realtime_factor(self) -> float:

@@ -20,6 +20,7 @@ def run_graph(
     progress: Progress | None = None,
     dds_settings: Any = None,
     timeout: float | None = None,
+    threads: int = 1,
 ) -> GraphResult:
     """Run a graph of nodes until it is quiescent, reaches ``until`` or fails.
 
@@ -42,6 +43,9 @@ def run_graph(
         dds_settings: a :class:`flexwing_ros.transport.dds.DdsSettings` (domain, peers).
         timeout: s of wall time after start() before the run is abandoned with a
             TransportError (a guard for graphs waiting on something outside them).
+        threads: inproc only: 2 runs the sink nodes (on sim time, read by no node outside
+            them: the instruments) on a second thread beside the rest, with the same records,
+            order and failures as 1 (docs/transports.md); ignored with a stop predicate.
 
     Returns:
         GraphResult (reason, sim_time, wall_time, realtime_factor, counts).
@@ -64,10 +68,12 @@ def run_graph(
         raise ValueError(f"`timeout` must be > 0 s, got {timeout!r}")
     kwargs = dict(recorder=recorder, until=predicate, end_ns=end_ns, parameters=parameters,
                   progress=progress, timeout=timeout)
+    if threads not in (1, 2):
+        raise ValueError(f"`threads` must be 1 or 2, got {threads!r}")
     if transport == "inproc":
         from flexwing_ros.transport.inproc import run_inproc
 
-        return run_inproc(node_factories, **kwargs)
+        return run_inproc(node_factories, threads=threads, **kwargs)
     if transport == "dds":
         from flexwing_ros.transport.dds import run_dds
 
