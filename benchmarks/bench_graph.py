@@ -1,7 +1,7 @@
 """Real-time factor of the tunnel node graph, and where its time goes (printed, never asserted).
 
     .venv/bin/python benchmarks/bench_graph.py [--config config/meng2021.yaml] [--duration 1.0] [--dds]
-        [--chunk-period S]
+        [--chunk-period S] [--threads 1,2] [--repeat N]
     .venv/bin/python benchmarks/bench_graph.py --busy 2 [--duration 1.0]
     .venv/bin/python benchmarks/bench_graph.py --paced 60   # run.realtime_factor 1 for 60 s simulated
 
@@ -12,7 +12,8 @@ and prints their ms/step and ratios to the forced case.
 
 Runs the default tunnel test for a short simulated time on inproc (and optionally on dds), reports
 the real-time factor of the running graph (set-up excluded), the wall time per coupled step, and,
-on inproc, the time each node spends in its callbacks per step (the rest is the executor, message
+on inproc on 1 and 2 executor threads (``--threads``; 2 runs the instruments on a worker), the
+time each node spends in its callbacks per step (the rest is the executor, message
 construction and serialization, and the bag writer), the per-message cost of serializing the run's
 messages (flexwing_ros.msgs against rosbags) and of the bag writer, and the start-up before step
 0 in a fresh process, twice: with an empty numba cache (NUMBA_CACHE_DIR a new directory: every
@@ -68,6 +69,9 @@ def instrument() -> dict[str, float]:
         setattr(klass, meth, functools.wraps(original)(timed))
     return spent
 
+
+#: the nodes the inproc executor runs on its worker with 2 threads (the graph's sinks)
+WORKER_NODES = ("fbg_interrogator", "adxl345", "sdt")
 
 BUSY_CASES = {
     # name: (run.blas_threads, extra environment)
@@ -258,6 +262,9 @@ def main() -> None:
     ap.add_argument("--config", default="config/meng2021.yaml")
     ap.add_argument("--duration", type=float, default=1.0)
     ap.add_argument("--dds", action="store_true", help="also run on dds")
+    ap.add_argument("--threads", type=lambda v: [int(x) for x in v.split(",")], default=[1, 2],
+                    help="inproc executor threads to measure, e.g. 1,2 (run.inproc_threads)")
+    ap.add_argument("--repeat", type=int, default=1, help="interleaved runs per thread count (best kept)")
     ap.add_argument("--busy", type=int, metavar="N", help="run beside N busy loops, per BLAS-thread setting")
     ap.add_argument("--case-threads", type=int, help=argparse.SUPPRESS)  # child mode of --busy
     ap.add_argument("--startup-child", action="store_true", help=argparse.SUPPRESS)  # child mode of the start-up
@@ -292,26 +299,47 @@ def main() -> None:
     try:
         run_tunnel(cfg, tmp / "warm", duration=10 * cfg.run.dt)  # numba compilation, caches
         spent = instrument()
-        s = run_tunnel(cfg, tmp / "inproc", duration=args.duration)
-        per_step = s.wall_time / s.steps
-        print(f"\ninproc: {s.steps} steps in {s.wall_time:.2f} s -> {1e3 * per_step:.2f} ms/step, "
-              f"real-time factor {s.realtime_factor:.3f} (set-up {s.setup_time:.2f} s)")
-        total = 0.0
-        for name, sec in sorted(spent.items(), key=lambda kv: -kv[1]):
-            total += sec
-            print(f"  {name:18s} {1e3 * sec / s.steps:8.3f} ms/step  {100 * sec / s.wall_time:5.1f} %")
-        rest = s.wall_time - total
-        print(f"  {'executor+bag+msgs':18s} {1e3 * rest / s.steps:8.3f} ms/step  {100 * rest / s.wall_time:5.1f} %")
-        print("  (the bag writer runs inside each publishing callback: see the next figures)")
-        bag_writer(tmp / "inproc", s.steps, cfg.run.dt, tmp)
-        message_path(tmp / "inproc")
+        runs = {}
+        for rep in range(args.repeat):  # interleaved, best of N per thread count
+            for threads in args.threads:
+                spent.clear()
+                name = f"inproc-{threads}-{rep}"
+                r = run_tunnel(cfg, tmp / name, duration=args.duration, inproc_threads=threads)
+                if threads not in runs or r.wall_time < runs[threads][0].wall_time:
+                    runs[threads] = (r, dict(spent), name)
+                if rep or threads != args.threads[-1]:
+                    shutil.rmtree(tmp / name, ignore_errors=True)
+        s, _, last = runs[args.threads[-1]]
+        for threads in args.threads:
+            r = runs[threads][0]
+            print(f"\ninproc, {threads} thread{'s' if threads > 1 else ''}: {r.steps} steps in {r.wall_time:.2f} s -> "
+                  f"{1e3 * r.wall_time / r.steps:.2f} ms/step, real-time factor {r.realtime_factor:.3f} "
+                  f"(set-up {r.setup_time:.2f} s; best of {args.repeat})")
+        heads = "".join(f"  {t} thread{'s' if t > 1 else ' '}" for t in args.threads)
+        print(f"\n  ms per step, callbacks {heads}")
+        names = sorted(CALLBACKS, key=lambda n: -runs[args.threads[0]][1].get(n, 0.0))
+        for name in names:
+            cells = "".join(f"  {1e3 * runs[t][1].get(name, 0.0) / runs[t][0].steps:9.3f}" for t in args.threads)
+            lane = "  (worker on 2 threads)" if name in WORKER_NODES else ""
+            print(f"  {name:22s}{cells}{lane}")
+        cells = ""
+        for t in args.threads:
+            r, sp, _ = runs[t]
+            main = sum(v for k, v in sp.items() if t == 1 or k not in WORKER_NODES)
+            cells += f"  {1e3 * (r.wall_time - main) / r.steps:9.3f}"
+        print(f"  {'main thread, the rest':22s}{cells}  (executor, bag writes, messages; on 2 threads also the"
+              " wait for the worker)")
+        print("  (the bag writer runs inside each publishing callback on 1 thread: see the next figures)")
+        tmp_inproc = tmp / last
+        bag_writer(tmp_inproc, s.steps, cfg.run.dt, tmp)
+        message_path(tmp_inproc)
         if not args.no_startup:
             startup(args.config)
         if args.dds:
             d = run_tunnel(cfg, tmp / "dds", duration=args.duration, transport="dds")
             print(f"\ndds: {d.steps} steps in {d.wall_time:.2f} s -> {1e3 * d.wall_time / d.steps:.2f} ms/step, "
                   f"real-time factor {d.realtime_factor:.3f} (set-up incl. process start {d.setup_time:.2f} s)")
-            print(f"dds / inproc wall time per step: {d.wall_time / s.wall_time:.2f}")
+            print(f"dds / inproc ({args.threads[-1]} thread(s)) wall time per step: {d.wall_time / s.wall_time:.2f}")
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
