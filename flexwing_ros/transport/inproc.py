@@ -326,7 +326,7 @@ class _Batch:
 
     def __init__(self, items: list[Any]) -> None:
         self.items = items
-        self.records: list[tuple[str, str, int, bytes]] = []
+        self.records: collections.deque[tuple[str, str, int, bytes]] = collections.deque()
         self.children: list[tuple[rt.NodeSlot, str, Any]] = []
         self.counts: dict[str, int] = {}
         self.failure: BaseException | None = None
@@ -431,12 +431,13 @@ class _Lane:
             if entry.__class__ is _Batch:
                 if not entry.done.is_set():
                     return
-                records, entry.records = entry.records, []
                 for topic, n in entry.counts.items():
                     counts[topic] += n
                 entry.counts = {}
-                if recorder is not None:
-                    for record in records:
+                records = entry.records
+                while records:  # taken before it is written: a signal between two leaves no repeat
+                    record = records.popleft()
+                    if recorder is not None:
                         rt.run_hook(recorder, *record)
                 if entry.failure is not None:
                     # the serial order stops here: nothing after it is recorded (the batch stays
@@ -444,9 +445,9 @@ class _Lane:
                     raise entry.failure
                 stream.popleft()
             else:
+                stream.popleft()
                 if recorder is not None:
                     rt.run_hook(recorder, *entry)
-                stream.popleft()
 
     def settle(self, failure: rt.NodeFailure) -> BaseException:
         """The main thread failed: the worker's batches before it come first (one of them may
