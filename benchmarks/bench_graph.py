@@ -73,6 +73,32 @@ def instrument() -> dict[str, float]:
 #: the nodes the inproc executor runs on its worker with 2 threads (the graph's sinks)
 WORKER_NODES = ("fbg_interrogator", "adxl345", "sdt")
 
+def thread_clocks() -> dict[str, float]:
+    """CPU time of the inproc executor's main thread (inside ``run``) and of its worker thread,
+    s, summed over runs: a figure the machine's load barely changes, unlike the wall time."""
+    from flexwing_ros.transport import inproc
+
+    cpu = {"main": 0.0, "worker": 0.0}
+    run, work = inproc.InprocGraph.run, inproc._Lane._work
+
+    def timed_run(self, *args, **kwargs):
+        t0 = time.thread_time()
+        try:
+            return run(self, *args, **kwargs)
+        finally:
+            cpu["main"] += time.thread_time() - t0
+
+    def timed_work(self):
+        t0 = time.thread_time()
+        try:
+            return work(self)
+        finally:
+            cpu["worker"] += time.thread_time() - t0
+
+    inproc.InprocGraph.run, inproc._Lane._work = timed_run, timed_work
+    return cpu
+
+
 BUSY_CASES = {
     # name: (run.blas_threads, extra environment)
     "default": (None, {}),
@@ -299,17 +325,19 @@ def main() -> None:
     try:
         run_tunnel(cfg, tmp / "warm", duration=10 * cfg.run.dt)  # numba compilation, caches
         spent = instrument()
+        cpu = thread_clocks()
         runs = {}
         for rep in range(args.repeat):  # interleaved, best of N per thread count
             for threads in args.threads:
                 spent.clear()
+                cpu.update(main=0.0, worker=0.0)
                 name = f"inproc-{threads}-{rep}"
                 r = run_tunnel(cfg, tmp / name, duration=args.duration, inproc_threads=threads)
                 if threads not in runs or r.wall_time < runs[threads][0].wall_time:
-                    runs[threads] = (r, dict(spent), name)
+                    runs[threads] = (r, dict(spent), name, dict(cpu))
                 if rep or threads != args.threads[-1]:
                     shutil.rmtree(tmp / name, ignore_errors=True)
-        s, _, last = runs[args.threads[-1]]
+        s, _, last, _ = runs[args.threads[-1]]
         for threads in args.threads:
             r = runs[threads][0]
             print(f"\ninproc, {threads} thread{'s' if threads > 1 else ''}: {r.steps} steps in {r.wall_time:.2f} s -> "
@@ -324,12 +352,19 @@ def main() -> None:
             print(f"  {name:22s}{cells}{lane}")
         cells = ""
         for t in args.threads:
-            r, sp, _ = runs[t]
+            r, sp, _, _ = runs[t]
             main = sum(v for k, v in sp.items() if t == 1 or k not in WORKER_NODES)
             cells += f"  {1e3 * (r.wall_time - main) / r.steps:9.3f}"
         print(f"  {'main thread, the rest':22s}{cells}  (executor, bag writes, messages; on 2 threads also the"
               " wait for the worker)")
         print("  (the bag writer runs inside each publishing callback on 1 thread: see the next figures)")
+        print("\n  CPU time per step (thread clocks; the machine's load changes these far less than the wall time):")
+        for t in args.threads:
+            r, _, _, c = runs[t]
+            line = f"    {t} thread{'s' if t > 1 else ' '}: main {1e3 * c['main'] / r.steps:6.3f} ms"
+            if t > 1:
+                line += f", worker {1e3 * c['worker'] / r.steps:6.3f} ms (the main thread's is the step's floor)"
+            print(line)
         tmp_inproc = tmp / last
         bag_writer(tmp_inproc, s.steps, cfg.run.dt, tmp)
         message_path(tmp_inproc)

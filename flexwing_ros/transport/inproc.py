@@ -384,16 +384,20 @@ class _Lane:
             self._inbox.append(batch)
             self._wake.notify()
         self.write()
-        while len(self.open) > MAX_BATCHES:
+        open_ = self.open
+        while open_ and open_[0].done.is_set() and open_[0].failure is None:
+            open_.popleft()  # finished and written (write() stops at the first unfinished batch)
+        while len(open_) > MAX_BATCHES:
             self._settle_first()
 
     def busy(self) -> bool:
-        return bool(self.pending or self.open)
+        return bool(self.pending or self.open or self.graph.stream)
 
     def drain(self) -> None:
         """The main thread has nothing else to do: wait for the worker, then hand off what is left."""
         while self.open:
             self._settle_first()
+        self.write()  # every batch is finished: the whole stream goes to the recorder
         if self.pending:
             self.hand_off()  # every marker in it is resolved now: only real deliveries are left
 
