@@ -347,24 +347,33 @@ class BagRecorder:
 
     def write(self, topic: str, typename: str, timestamp_ns: int, data: bytes | memoryview) -> None:
         """Record one CDR-serialized message received at ``timestamp_ns`` (simulated time)."""
-        self._check_open()
-        if topic not in self._connections:
+        if self.error is not None or self.closed:
+            self._check_open()
+        cid = self._connections.get(topic)
+        if cid is None:
             self.add_topic(topic, typename)
-        stamp = int(timestamp_ns)
-        if not isinstance(data, bytes):
+            cid = self._connections[topic]
+        stamp = timestamp_ns if type(timestamp_ns) is int else int(timestamp_ns)
+        if type(data) is not bytes:
             data = bytes(data)
         if self._pending and stamp >= self._boundary:
             self._end_chunk()
         if not self._pending:
             self._boundary = (stamp // self.chunk_period_ns + 1) * self.chunk_period_ns
-        self._writer.add_message(self._connections[topic], stamp, data)
+        writer = self._writer
+        writer.add_message(cid, stamp, data)
         self.message_count += 1
         self._counts[topic] += 1
         self._pending += 1
-        self._pending_last = stamp if self._pending_last is None else max(stamp, self._pending_last)
-        self._start_ns = stamp if self._start_ns is None else min(stamp, self._start_ns)
-        self._end_ns = max(stamp, self._end_ns)
-        if self._writer.chunk_size >= CHUNK_BYTES:
+        # comparisons, not min()/max(): a few microseconds of every message
+        last = self._pending_last
+        if last is None or stamp > last:
+            self._pending_last = stamp
+        if self._start_ns is None or stamp < self._start_ns:
+            self._start_ns = stamp
+        if stamp > self._end_ns:
+            self._end_ns = stamp
+        if len(writer._chunk) >= CHUNK_BYTES:
             self._end_chunk()
 
     def write_msg(self, topic: str, typename: str, timestamp_ns: int, msg: Any) -> None:
