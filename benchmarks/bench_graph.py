@@ -335,9 +335,10 @@ def main() -> None:
                 r = run_tunnel(cfg, tmp / name, duration=args.duration, inproc_threads=threads)
                 if threads not in runs or r.wall_time < runs[threads][0].wall_time:
                     runs[threads] = (r, dict(spent), name, dict(cpu))
-                if rep or threads != args.threads[-1]:
-                    shutil.rmtree(tmp / name, ignore_errors=True)
         s, _, last, _ = runs[args.threads[-1]]
+        for old in tmp.glob("inproc-*"):
+            if old.name != last:
+                shutil.rmtree(old, ignore_errors=True)
         for threads in args.threads:
             r = runs[threads][0]
             print(f"\ninproc, {threads} thread{'s' if threads > 1 else ''}: {r.steps} steps in {r.wall_time:.2f} s -> "
