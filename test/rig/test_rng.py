@@ -68,3 +68,28 @@ def test_the_128_bit_kernel_equals_python_integers() -> None:
         state, inc = _rng.pcg64_state(_rng.seed_words_numpy([int(v) for v in ent]))
         assert [int(v) for v in pcg] == [state & (2**64 - 1), state >> 64, inc & (2**64 - 1), inc >> 64]
         assert list(buf) == [0, 0]
+
+
+def test_the_compiled_draws_are_default_rngs_bit_for_bit() -> None:
+    """seeded_draws (PCG64, next_double and numpy's ziggurat in a kernel) draws what
+    default_rng([seed, index]).standard_normal / .random draw: exact, integer arithmetic and
+    the same tables; the long stream reaches the ziggurat's wedges and its tail beyond r."""
+    tables = _rng.ziggurat_tables()
+    if _rng.seeded_draws is None or tables is None:
+        pytest.skip("no numba: the instruments draw through numpy")
+    words, pcg = np.empty(4, np.uint64), np.empty(4, np.uint64)
+    for seed in SEEDS:
+        for index in [*INDICES[:7], *range(3, 60)]:
+            ent = np.array(_rng.uint32_words(seed) + _rng.uint32_words(index), dtype=np.uint64)
+            normals, uniforms = np.empty(7), np.empty(5)
+            _rng.seeded_draws(ent, words, pcg, *tables, normals, uniforms)
+            ref = np.random.default_rng([seed, index])
+            assert np.array_equal(normals, ref.standard_normal(7))
+            assert np.array_equal(uniforms, ref.random(5))
+    ent = np.array(_rng.uint32_words(9) + [1], dtype=np.uint64)
+    normals, uniforms = np.empty(400_000), np.empty(3)
+    _rng.seeded_draws(ent, words, pcg, *tables, normals, uniforms)
+    assert (np.abs(normals) > tables[3]).sum() > 20  # the tail was drawn
+    ref = np.random.default_rng([9, 1])
+    assert np.array_equal(normals, ref.standard_normal(normals.size))
+    assert np.array_equal(uniforms, ref.random(3))

@@ -8,6 +8,10 @@ PCG64 and one Generator for the whole run and, per sample, computes the PCG64 st
 the generator is then in exactly the state a fresh ``default_rng([seed, index])`` starts in, so
 every draw is bit-identical (test/rig/test_rng.py holds it against numpy for many seeds and
 indices).
+
+Inside a kernel, :func:`seeded_draws` gives the same draws with no Generator at all: the PCG64
+step, numpy's next_double and its 256-layer ziggurat for the normals, on a local copy of the
+state (what one instrument sample needs, in one compiled call).
 """
 
 from __future__ import annotations
@@ -149,6 +153,68 @@ if _backend.HAVE_NUMBA:
         hi2 = phi + inc_hi + (one if lo2 < plo else np.uint64(0))
         pcg[0], pcg[1], pcg[2], pcg[3] = lo2, hi2, inc_lo, inc_hi
 
+    @_backend.njit(cache=True, nogil=True)
+    def pcg64_next64(pcg):  # type: ignore[no-untyped-def]
+        # numpy's PCG64 (pcg64.h): one step of the 128-bit LCG, state = state * mult + inc, then
+        # the XSL-RR output of the new state; pcg = [state low, state high, inc low, inc high]
+        mul_hi, mul_lo = np.uint64(2549297995355413924), np.uint64(4865540595714422341)
+        one = np.uint64(1)
+        lo, hi = pcg[0], pcg[1]
+        phi, plo = _mul64(lo, mul_lo)
+        phi = phi + lo * mul_hi + hi * mul_lo
+        lo2 = plo + pcg[2]
+        hi2 = phi + pcg[3] + (one if lo2 < plo else np.uint64(0))
+        pcg[0], pcg[1] = lo2, hi2
+        value = hi2 ^ lo2
+        rot = hi2 >> np.uint64(58)
+        return (value >> rot) | (value << ((np.uint64(64) - rot) & np.uint64(63)))
+
+    @_backend.njit(cache=True, nogil=True)
+    def pcg64_double(pcg):  # type: ignore[no-untyped-def]
+        # numpy's next_double: the top 53 bits of next64 over 2^53 (Generator.random)
+        return np.float64(pcg64_next64(pcg) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+    @_backend.njit(cache=True, nogil=True)
+    def pcg64_normal(pcg, ki, wi, fi, r, inv_r):  # type: ignore[no-untyped-def]
+        # numpy's random_standard_normal (distributions.c, the 256-layer ziggurat of
+        # Generator.standard_normal): the same draws from the same PCG64 state, the same tables
+        m8, m52 = np.uint64(0xFF), np.uint64(0x000FFFFFFFFFFFFF)
+        one = np.uint64(1)
+        while True:
+            bits = pcg64_next64(pcg)
+            idx = np.intp(bits & m8)
+            bits = bits >> np.uint64(8)
+            rabs = (bits >> one) & m52
+            x = np.float64(rabs) * wi[idx]
+            if bits & one:
+                x = -x
+            if rabs < ki[idx]:
+                return x  # 99.3 % of the draws
+            if idx == 0:  # the tail beyond r
+                while True:
+                    xx = -inv_r * np.log1p(-pcg64_double(pcg))
+                    yy = -np.log1p(-pcg64_double(pcg))
+                    if yy + yy > xx * xx:
+                        return -(r + xx) if (rabs >> np.uint64(8)) & one else r + xx
+            elif (fi[idx - 1] - fi[idx]) * pcg64_double(pcg) + fi[idx] < np.exp(-0.5 * x * x):
+                return x
+
+    @_backend.njit(cache=True, nogil=True)
+    def reseed_into(entropy, words, pcg):  # type: ignore[no-untyped-def]
+        """pcg <- the PCG64 state of ``default_rng(entropy)`` (a local copy, not numpy's)."""
+        buffered = np.empty(2, dtype=np.uint32)
+        _reseed_nb(entropy, words, pcg, buffered)
+
+    @_backend.njit(cache=True, nogil=True)
+    def seeded_draws(entropy, words, pcg, ki, wi, fi, r, inv_r, normals, uniforms):  # type: ignore[no-untyped-def]
+        """``g = default_rng(entropy); normals[:] = g.standard_normal(n); uniforms[:] = g.random(m)``,
+        bit for bit, inside a kernel (words, pcg: (4,) uint64 scratch)."""
+        reseed_into(entropy, words, pcg)
+        for i in range(normals.shape[0]):
+            normals[i] = pcg64_normal(pcg, ki, wi, fi, r, inv_r)
+        for i in range(uniforms.shape[0]):
+            uniforms[i] = pcg64_double(pcg)
+
     def seed_words(entropy: list[int]) -> list[int]:
         """Compiled :func:`seed_words_numpy`."""
         out = np.empty(4, dtype=np.uint64)
@@ -157,7 +223,27 @@ if _backend.HAVE_NUMBA:
 else:  # pragma: no cover - the reference is the kernel
     _seed_words_nb = None
     _reseed_nb = None
+    pcg64_next64 = pcg64_double = pcg64_normal = reseed_into = seeded_draws = None
     seed_words = seed_words_numpy
+
+
+def ziggurat_tables() -> tuple[np.ndarray, np.ndarray, np.ndarray, float, float] | None:
+    """(ki, wi, fi, r, 1/r) of numpy's standard-normal ziggurat, as numba ships them for its own
+    Generator support (the same tables as numpy's), or None where they cannot be had: the
+    callers then draw through numpy. :func:`pcg64_normal` takes them as arguments."""
+    if not _backend.HAVE_NUMBA:
+        return None
+    try:
+        from numba.np.random import _constants as c  # noqa: PLC0415 - numba is the backend's
+
+        tables = (np.ascontiguousarray(c.ki_double, dtype=np.uint64), np.ascontiguousarray(c.wi_double, dtype=np.float64),
+                  np.ascontiguousarray(c.fi_double, dtype=np.float64), float(c.ziggurat_nor_r),
+                  float(c.ziggurat_nor_inv_r))
+    except Exception:  # noqa: BLE001 - a numba without them: numpy draws
+        return None
+    if tables[0].shape != (256,) or tables[1].shape != (256,) or tables[2].shape != (256,):
+        return None
+    return tables
 
 
 def pcg64_state(words: list[int]) -> tuple[int, int]:
@@ -246,4 +332,4 @@ class IndexedRng:
         return self._gen
 
 
-__all__ = ["IndexedRng", "pcg64_state", "seed_words", "seed_words_numpy", "uint32_words"]
+__all__ = ["IndexedRng", "pcg64_state", "seed_words", "seed_words_numpy", "seeded_draws", "uint32_words", "ziggurat_tables"]
