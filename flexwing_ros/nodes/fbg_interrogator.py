@@ -15,6 +15,7 @@ import numpy as np
 
 from flexwing_ros import assembly, msgs
 from flexwing_ros.config import Config
+from flexwing_ros.core.rig.fbg import FbgState
 from flexwing_ros.nodes.common import COUPLING_QOS, FBG, SENSOR_QOS, T_FBG, T_STATE, WING_STATE, node_config
 from flexwing_ros.transport.api import Context, Node
 
@@ -44,13 +45,49 @@ class FbgInterrogatorNode(Node):
         self._stations = np.ascontiguousarray(lay.stations, dtype=np.float64)
         self._lam0 = np.ascontiguousarray(lay.nominal_wavelengths, dtype=np.float64)
         self._temperature = float(self.interrogator.settings.reference_temperature_c)
+        # the one-call scan's strain map (None: the step path), for flat float64 strains of 6N
+        self._W = self.interrogator.strain_map(self.s_edges) if self.interrogator._tables is not None else None
+        if self._W is not None:  # loads the kernel now (pure: the draws are reseeded per scan)
+            z = np.zeros(self._W.shape[1])
+            self.interrogator.scan_between(0, z, z, 0.0, self._W)
         self.pub = self.create_publisher(T_FBG, FBG, SENSOR_QOS)
         self.create_subscription(T_STATE, WING_STATE, self.on_state, COUPLING_QOS)
 
     def on_state(self, msg: object) -> None:
+        if self._W is None:
+            self.on_state_steps(msg)
+            return
+        stamp = msg.header.stamp  # type: ignore[attr-defined]
+        t = (int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)) / 1e9  # msgs.stamp_seconds
+        strains = msg.strains  # type: ignore[attr-defined]
+        if type(strains) is not np.ndarray or strains.dtype != np.float64:
+            strains = np.ascontiguousarray(strains, dtype=np.float64)  # e.g. rclpy's array.array
+        if strains.shape != (self._W.shape[1],):
+            self.on_state_steps(msg)  # not this beam's strains: the step path says what is wrong
+            return
+        t0, e0 = self.previous if self.previous is not None else (t, strains)
+        state, period = self.state, self.interrogator.period
+        # on_state_steps's scans, each one compiled call (interpolation, map, draws, conversion)
+        while state.next_time <= t + 1e-12:
+            tk = state.next_time
+            w = 0.0 if t <= t0 else (tk - t0) / (t - t0)
+            got = self.interrogator.scan_between(state.scan, e0, strains, w, self._W)
+            if got is None:  # a scan index the kernel does not draw for: the step path
+                self.state = state
+                self.on_state_steps(msg)
+                return
+            self._publish_scan(state.scan, tk, *got)
+            state = FbgState(scan=state.scan + 1, next_time=state.next_time + period)  # step's k = 1 at tk
+        self.state = state
+        self.previous = (t, strains)
+
+    def on_state_steps(self, msg: object) -> None:
+        """:meth:`on_state` through ``interrogator.step`` (the reference, and any scan the
+        one-call kernel does not take)."""
         t = msgs.stamp_seconds(msg.header.stamp)  # type: ignore[attr-defined]
         strains = np.asarray(msg.strains, dtype=float).reshape(-1, 6)  # type: ignore[attr-defined]
         t0, e0 = self.previous if self.previous is not None else (t, strains)
+        e0 = e0.reshape(-1, 6)  # previous holds the flat strains of either path
         # scan on the interrogator's own clock: strains between two structural states are
         # interpolated linearly to each scan instant (at 500 Hz and dt = 2 ms they coincide)
         while self.state.next_time <= t + 1e-12:
@@ -60,7 +97,7 @@ class FbgInterrogatorNode(Node):
             if sample is None:
                 break
             self._publish(sample)
-        self.previous = (t, strains)
+        self.previous = (t, strains.ravel())
 
     def use_reference(self) -> None:
         """Run the numpy reference of the interrogator and build messages with ``msgs.make``."""
@@ -70,6 +107,15 @@ class FbgInterrogatorNode(Node):
         self.interrogator = FbgInterrogator(it.settings, it.span, reference=True)
         self.state = self.interrogator.initial_state(self.state.next_time) if self.state.scan == 0 else self.state
         self.reference = True
+        self._W = None
+
+    def _publish_scan(self, scan: int, stamp: float, lam: np.ndarray, eps: np.ndarray, valid: np.ndarray) -> None:
+        ns = round(stamp * 1e9)  # msgs.time_msg's rounding
+        self.pub.publish(self._cls(
+            header=self._header(stamp=self._time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), frame_id="wing"),
+            scan=scan, grating_ids=self._ids, stations=self._stations, faces=self._faces,
+            nominal_wavelengths=self._lam0, wavelengths=lam, strains=eps, valid=valid, temperature=self._temperature,
+        ))
 
     def _publish(self, sample: object) -> None:
         if self.reference:

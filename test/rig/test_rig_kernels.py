@@ -58,6 +58,34 @@ def test_fbg_convert_kernel_equals_its_numpy_reference() -> None:
         np.testing.assert_array_equal(x, y)
 
 
+@pytest.mark.parametrize("field", ["linear", "element"])
+def test_fbg_one_call_scan_is_the_measurement_of_the_interpolated_strains(field: str) -> None:
+    """scan_between (interpolation, map, draws, conversion in one kernel) gives measure()'s scan
+    of its surface strains exactly, and those strains are surface_strains(e0 + w (e1 - e0)) to
+    the round-off of the map's reordered sum (RTOL above)."""
+    rng = np.random.default_rng(4)
+    edges = np.concatenate([[0.0], np.cumsum(rng.uniform(0.03, 0.09, 12))])
+    st = FbgSettings(strain_field=field, grating_length=0.01, faces=("flap+", "edge-"), channels=2,
+                     dropout_probability=0.2, temperature_offset=1.0, noise_pm=3.0, resolution_pm=1.0, seed=7)
+    fast = FbgInterrogator(st, edges[-1])
+    if fast._tables is None:
+        pytest.skip("no numba: the node takes the step path")
+    ref = FbgInterrogator(st, edges[-1], reference=True)
+    W = fast.strain_map(edges)
+    scale = np.array([1e-4, 1e-4, 1e-4, 0.1, 0.5, 0.05])
+    for scan in [*range(30), 2**32 - 1]:
+        e0, e1 = (rng.normal(size=(12, 6)) * scale).ravel(), (rng.normal(size=(12, 6)) * scale).ravel()
+        w = float(rng.choice([0.0, 0.25, 1.0]))
+        lam, eps, valid = fast.scan_between(scan, e0, e1, w, W)
+        true = fast._scratch[2].copy()  # the kernel's surface strains
+        _close(true, ref.surface_strains((e0 + w * (e1 - e0)).reshape(12, 6), edges))
+        b = ref.measure(scan, 0.0, true)
+        np.testing.assert_array_equal(valid, b.valid)
+        np.testing.assert_array_equal(lam, b.wavelengths)
+        np.testing.assert_array_equal(eps, b.strains)
+    assert fast.scan_between(2**32, e0, e1, 0.0, W) is None  # past the kernel's index range
+
+
 def _beam() -> StrainBeam:
     sec = BeamSections.uniform(0.9, 8, EA=1e6, GA2=None, GA3=None, GJ=3.0, EI2=2.0, EI3=1e3, mass=0.5,
                                initial_curvature=np.tile([0.0, 0.05, 0.0], (8, 1)))

@@ -37,7 +37,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flexwing_ros.core import _backend
-from flexwing_ros.core.rig._rng import IndexedRng
+from flexwing_ros.core.rig._rng import IndexedRng, uint32_words, ziggurat_tables
+from flexwing_ros.core.rig._rng import seeded_draws as _rng_draws
 from flexwing_ros.core.rig.settings import FbgSettings
 
 logger = logging.getLogger(__name__)
@@ -258,8 +259,26 @@ if _backend.HAVE_NUMBA:
             eps[g] = (lam[g] / lam0[g] - 1.0) / (1.0 - photoelastic)
 
     _convert = _convert_nb
+
+    @_backend.njit(cache=True, nogil=True)
+    def _scan_nb(e0, e1, w, W, entropy, words, pcg, ki, wi, fi, r, inv_r, noise, uniform, true,  # type: ignore[no-untyped-def]
+                 lam0, photoelastic, thermal_sensitivity, d_temperature, sigma, quantum, dropout, lam, eps, valid):
+        # one whole scan: the strains interpolated to the scan instant (the node's e0 + w (e1 - e0)),
+        # the gratings' surface strains (the map W, summed in column order: BLAS's W @ e to
+        # round-off, which the 1 pm quantization hides), the scan's draws of default_rng([seed,
+        # scan]) (normals, then uniforms) and the conversion
+        for g in range(W.shape[0]):
+            acc = 0.0
+            for j in range(e1.shape[0]):
+                if W[g, j] != 0.0:
+                    acc += W[g, j] * (e0[j] + w * (e1[j] - e0[j]))
+            true[g] = acc
+        _rng_draws(entropy, words, pcg, ki, wi, fi, r, inv_r, noise, uniform)
+        _convert_nb(lam0, true, noise, uniform, photoelastic, thermal_sensitivity, d_temperature, sigma, quantum,
+                    dropout, lam, eps, valid)
 else:  # pragma: no cover
     _convert = convert_numpy
+    _scan_nb = None
 
 
 class FbgInterrogator:
@@ -287,6 +306,12 @@ class FbgInterrogator:
         # the conversion's constants, once: quantum (0 = none), noise scale in nm
         self._q = 1e-3 * st.resolution_pm if st.resolution_pm > 0.0 else 0.0
         self._sigma = 1e-3 * st.noise_pm
+        # the one-kernel scan (scan_between): the seed's entropy words with the scan index last,
+        # the draws' scratch and the ziggurat's tables; None where the kernel cannot draw
+        self._tables = ziggurat_tables() if (_scan_nb is not None and not reference) else None
+        self._entropy = np.array(uint32_words(int(st.seed)) + [0], dtype=np.uint64)
+        self._words, self._pcg = np.empty(4, dtype=np.uint64), np.empty(4, dtype=np.uint64)
+        self._scratch = np.empty((3, len(self.layout.ids)))  # noise, uniforms, surface strains
 
     def initial_state(self, t0: float = 0.0) -> FbgState:
         """State whose first scan is at ``t0``."""
@@ -315,6 +340,42 @@ class FbgInterrogator:
         if strains.shape != (s_edges.size - 1, 6):
             raise ValueError("`strains` must be (N, 6) and `s_edges` (N+1,)")
         return W @ strains.ravel()
+
+    def strain_map(self, s_edges: FloatArray) -> FloatArray:
+        """The (G, 6N) map of :meth:`surface_strains` for these edges, built once and kept."""
+        s_edges = np.asarray(s_edges, dtype=float)
+        key = s_edges.tobytes()
+        W = self._maps.get(key)
+        if W is None:
+            W = self._maps[key] = np.ascontiguousarray(self.surface_strain_map(s_edges))
+        return W
+
+    def scan_between(self, scan: int, e0: FloatArray, e1: FloatArray, w: float,
+                     W: FloatArray) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]] | None:
+        """The readings of scan ``scan`` of the strains ``e0 + w (e1 - e0)`` in one compiled call.
+
+        Args:
+            scan: the scan index (its draws are those of ``default_rng([seed, scan])``).
+            e0, e1: (6N,) float64 flat element strains of two structural states. w: the weight.
+            W: :meth:`strain_map` of the element edges.
+
+        Returns:
+            (wavelengths nm, strains, valid), each (G,) and fresh, as :meth:`measure` gives them
+            for ``surface_strains(e0 + w (e1 - e0))`` (the surface strains to round-off: the map
+            is summed in column order, not by BLAS); None where the kernel is not available (no
+            numba, the reference, a scan index past 2^32 - 1): use :meth:`step` then.
+        """
+        tab = self._tables
+        if tab is None or not 0 <= scan <= 0xFFFFFFFF:
+            return None
+        st, g = self.settings, W.shape[0]
+        self._entropy[-1] = scan
+        lam, eps, valid = np.empty(g), np.empty(g), np.empty(g, dtype=np.bool_)
+        noise, uniform, true = self._scratch
+        _scan_nb(e0, e1, float(w), W, self._entropy, self._words, self._pcg, tab[0], tab[1], tab[2], tab[3], tab[4],
+                 noise, uniform, true, self.layout.nominal_wavelengths, st.photoelastic, st.thermal_sensitivity,
+                 float(st.temperature_offset), self._sigma, self._q, st.dropout_probability, lam, eps, valid)
+        return lam, eps, valid
 
     def surface_strain_map(self, s_edges: FloatArray) -> FloatArray:
         """(G, 6N) matrix of :meth:`surface_strains` for these element edges (from the reference)."""
