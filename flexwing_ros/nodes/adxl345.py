@@ -66,6 +66,14 @@ class Adxl345Node(Node):
         z6, z3, z4 = np.zeros(6 * n), np.zeros(3 * (n + 1)), np.tile([0.0, 0.0, 0.0, 1.0], n + 1)
         self.station(z6, z6, z6, z3, z4, z3, z3, z3)
         self.sensor.convert(0, 0.0, np.zeros(3), np.zeros(3))
+        from flexwing_ros.core.rig.adxl345 import Adxl345Stream
+
+        # one compiled call per state (the station force and every sample of the step), when available
+        self.stream = Adxl345Stream(self.sensor, self.station)
+        if self.stream.available:
+            Adxl345Stream(self.sensor, self.station).feed(0.0, z6, z6, z6, z3, z4, z3, z3, z3)  # loads it (a scratch copy)
+        else:
+            self.stream = None
         self.raw_pub = self.create_publisher(T_ADXL, ADXL_RAW, SENSOR_QOS)
         self.imu_pub = self.create_publisher(T_IMU, ADXL_IMU, SENSOR_QOS)
         self.create_subscription(T_STATE, WING_STATE, self.on_state, COUPLING_QOS)
@@ -77,6 +85,15 @@ class Adxl345Node(Node):
 
         self.sensor = Adxl345(self.settings, reference=True)
         self.reference = True
+        self._leave_stream()
+
+    def _leave_stream(self) -> None:
+        """Continue on the step path from where the one-call stream is."""
+        if self.stream is not None:
+            held = self.stream.state()
+            if held is not None:
+                self.state, self.previous = held
+            self.stream = None
 
     def on_state(self, msg: object) -> None:
         if self.reference:
@@ -84,6 +101,16 @@ class Adxl345Node(Node):
             return
         stamp = msg.header.stamp  # type: ignore[attr-defined]
         t = (int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)) / 1e9  # msgs.stamp_seconds
+        if self.stream is not None:
+            got = self.stream.feed(t, msg.strains, msg.strain_rates, msg.strain_accelerations, msg.positions,  # type: ignore[attr-defined]
+                                   msg.orientations, msg.angular_velocities, msg.accelerations,  # type: ignore[attr-defined]
+                                   msg.angular_accelerations)  # type: ignore[attr-defined]
+            if got is not None:
+                n, stamps, _, counts, accel, saturated = got
+                for k in range(n):
+                    self._publish_sample(float(stamps[k]), counts[k].tolist(), accel[k].tolist(), saturated[k])
+                return
+            self._leave_stream()  # sample indices past the kernel's range: the step path
         f_S = self.station(msg.strains, msg.strain_rates, msg.strain_accelerations, msg.positions,  # type: ignore[attr-defined]
                            msg.orientations, msg.angular_velocities, msg.accelerations,  # type: ignore[attr-defined]
                            msg.angular_accelerations)  # type: ignore[attr-defined]
@@ -120,14 +147,15 @@ class Adxl345Node(Node):
         if self.reference:
             self._publish_reference(sample)
             return
-        ns = round(sample.stamp * 1e9)  # type: ignore[attr-defined]  # msgs.time_msg's rounding
+        self._publish_sample(sample.stamp, sample.counts.tolist(), sample.accel.tolist(), sample.saturated)  # type: ignore[attr-defined]
+
+    def _publish_sample(self, stamp: float, c: list[int], a: list[float], saturated: np.ndarray) -> None:
+        ns = round(stamp * 1e9)  # msgs.time_msg's rounding
         head = self._header(stamp=self._time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), frame_id="adxl345")
-        c = sample.counts.tolist()  # type: ignore[attr-defined]
         self.raw_pub.publish(self._raw_cls(
             header=head, x=c[0], y=c[1], z=c[2], range_g=self._range, full_resolution=self._full, odr=self._odr,
-            scale=self._scale, saturated=sample.saturated,  # type: ignore[attr-defined]
+            scale=self._scale, saturated=saturated,
         ))
-        a = sample.accel.tolist()  # type: ignore[attr-defined]
         self.imu_pub.publish(self._imu_cls(
             header=head, orientation=self._orientation, orientation_covariance=self._no_estimate,
             angular_velocity=self._angular_velocity, angular_velocity_covariance=self._no_estimate,

@@ -108,3 +108,38 @@ def test_float_outputs_equal_the_reference_to_round_off(inputs, name: str) -> No
                 np.testing.assert_array_equal(x, y, err_msg=key)
             else:
                 assert x == y, key
+
+
+def test_adxl345_one_call_stream_publishes_what_the_step_path_publishes(inputs) -> None:
+    """The node's one-call stream (Adxl345Stream) against its step path (StationForce, then
+    Adxl345.step per ODR instant) on states at irregular times: steps shorter than the ODR
+    period, several periods long, and repeated stamps; counts and their bytes are exact."""
+    from flexwing_ros.nodes.adxl345 import Adxl345Node
+
+    seq = inputs["/wing/state"]
+    rng = np.random.default_rng(8)
+    times = np.cumsum(rng.choice([0.0, 0.0004, 0.0025, 0.0031, 0.011], size=len(seq)))
+    feed = []
+    for msg, t in zip(seq, times):
+        ns = int(round(t * 1e9))
+        feed.append(type(msg)(**{**{k: getattr(msg, k) for k in msg.__dataclass_fields__ if k != "__msgtype__"},
+                                 "header": msgs.header(ns / 1e9, "wing")}))
+
+    def run(stream: bool) -> list[tuple[str, bytes]]:
+        graph = InprocGraph()
+        node = Adxl345Node(InprocContext(graph, {}), cfg=load_config(SMALL))
+        if not stream:
+            node._leave_stream()
+        elif node.stream is None:
+            pytest.skip("no numba: the node takes the step path")
+        got: list[tuple[str, bytes]] = []
+        for pub in (node.raw_pub, node.imu_pub):
+            pub._send = lambda msg, pub=pub: got.append((pub.topic_name, msgs.serialize(msg, pub.typename)))
+        graph.started = True
+        for msg in feed:
+            node.on_state(msg)
+        return got
+
+    fast, steps = run(True), run(False)
+    assert len(fast) == len(steps) > 2 * len(seq)
+    assert fast == steps

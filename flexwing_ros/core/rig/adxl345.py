@@ -30,7 +30,8 @@ from numpy.typing import NDArray
 from flexwing_ros.core import _backend
 from flexwing_ros.core.beam import so3
 from flexwing_ros.core.beam.kinematics import element_local_numpy
-from flexwing_ros.core.rig._rng import IndexedRng
+from flexwing_ros.core.rig._rng import IndexedRng, uint32_words, ziggurat_tables
+from flexwing_ros.core.rig._rng import seeded_draws as _rng_draws
 from flexwing_ros.core.rig.settings import Adxl345Settings
 
 logger = logging.getLogger(__name__)
@@ -260,9 +261,67 @@ if _backend.HAVE_NUMBA:
             c = min(max(raw, lo), hi)
             counts[i] = np.int64(c)
             accel[i] = counts[i] * scale
+
+    @_backend.njit(cache=True, nogil=True)
+    def _stream_nb(t, e, sigma, k0, strains, rates, accels, positions, quats, angvel, acc, angacc,  # type: ignore[no-untyped-def]
+                   offset_G, g_B, C_GS, s, filt, f0, corner, period, anti_alias, gain, offset, noise, scale, lo, hi,
+                   entropy, words, pcg, ki, wi, fi, r, inv_r, stamps, indices, counts, accel, saturated):
+        # Adxl345Stream.feed: the station's specific force, then the node's sampling of it (the
+        # force interpolated to each ODR instant, the filter, the draws, the quantization) with
+        # Adxl345.step's operations in its order; s = [started, t0, last_time, next_time, index]
+        f = np.empty(3)
+        _station_force_nb(e, sigma, k0, strains, rates, accels, positions, quats, angvel, acc, angacc,
+                          offset_G, g_B, C_GS, f)
+        if s[0] == 0.0:  # the first state: filter settled at it, the first sample now
+            s[0], s[1], s[2], s[3], s[4] = 1.0, t, t, t, 0.0
+            for i in range(3):
+                filt[i] = f[i]
+                f0[i] = f[i]
+        t0 = s[1]
+        x, y, draw, no_uniform = np.empty(3), np.empty(3), np.empty(3), np.empty(0)
+        n = 0
+        final = False
+        while True:
+            if not final and s[3] <= t + 1e-12:  # the next ODR instant, inside this state step
+                tk = s[3]
+                w = 0.0 if t <= t0 else (tk - t0) / (t - t0)
+                for i in range(3):
+                    x[i] = f0[i] + w * (f[i] - f0[i])
+            else:  # then the filter up to the state's time
+                final = True
+                tk = t
+                for i in range(3):
+                    x[i] = f[i]
+            if anti_alias:
+                c = 1.0 - np.exp(-corner * (tk - s[2]))
+                for i in range(3):
+                    y[i] = filt[i] + c * (x[i] - filt[i])
+            else:
+                for i in range(3):
+                    y[i] = x[i]
+            if tk >= s[3] - 1e-9 * period:  # a sample is due
+                entropy[entropy.shape[0] - 1] = np.uint64(s[4])
+                _rng_draws(entropy, words, pcg, ki, wi, fi, r, inv_r, draw, no_uniform)
+                _quantize_nb(gain, y, offset, noise, draw, scale, lo, hi, counts[n], saturated[n], accel[n])
+                stamps[n] = tk
+                indices[n] = s[4]
+                n += 1
+                k = np.floor((tk - s[3]) / period + 1e-9) + 1.0
+                s[4] += 1.0
+                s[3] = s[3] + k * period
+            s[2] = tk
+            for i in range(3):
+                filt[i] = y[i]
+            if final:
+                break
+        s[1] = t
+        for i in range(3):
+            f0[i] = f[i]
+        return n
 else:  # pragma: no cover
     _station_force_nb = None
     _quantize_nb = None
+    _stream_nb = None
 
 
 def mount_rotation(rpy_deg: tuple[float, float, float]) -> FloatArray:
@@ -383,8 +442,73 @@ class Adxl345:
         return Adxl345State(filtered=y, index=index, next_time=next_time, last_time=t), sample
 
 
+class Adxl345Stream:
+    """The sensor sampling a stream of structural states: ``feed`` takes one state's arrays and
+    gives every sample it produces, in one compiled call.
+
+    What a caller of :meth:`StationForce.__call__` and :meth:`Adxl345.step` does per state (the
+    ADXL345 node's reference): the specific force at the station, interpolated linearly from
+    the previous state to each ODR instant inside the step, the filter run on that stream and up
+    to the state's time, a sample (draws of ``default_rng([seed, index])``, quantization) at each
+    instant due; the first state settles the filter and is sampled. Same numbers as that path
+    (test/rig/test_node_fast_paths.py holds the published bytes equal).
+
+    Args:
+        sensor: the accelerometer (its settings, scale and limits). station: the mounting.
+    """
+
+    def __init__(self, sensor: Adxl345, station: StationForce) -> None:
+        self.sensor, self.station = sensor, station
+        self._tables = ziggurat_tables() if (_stream_nb is not None and not sensor.reference) else None
+        #: True when :meth:`feed` runs (numba and its tables); else use the two objects.
+        self.available = self._tables is not None and not station.reference
+        self._s = np.zeros(5)  # started, previous state's time, filter time, next sample time, index
+        self._filtered, self._f0 = np.zeros(3), np.zeros(3)
+        self._entropy = np.array(uint32_words(int(sensor.settings.seed)) + [0], dtype=np.uint64)
+        self._words, self._pcg = np.empty(4, dtype=np.uint64), np.empty(4, dtype=np.uint64)
+        self._rate = float(sensor.settings.odr_hz)
+        lo, hi = sensor.limits
+        self._limits = float(lo), float(hi)
+
+    def state(self) -> tuple[Adxl345State, tuple[float, FloatArray]] | None:
+        """(sensor state, (previous time, previous specific force)) as the step path holds them,
+        or None before the first state."""
+        s = self._s
+        if s[0] == 0.0:
+            return None
+        return (Adxl345State(filtered=self._filtered.copy(), index=int(s[4]), next_time=float(s[3]),
+                             last_time=float(s[2])), (float(s[1]), self._f0.copy()))
+
+    def feed(self, t: float, *arrays: FloatArray) -> tuple[int, FloatArray, FloatArray, NDArray[np.int64],
+                                                           FloatArray, NDArray[np.bool_]] | None:
+        """The samples of the state at ``t`` (s) whose flat BeamState arrays are ``arrays`` (as
+        :meth:`StationForce.__call__` takes them).
+
+        Returns:
+            (n, stamps (K,), indices (K,), counts (K, 3), accel (K, 3) m/s^2, saturated (K, 3)):
+            the first n rows are the samples, fresh arrays; None when the sample indices would
+            pass 2^32 - 1 (the step path draws those) or :attr:`available` is False.
+        """
+        s, tab, sen, sta = self._s, self._tables, self.sensor, self.station
+        if tab is None:
+            return None
+        cap = 3 if s[0] == 0.0 else int(max(t - s[3], 0.0) * self._rate) + 3
+        if s[4] + cap > 0xFFFFFFFF:
+            return None
+        if not all(type(a) is np.ndarray and a.dtype == np.float64 for a in arrays):
+            arrays = tuple(np.asarray(a, dtype=np.float64) for a in arrays)  # e.g. rclpy's array.array
+        stamps, indices = np.empty(cap), np.empty(cap)
+        counts, accel, saturated = np.empty((cap, 3), dtype=np.int64), np.empty((cap, 3)), np.empty((cap, 3), dtype=np.bool_)
+        n = _stream_nb(float(t), sta.element, sta.sigma, sta.k0, *arrays, sta.offset_G, sta.g_B, sta.C_GS, s,
+                       self._filtered, self._f0, sen.corner, sen.period, bool(sen.settings.anti_alias), sen.gain,
+                       sen.offset, sen.noise, sen.scale, self._limits[0], self._limits[1], self._entropy, self._words,
+                       self._pcg, tab[0], tab[1], tab[2], tab[3], tab[4], stamps, indices, counts, accel, saturated)
+        return n, stamps, indices, counts, accel, saturated
+
+
 __all__ = [
     "G0",
+    "Adxl345Stream",
     "ODRS_HZ",
     "RANGES_G",
     "Adxl345",
