@@ -48,6 +48,20 @@ class GustGeneratorNode(Node):
         self._profile_y = np.ascontiguousarray(self.profile_y, dtype=np.float64)
         self._directions: dict[tuple[float, ...], np.ndarray] = {}
         self.generator.step(self.state, self.cfg.run.dt)  # loads the servo kernel now (pure: the state is kept)
+        from flexwing_ros.core.rig.gust_generator import GustStream
+
+        # the sinusoidal built-in command in one compiled call per clock (None: the step path)
+        self.stream: GustStream | None = GustStream(self.generator, self.state, self._profile_y)
+        if self.stream.available:
+            u0 = max(tunnel_speed(self.cfg.tunnel, 0.0) if self.cfg.tunnel is not None else 0.0, 1e-6)
+            GustStream(self.generator, self.state, self._profile_y).advance(self.cfg.run.dt, u0)  # loads it (a copy)
+        else:
+            self.stream = None
+        from flexwing_ros.core.rig.gust_generator import GustSample
+
+        self._stream_direction = np.array(GustSample.__dataclass_fields__["direction"].default, dtype=np.float64)
+        st = self.generator.settings
+        self._two_pi_f, self._start, self._ref_y = 2.0 * np.pi * st.frequency_hz, st.start_time, float(st.reference_y)
         self.servo_pub = self.create_publisher(T_SERVO, GUST_SERVO, COUPLING_QOS)
         self.field_pub = self.create_publisher(T_FIELD, GUST_FIELD, COUPLING_QOS)
         self.create_subscription(T_CLOCK, CLOCK, self.on_clock, COUPLING_QOS)
@@ -59,6 +73,12 @@ class GustGeneratorNode(Node):
         g = self.generator
         self.generator = GustGenerator(g.settings, g.speed, reference=True)
         self.reference = True
+        self._leave_stream()
+
+    def _leave_stream(self) -> None:
+        if self.stream is not None:
+            self.state = self.stream.state()
+            self.stream = None
 
     def on_clock(self, msg: object) -> None:
         if self.reference:
@@ -67,8 +87,16 @@ class GustGeneratorNode(Node):
         clock = msg.clock  # type: ignore[attr-defined]
         t = (int(clock.sec) * 1_000_000_000 + int(clock.nanosec)) * 1e-9  # msgs.time_to_ns(...) * 1e-9
         speed = max(tunnel_speed(self.cfg.tunnel, t) if self.cfg.tunnel is not None else 0.0, 1e-6)
+        if self.stream is not None:
+            got = self.stream.advance(t, speed)
+            if got is not None:
+                self._publish_stream(t, speed, *got)
+                return
+            self.state = self.stream.state()  # a clock not after the last: the step path, then back
         self.state, sample = self.generator.step(self.state, t, speed=speed)
         profile = self.generator.field_at(self.state, self.profile_y, speed)
+        if self.stream is not None:
+            self.stream.load(self.state)
         ns = round(t * 1e9)  # msgs.header(t)'s stamp
         head = self._header(stamp=self._time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), frame_id="wing")
         self.servo_pub.publish(self._servo_cls(
@@ -84,6 +112,23 @@ class GustGeneratorNode(Node):
             convection_speed=float(speed), direction=direction, frequency=float(sample.frequency),
             amplitude=float(sample.amplitude), phase=float(sample.phase), profile_y=self._profile_y,
             profile_w=np.ascontiguousarray(profile, dtype=np.float64),
+        ))
+
+    def _publish_stream(self, t: float, speed: float, blade: float, pos_lim: bool, rate_lim: bool, blade_rate: float,
+                        w_ref: float, delay: float, profile: np.ndarray) -> None:
+        """The two messages of one GustStream step, with the sample fields GustGenerator.step computes."""
+        g = self.generator
+        gain, _ = g.transfer(speed)
+        ns = round(t * 1e9)  # msgs.header(t)'s stamp
+        head = self._header(stamp=self._time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), frame_id="wing")
+        self.servo_pub.publish(self._servo_cls(
+            header=head, commanded_angle=float(g.command(t)), blade_angle=blade, blade_rate=blade_rate,
+            position_limited=pos_lim, rate_limited=rate_lim,
+        ))
+        self.field_pub.publish(self._field_cls(
+            header=head, kind="sinusoidal", w_ref=w_ref, reference_y=self._ref_y, convection_speed=float(speed),
+            direction=self._stream_direction, frequency=float(g.settings.frequency_hz), amplitude=float(gain * g._amp_rad),
+            phase=float(self._two_pi_f * (t - delay - self._start)), profile_y=self._profile_y, profile_w=profile,
         ))
 
     def on_clock_reference(self, msg: object) -> None:

@@ -143,3 +143,38 @@ def test_adxl345_one_call_stream_publishes_what_the_step_path_publishes(inputs) 
     fast, steps = run(True), run(False)
     assert len(fast) == len(steps) > 2 * len(seq)
     assert fast == steps
+
+
+def test_gust_one_call_stream_publishes_what_the_step_path_publishes() -> None:
+    """The gust node's GustStream against GustGenerator.step + field_at, byte for byte, on clocks
+    through the gust's start and ramp, at irregular intervals and with a repeated clock (which
+    the step path takes, the stream continuing after it)."""
+    from dataclasses import replace
+
+    from flexwing_ros.nodes.gust_generator import GustGeneratorNode
+
+    cfg = load_config(SMALL)
+    cfg = replace(cfg, gust=replace(cfg.gust, kind="sinusoidal", frequency_hz=5.0, blade_amplitude_deg=6.0,
+                                    coefficient=0.3, ramp_cycles=1.0))  # the start: tunnel.settle_time
+    rng = np.random.default_rng(5)
+    times = np.concatenate([[0.0], np.cumsum(rng.choice([0.0, 0.001, 0.002, 0.0037], size=600))])
+    clocks = [msgs.make(msgs.T_CLOCK, clock=msgs.time_msg(float(t))) for t in times]
+
+    def run(stream: bool) -> list[tuple[str, bytes]]:
+        graph = InprocGraph()
+        node = GustGeneratorNode(InprocContext(graph, {}), cfg=cfg)
+        if not stream:
+            node._leave_stream()
+        elif node.stream is None:
+            pytest.skip("no numba: the node takes the step path")
+        got: list[tuple[str, bytes]] = []
+        for pub in (node.servo_pub, node.field_pub):
+            pub._send = lambda msg, pub=pub: got.append((pub.topic_name, msgs.serialize(msg, pub.typename)))
+        graph.started = True
+        for msg in clocks:
+            node.on_clock(msg)
+        return got
+
+    fast, steps = run(True), run(False)
+    assert len(fast) == len(steps) == 2 * len(clocks)
+    assert fast == steps

@@ -198,3 +198,33 @@ def test_station_force_takes_array_array_fields() -> None:
     a = sf(*(getattr(msg, n) for n in names))
     b = sf(*(array.array("d", getattr(msg, n)) for n in names))
     np.testing.assert_array_equal(a, b)
+
+
+def test_gust_stream_equals_step_and_field_at_through_buffer_compactions() -> None:
+    """GustStream (one kernel: servo, history, w_ref, profile) against GustGenerator.step then
+    field_at, exactly, with a small buffer so the history is compacted many times."""
+    from flexwing_ros.core.rig.gust_generator import GustGenerator, GustSettings, GustStream
+
+    st = GustSettings(kind="sinusoidal", frequency_hz=4.0, blade_amplitude_deg=6.0, coefficient=0.4, start_time=0.01,
+                      ramp_cycles=0.5)
+    gen = GustGenerator(st, 12.0)
+    y = np.linspace(-0.08, 0.2, 9)
+    state = gen.initial_state(0.0)
+    stream = GustStream(gen, state, y, capacity=16)
+    if not stream.available:
+        pytest.skip("no numba: the node takes the step path")
+    rng = np.random.default_rng(6)
+    t = 0.0
+    for _ in range(400):
+        t += float(rng.choice([0.0005, 0.002, 0.003]))
+        u = float(rng.choice([12.0, 12.5]))
+        state, sample = gen.step(state, t, speed=u)
+        blade, pos_lim, rate_lim, rate, w_ref, delay, profile = stream.advance(t, u)
+        assert (blade, pos_lim, rate_lim, rate, w_ref, delay) == (sample.blade_angle, sample.position_limited,
+                                                                  sample.rate_limited, sample.blade_rate, sample.w_ref,
+                                                                  sample.delay)
+        np.testing.assert_array_equal(profile, gen.field_at(state, y, u))
+    held = stream.state()
+    np.testing.assert_array_equal(held.history_t, state.history_t)
+    np.testing.assert_array_equal(held.history_a, state.history_a)
+    assert stream.advance(t, 12.0) is None  # a clock not after the last: the step path's

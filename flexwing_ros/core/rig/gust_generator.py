@@ -277,8 +277,77 @@ if _backend.HAVE_NUMBA:
             blade = min(max(blade, drive - half), drive + half)
         out[0], out[1], out[2] = theta, rate, blade
         flags[0], flags[1] = pos_lim, rate_lim
+
+    @_backend.njit(cache=True, nogil=True)
+    def _interp_left0(x, xp, fp, lo, hi):  # type: ignore[no-untyped-def]
+        # np.interp(x, xp[lo:hi], fp[lo:hi], left=0.0) for increasing xp, numpy's branches and
+        # arithmetic (numpy/_core/src/multiarray/compiled_base.c, arr_interp)
+        last = hi - 1
+        if x > xp[last]:
+            return fp[last]
+        if x < xp[lo]:
+            return 0.0
+        if x == xp[last]:
+            return fp[last]
+        a, b = lo, last  # xp[a] <= x < xp[b]
+        while b - a > 1:
+            m = (a + b) >> 1
+            if xp[m] <= x:
+                a = m
+            else:
+                b = m
+        if xp[a] == x:
+            return fp[a]
+        slope = (fp[a + 1] - fp[a]) / (xp[a + 1] - xp[a])
+        r = slope * (x - xp[a]) + fp[a]
+        if np.isnan(r):
+            r = slope * (x - xp[a + 1]) + fp[a + 1]
+            if np.isnan(r) and fp[a] == fp[a + 1]:
+                r = fp[a]
+        return r
+
+    @_backend.njit(cache=True, nogil=True)
+    def _gust_stream_nb(t0, t, h, n, servo, Phi, Gam, params, flags, ht, ha, ix, cut, gain, delay,  # type: ignore[no-untyped-def]
+                        profile_y, reference_y, u, profile, out):
+        # GustStream.advance: GustGenerator.step (sinusoidal, built-in command) and field_at in
+        # their order; the history lives in ht/ha[ix[0]:ix[1]] (compacted when the end is reached)
+        # keep from one point before the window (step's searchsorted, side left, minus one)
+        lo, hi = ix[0], ix[1]
+        a, b = lo, hi
+        while a < b:
+            m = (a + b) >> 1
+            if ht[m] < cut:
+                a = m + 1
+            else:
+                b = m
+        lo = max(lo, a - 1)
+        if hi == ht.shape[0]:  # the end of the buffer: move the kept tail to its start
+            k = hi - lo
+            if k >= ht.shape[0]:
+                return False  # no room: nothing changed, the caller grows the buffers
+            for i in range(k):
+                ht[i] = ht[lo + i]
+                ha[i] = ha[lo + i]
+            lo, hi = 0, k
+        prev_blade = servo[2]
+        res = np.empty(3)
+        _servo_nb(t0, h, n, servo[0], servo[1], servo[2], Phi, Gam, True, 0.0, True, params, res, flags)
+        servo[0], servo[1], servo[2] = res[0], res[1], res[2]
+        out[1] = (res[2] - prev_blade) / (t - t0)
+        ht[hi] = t
+        ha[hi] = res[2]
+        hi += 1
+        ix[0], ix[1] = lo, hi
+        out[0] = gain * _interp_left0(t - delay, ht, ha, lo, hi)
+        for i in range(profile_y.shape[0]):
+            lag = (profile_y[i] - reference_y) / u
+            if not lag > 0.0:
+                lag = 0.0
+            profile[i] = gain * _interp_left0((t - lag) - delay, ht, ha, lo, hi)  # _w_ref(t - lag)
+        return True
 else:  # pragma: no cover
     _servo_nb = None
+    _gust_stream_nb = None
 
 
 class GustGenerator:
@@ -492,8 +561,83 @@ class GustGenerator:
         )
 
 
+class GustStream:
+    """A sinusoidal generator driven by its built-in command, advanced one clock at a time in one
+    compiled call: :meth:`GustGenerator.step` then :meth:`GustGenerator.field_at`, the same
+    numbers (test/rig/test_node_fast_paths.py), with the blade history in buffers it keeps
+    instead of a new :class:`GustState` per step.
+
+    Args:
+        generator: the compiled generator (``available`` is False for the reference, another
+            kind, or without numba). state: where to start. profile_y: (M,) stream-wise points of
+            the profile, m. capacity: history buffer length (compacted when full).
+    """
+
+    def __init__(self, generator: GustGenerator, state: GustState, profile_y: FloatArray, capacity: int = 4096) -> None:
+        self.generator = generator
+        self.available = (_gust_stream_nb is not None and not generator.reference
+                          and generator.settings.kind == "sinusoidal")
+        self.profile_y = np.ascontiguousarray(profile_y, dtype=np.float64)
+        self._cap = int(capacity)
+        self.load(state)
+
+    def load(self, state: GustState) -> None:
+        """Continue from ``state``."""
+        m = state.history_t.size
+        cap = max(self._cap, 2 * m + 2)
+        self._ht, self._ha = np.empty(cap), np.empty(cap)
+        self._ht[:m], self._ha[:m] = state.history_t, state.history_a
+        self._ix = np.array([0, m], dtype=np.int64)
+        self._servo = np.array([state.servo_angle, state.servo_rate, state.blade_angle])
+        self._flags = np.zeros(2, dtype=np.bool_)
+        self._out = np.empty(2)
+        self.t = float(state.t)
+
+    def _grow(self) -> None:
+        """Twice the buffer (a history longer than it: a longer delay or shorter steps)."""
+        lo, hi = self._ix
+        cap = 2 * self._ht.size
+        ht, ha = np.empty(cap), np.empty(cap)
+        ht[:hi - lo], ha[:hi - lo] = self._ht[lo:hi], self._ha[lo:hi]
+        self._ht, self._ha = ht, ha
+        self._ix[0], self._ix[1] = 0, hi - lo
+
+    def state(self) -> GustState:
+        """The :class:`GustState` the step path would hold now."""
+        lo, hi = self._ix
+        return GustState(t=self.t, servo_angle=float(self._servo[0]), servo_rate=float(self._servo[1]),
+                         blade_angle=float(self._servo[2]), history_t=self._ht[lo:hi].copy(), history_a=self._ha[lo:hi].copy())
+
+    def advance(self, t: float, u: float) -> tuple[float, bool, bool, float, float, float, FloatArray] | None:
+        """To time ``t`` (s, later than the last) at tunnel speed ``u`` (m/s).
+
+        Returns:
+            (blade angle rad, position limited, rate limited, blade rate rad/s, w_ref m/s,
+            delay s, profile (M,) m/s, fresh), or None where the step path must run (t not
+            after the last time, or not :attr:`available`).
+        """
+        g = self.generator
+        if not self.available or not t > self.t:
+            return None
+        span = t - self.t
+        n = max(1, int(np.ceil(span / g.h_max - 1e-9)))
+        h = span / n
+        Phi, Gam = g._discrete(round(h, 15))
+        gain, delay = g.transfer(u)
+        st = g.settings
+        cut = t - (delay + st.profile_extent / u + 2.0 * max(span, 1e-6)) - 1e-9
+        profile = np.empty(self.profile_y.size)
+        out, flags = self._out, self._flags
+        while not _gust_stream_nb(self.t, t, h, n, self._servo, Phi, Gam, g._servo_params, flags, self._ht, self._ha,
+                                  self._ix, cut, gain, delay, self.profile_y, st.reference_y, u, profile, out):
+            self._grow()
+        self.t = t
+        return float(self._servo[2]), bool(flags[0]), bool(flags[1]), float(out[1]), float(out[0]), delay, profile
+
+
 __all__ = [
     "KINDS",
+    "GustStream",
     "GustGenerator",
     "GustSample",
     "GustSettings",
