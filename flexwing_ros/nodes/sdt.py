@@ -37,7 +37,8 @@ class SdtNode(Node):
         self._header, self._time = msgs.msg_class("std_msgs/msg/Header"), msgs.msg_class("builtin_interfaces/msg/Time")
         self._stations = np.ascontiguousarray(self.sensing.out, dtype=np.float64)
         self._method = str(self.sensing.settings.method)
-        self.sensing.reconstruct(np.zeros(self.sensing.stations.size))  # loads the kernel now (pure call)
+        self.sensing.reconstruct(np.zeros(self.sensing.stations.size))  # loads the kernels now (pure calls)
+        self.sensing.reconstruct_flat(np.zeros(self.sensing.stations.size))
         self.shape_pub = self.create_publisher(T_SHAPE, SDT_SHAPE, SENSOR_QOS)
         self.tip_pub = self.create_publisher(T_POINT, SDT_TIP, SENSOR_QOS)
         self.create_subscription(T_FBG, FBG, self.on_scan, SENSOR_QOS)
@@ -52,17 +53,20 @@ class SdtNode(Node):
             self.on_scan_reference(msg)
             return
         strains = msg.strains  # type: ignore[attr-defined]
-        if not np.isfinite(strains).all():
+        if type(strains) is not np.ndarray or strains.dtype != np.float64:
+            strains = np.asarray(strains, dtype=np.float64)  # e.g. rclpy's array.array
+        got = self.sensing.reconstruct_flat(strains)  # one compiled call
+        if got is None:
             self.on_scan_reference(msg)  # dropouts: the fit is rebuilt for the gratings present
             return
+        disp, slopes, curv, tip = got
         stamp = msg.header.stamp  # type: ignore[attr-defined]
-        shape = self.sensing.reconstruct(np.asarray(strains, dtype=float))
         head = self._header(stamp=self._time(sec=stamp.sec, nanosec=stamp.nanosec), frame_id="wing")
         self.shape_pub.publish(self._shape_cls(
-            header=head, method=self._method, stations=self._stations, displacements=shape.displacements.ravel(),
-            slopes=shape.slopes.ravel(), curvatures=shape.curvatures.ravel(),
+            header=head, method=self._method, stations=self._stations, displacements=disp, slopes=slopes,
+            curvatures=curv,
         ))
-        x, y, z = shape.positions[-1].tolist()
+        x, y, z = tip.tolist()
         self.tip_pub.publish(self._point_msg(header=head, point=self._point(x=x, y=y, z=z)))
 
     def on_scan_reference(self, msg: object) -> None:

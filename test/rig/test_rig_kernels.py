@@ -151,6 +151,13 @@ def test_sdt_kernel_equals_the_vectorized_reference(method: str, faces: tuple[st
         for f in ("positions", "displacements", "slopes", "curvatures"):
             assert getattr(a, f).shape == getattr(b, f).shape
             _close(getattr(a, f), getattr(b, f))
+        flat = fast.reconstruct_flat(eps)  # the node's one call: the same kernel, exactly
+        if flat is not None:
+            for x, y in zip(flat, (a.displacements.ravel(), a.slopes.ravel(), a.curvatures.ravel(), a.positions[-1])):
+                np.testing.assert_array_equal(x, y)
+            eps[1] = np.nan
+            assert fast.reconstruct_flat(eps) is None  # a dropout: reconstruct() refits
+        assert ref.reconstruct_flat(eps) is None
 
 
 @pytest.mark.parametrize("servo", [

@@ -335,6 +335,16 @@ def _reconstruct_kernel(strains, seg_map, out_map, h, out_index, R0, s_out,  # t
         curv[2 * m + 1] = c3
 
 
+@_backend.njit(cache=True, nogil=True)
+def _scan_kernel(strains, seg_map, out_map, h, out_index, R0, s_out, pos_out, disp, slopes, curv):  # type: ignore[no-untyped-def]
+    """:func:`_reconstruct_kernel` when every grating reads (False, nothing written, otherwise)."""
+    for g in range(strains.shape[0]):
+        if not np.isfinite(strains[g]):
+            return False
+    _reconstruct_kernel(strains, seg_map, out_map, h, out_index, R0, s_out, pos_out, disp, slopes, curv)
+    return True
+
+
 class ShapeSensing:
     """SDT for a fixed grating layout: ``reconstruct(strains) -> SdtShape``.
 
@@ -431,6 +441,26 @@ class ShapeSensing:
             knots = _curvature_knots(s_st, kap, self.span, st.tip_moment_free)
             funcs.append(None if knots is None else _interpolant(knots[0], knots[1], cubic))
         return funcs[0], funcs[1]
+
+    def reconstruct_flat(self, strains: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None:
+        """:meth:`reconstruct`'s shape as the WingShape message carries it, in one compiled call.
+
+        Args:
+            strains: (G,) float64 grating strains.
+
+        Returns:
+            (displacements (3K,), slopes (2K,), curvatures (2K,), tip position (3,)), views of
+            one fresh buffer, the numbers of :meth:`reconstruct`; None where it must run instead
+            (a dropped grating, the reference, the ko method, another shape of strains).
+        """
+        if self.reference or self._maps is None or strains.shape != self.stations.shape:
+            return None
+        K = self.out.size
+        pos, flat = np.empty((K, 3)), np.empty(7 * K)
+        disp, slopes, curv = flat[:3 * K], flat[3 * K:5 * K], flat[5 * K:]
+        if not _scan_kernel(strains, *self._kernel_args, pos, disp, slopes, curv):
+            return None
+        return disp, slopes, curv, pos[K - 1]
 
     def reconstruct(self, strains: FloatArray) -> SdtShape:
         """Shape from one set of measured grating strains (G,), NaN for dropped gratings."""
