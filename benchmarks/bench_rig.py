@@ -1,7 +1,7 @@
 """Speed of the rig's core objects per call, and of each instrument node's callback before and
 after the compiled paths (printed, never asserted).
 
-    .venv/bin/python benchmarks/bench_rig.py [--config config/meng2021.yaml] [--passes 7] [--core]
+    .venv/bin/python benchmarks/bench_rig.py [--config config/meng2021.yaml] [--passes 7] [--core] [--graph 1]
 
 Each core figure is the median of repeated timings; the ratio is against the coupled time step
 (2 ms of simulated time, the paper's dt), i.e. the share of a real-time budget one call takes.
@@ -12,6 +12,10 @@ graph with no subscriber and no bag (serialization and the bag writer are the tr
 by bench_graph.py). "reference" is the node after ``use_reference()`` (the numpy paths and
 ``msgs.make``, what ran before), "compiled" the default; both in one run, same messages. Per
 callback: the median over all calls of each pass, then the best pass (the machine is shared).
+
+The graph table (``--graph S``, default 1) runs the graph for S simulated seconds with its bag and
+gives each callback's thread CPU time per step inside it, split into its publishes (the
+transport's serialization and bag writer) and the rest (what the node and its core cost).
 """
 
 from __future__ import annotations
@@ -132,6 +136,72 @@ def node_table(config: str, passes: int) -> None:
     print("(+ serialize: the compiled callback with its messages serialized to CDR, as the transport does)")
 
 
+def graph_table(config: str, duration: float, reps: int) -> None:
+    """Each instrument callback's thread CPU time per step inside the running graph (the default
+    paths, bag recorded), split into its publishes (serialization and the bag writer, the
+    transport's) and the rest (core and message building): CPU time, so that other jobs on a
+    shared machine inflate it only through the caches; best of ``reps`` runs."""
+    import collections
+    import importlib
+    import os
+    import shutil
+    import tempfile
+    from pathlib import Path
+
+    from flexwing_ros.config import load_config
+    from flexwing_ros.transport import api
+    from flexwing_ros.tunnel_graph import run_tunnel
+
+    spent: dict[str, float] = collections.defaultdict(float)
+    pub: dict[str, float] = collections.defaultdict(float)
+    originals = []
+    for name, (mod, cls, meth, _) in CALLBACKS.items():
+        klass = getattr(importlib.import_module(mod), cls)
+        orig = getattr(klass, meth)
+        originals.append((klass, meth, orig))
+
+        def timed(self, *args, _orig=orig, _name=name):  # noqa: ANN001, ANN002, ANN202
+            c0 = time.thread_time()
+            try:
+                return _orig(self, *args)
+            finally:
+                spent[_name] += time.thread_time() - c0
+
+        setattr(klass, meth, timed)
+    publish = api.Publisher.publish
+
+    def timed_publish(self, msg):  # noqa: ANN001, ANN202
+        c0 = time.thread_time()
+        try:
+            return publish(self, msg)
+        finally:
+            pub[self.node.get_name()] += time.thread_time() - c0
+
+    api.Publisher.publish = timed_publish
+    cfg = load_config(config)
+    tmp = Path(tempfile.mkdtemp())
+    best: dict[str, tuple[float, float]] = {}
+    try:
+        run_tunnel(cfg, tmp / "warm", duration=0.1)
+        for rep in range(reps):
+            spent.clear()
+            pub.clear()
+            s = run_tunnel(cfg, tmp / f"run{rep}", duration=duration)
+            for name in CALLBACKS:
+                v = (spent[name] / s.steps, pub[name] / s.steps)
+                if name not in best or v[0] < best[name][0]:
+                    best[name] = v
+    finally:
+        api.Publisher.publish = publish
+        for klass, meth, orig in originals:
+            setattr(klass, meth, orig)
+        shutil.rmtree(tmp, ignore_errors=True)
+    print(f"\nin the graph, {cfg.name}, {duration:g} s simulated, best of {reps}; load {os.getloadavg()[0]:.2f}")
+    print(f"{'callback':<20s} {'CPU ms/step':>12s} {'publishes':>10s} {'the rest':>9s}")
+    for name, (total, p) in best.items():
+        print(f"{name:<20s} {1e3 * total:12.4f} {1e3 * p:10.4f} {1e3 * (total - p):9.4f}")
+
+
 def main() -> None:
     import argparse
     import platform
@@ -140,9 +210,13 @@ def main() -> None:
     ap.add_argument("--config", default="config/meng2021.yaml")
     ap.add_argument("--passes", type=int, default=7)
     ap.add_argument("--core", action="store_true", help="also time the core objects alone")
+    ap.add_argument("--graph", type=float, default=1.0, metavar="S",
+                    help="simulated seconds of the in-graph CPU table (0: skip it)")
     args = ap.parse_args()
     print(f"machine: {platform.machine()}, {__import__('os').cpu_count()} cores, python {platform.python_version()}")
     node_table(args.config, args.passes)
+    if args.graph > 0:
+        graph_table(args.config, args.graph, 3)
     if args.core:
         core()
 
