@@ -72,6 +72,10 @@ class Adxl345Node(Node):
         self.stream = Adxl345Stream(self.sensor, self.station)
         if self.stream.available:
             Adxl345Stream(self.sensor, self.station).feed(0.0, z6, z6, z6, z3, z4, z3, z3, z3)  # loads it (a scratch copy)
+            ro = [a.copy() for a in (z6, z3, z4)]
+            for a in ro:
+                a.flags.writeable = False  # and its variant for read-only arrays (messages decoded on dds)
+            Adxl345Stream(self.sensor, self.station).feed(0.0, ro[0], ro[0], ro[0], ro[1], ro[2], ro[1], ro[1], ro[1])
         else:
             self.stream = None
         self.raw_pub = self.create_publisher(T_ADXL, ADXL_RAW, SENSOR_QOS)

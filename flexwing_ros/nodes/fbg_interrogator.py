@@ -50,6 +50,8 @@ class FbgInterrogatorNode(Node):
         if self._W is not None:  # loads the kernel now (pure: the draws are reseeded per scan)
             z = np.zeros(self._W.shape[1])
             self.interrogator.scan_between(0, z, z, 0.0, self._W)
+            z.flags.writeable = False  # and its variant for read-only arrays (messages decoded on dds)
+            self.interrogator.scan_between(0, z, z, 0.0, self._W)
         self.pub = self.create_publisher(T_FBG, FBG, SENSOR_QOS)
         self.create_subscription(T_STATE, WING_STATE, self.on_state, COUPLING_QOS)
 
