@@ -58,6 +58,34 @@ def test_fbg_convert_kernel_equals_its_numpy_reference() -> None:
         np.testing.assert_array_equal(x, y)
 
 
+@pytest.mark.parametrize("field", ["linear", "element"])
+def test_fbg_one_call_scan_is_the_measurement_of_the_interpolated_strains(field: str) -> None:
+    """scan_between (interpolation, map, draws, conversion in one kernel) gives measure()'s scan
+    of its surface strains exactly, and those strains are surface_strains(e0 + w (e1 - e0)) to
+    the round-off of the map's reordered sum (RTOL above)."""
+    rng = np.random.default_rng(4)
+    edges = np.concatenate([[0.0], np.cumsum(rng.uniform(0.03, 0.09, 12))])
+    st = FbgSettings(strain_field=field, grating_length=0.01, faces=("flap+", "edge-"), channels=2,
+                     dropout_probability=0.2, temperature_offset=1.0, noise_pm=3.0, resolution_pm=1.0, seed=7)
+    fast = FbgInterrogator(st, edges[-1])
+    if fast._tables is None:
+        pytest.skip("no numba: the node takes the step path")
+    ref = FbgInterrogator(st, edges[-1], reference=True)
+    W = fast.strain_map(edges)
+    scale = np.array([1e-4, 1e-4, 1e-4, 0.1, 0.5, 0.05])
+    for scan in [*range(30), 2**32 - 1]:
+        e0, e1 = (rng.normal(size=(12, 6)) * scale).ravel(), (rng.normal(size=(12, 6)) * scale).ravel()
+        w = float(rng.choice([0.0, 0.25, 1.0]))
+        lam, eps, valid = fast.scan_between(scan, e0, e1, w, W)
+        true = fast._scratch[2].copy()  # the kernel's surface strains
+        _close(true, ref.surface_strains((e0 + w * (e1 - e0)).reshape(12, 6), edges))
+        b = ref.measure(scan, 0.0, true)
+        np.testing.assert_array_equal(valid, b.valid)
+        np.testing.assert_array_equal(lam, b.wavelengths)
+        np.testing.assert_array_equal(eps, b.strains)
+    assert fast.scan_between(2**32, e0, e1, 0.0, W) is None  # past the kernel's index range
+
+
 def _beam() -> StrainBeam:
     sec = BeamSections.uniform(0.9, 8, EA=1e6, GA2=None, GA3=None, GJ=3.0, EI2=2.0, EI3=1e3, mass=0.5,
                                initial_curvature=np.tile([0.0, 0.05, 0.0], (8, 1)))
@@ -123,6 +151,13 @@ def test_sdt_kernel_equals_the_vectorized_reference(method: str, faces: tuple[st
         for f in ("positions", "displacements", "slopes", "curvatures"):
             assert getattr(a, f).shape == getattr(b, f).shape
             _close(getattr(a, f), getattr(b, f))
+        flat = fast.reconstruct_flat(eps)  # the node's one call: the same kernel, exactly
+        if flat is not None:
+            for x, y in zip(flat, (a.displacements.ravel(), a.slopes.ravel(), a.curvatures.ravel(), a.positions[-1])):
+                np.testing.assert_array_equal(x, y)
+            eps[1] = np.nan
+            assert fast.reconstruct_flat(eps) is None  # a dropout: reconstruct() refits
+        assert ref.reconstruct_flat(eps) is None
 
 
 @pytest.mark.parametrize("servo", [
@@ -170,3 +205,33 @@ def test_station_force_takes_array_array_fields() -> None:
     a = sf(*(getattr(msg, n) for n in names))
     b = sf(*(array.array("d", getattr(msg, n)) for n in names))
     np.testing.assert_array_equal(a, b)
+
+
+def test_gust_stream_equals_step_and_field_at_through_buffer_compactions() -> None:
+    """GustStream (one kernel: servo, history, w_ref, profile) against GustGenerator.step then
+    field_at, exactly, with a small buffer so the history is compacted many times."""
+    from flexwing_ros.core.rig.gust_generator import GustGenerator, GustSettings, GustStream
+
+    st = GustSettings(kind="sinusoidal", frequency_hz=4.0, blade_amplitude_deg=6.0, coefficient=0.4, start_time=0.01,
+                      ramp_cycles=0.5)
+    gen = GustGenerator(st, 12.0)
+    y = np.linspace(-0.08, 0.2, 9)
+    state = gen.initial_state(0.0)
+    stream = GustStream(gen, state, y, capacity=16)
+    if not stream.available:
+        pytest.skip("no numba: the node takes the step path")
+    rng = np.random.default_rng(6)
+    t = 0.0
+    for _ in range(400):
+        t += float(rng.choice([0.0005, 0.002, 0.003]))
+        u = float(rng.choice([12.0, 12.5]))
+        state, sample = gen.step(state, t, speed=u)
+        blade, pos_lim, rate_lim, rate, w_ref, delay, profile = stream.advance(t, u)
+        assert (blade, pos_lim, rate_lim, rate, w_ref, delay) == (sample.blade_angle, sample.position_limited,
+                                                                  sample.rate_limited, sample.blade_rate, sample.w_ref,
+                                                                  sample.delay)
+        np.testing.assert_array_equal(profile, gen.field_at(state, y, u))
+    held = stream.state()
+    np.testing.assert_array_equal(held.history_t, state.history_t)
+    np.testing.assert_array_equal(held.history_a, state.history_a)
+    assert stream.advance(t, 12.0) is None  # a clock not after the last: the step path's
