@@ -46,6 +46,12 @@ setup(
             "pytest-xdist>=3.5,<4",
             "mcap-ros2-support>=0.5,<1",
             "jsonschema>=4,<5",  # checks `flexwing config schema --format json` is a valid JSON Schema
+            # a colcon workspace finds flexwing_ros and flexwing_msgs (test/nodes/test_colcon.py):
+            # colcon-core and the extensions a ROS 2 install brings (crawl, package.xml, list/graph)
+            "colcon-core>=0.15,<1",
+            "colcon-recursive-crawl>=0.2,<1",
+            "colcon-ros>=0.4,<1",
+            "colcon-package-information>=0.3,<1",
         ],
     },
     zip_safe=True,

@@ -37,6 +37,9 @@ from flexwing_ros.msgs import TYPESTORE
 log = logging.getLogger(__name__)
 
 BAG_VERSION = 9
+#: metadata.yaml's ros_distro: the distribution whose message definitions the bags use (the
+#: typestore's ROS 2 Jazzy types, flexwing_ros.msgs).
+ROS_DISTRO = "jazzy"
 _INFINITE = QosTime(sec=2147483647, nsec=4294967295)
 
 #: Simulated time (s) after which the recorder closes a chunk and writes it out: the most of a
@@ -49,10 +52,12 @@ CHUNK_PERIOD = 0.01
 CHUNK_BYTES = 1 << 20
 
 
-def qos_profile(*, reliable: bool = True, transient_local: bool = False, depth: int = 100) -> Qos:
-    """A rosbag2 offered-QoS profile (what ``ros2 bag`` records and replays with)."""
+def qos_profile(*, reliable: bool = True, transient_local: bool = False, depth: int = 100,
+                keep_all: bool = False) -> Qos:
+    """A rosbag2 offered-QoS profile (what ``ros2 bag`` records and replays with). ``keep_all``:
+    the publisher keeps every sample (``depth`` is then only its queue's size)."""
     return Qos(
-        history=QosHistory.KEEP_LAST,
+        history=QosHistory.KEEP_ALL if keep_all else QosHistory.KEEP_LAST,
         depth=depth,
         reliability=QosReliability.RELIABLE if reliable else QosReliability.BEST_EFFORT,
         durability=QosDurability.TRANSIENT_LOCAL if transient_local else QosDurability.VOLATILE,
@@ -62,6 +67,30 @@ def qos_profile(*, reliable: bool = True, transient_local: bool = False, depth: 
         liveliness_lease_duration=_INFINITE,
         avoid_ros_namespace_conventions=False,
     )
+
+
+_SEPARATOR = "=" * 80 + "\n"
+
+
+def schema_text(typename: str) -> tuple[str, str]:
+    """The MCAP schema (encoding, text) of ``typename``: its definition, then each type it uses
+    after a ``MSG: pkg/Name`` line, as ``ros2 bag`` embeds them. A flexwing_msgs type is its own
+    .msg file, comments included, so readers such as Foxglove show every field's unit; the
+    standard types it uses are as the typestore generates them (it has no comments for them)."""
+    from flexwing_ros.msgs import CUSTOM_TYPES, MSG_DIR
+
+    msgdef, _ = TYPESTORE.generate_msgdef(typename, ros_version=2)
+    if msgdef.startswith(_SEPARATOR + "IDL: "):
+        return "ros2idl", msgdef
+    sections = msgdef.split(_SEPARATOR)
+    if typename in CUSTOM_TYPES:
+        sections[0] = (MSG_DIR / f"{typename.rsplit('/', 1)[1]}.msg").read_text().rstrip("\n") + "\n"
+    for i, section in enumerate(sections[1:], 1):
+        head, _, _body = section.partition("\n")
+        dep = head.removeprefix("MSG: ").replace("/", "/msg/", 1)
+        if dep in CUSTOM_TYPES:
+            sections[i] = head + "\n" + (MSG_DIR / f"{dep.rsplit('/', 1)[1]}.msg").read_text().rstrip("\n") + "\n"
+    return "ros2msg", _SEPARATOR.join(sections)
 
 
 #: File in the bag directory holding the custom data from the moment the bag is opened.
@@ -334,8 +363,7 @@ class BagRecorder:
             raise BagError(f"unknown message type {typename} for topic {topic}")
         self._check_open()
         if typename not in self._schemas:
-            msgdef, _ = TYPESTORE.generate_msgdef(typename, ros_version=2)
-            encoding = "ros2idl" if msgdef.startswith("=" * 80 + "\nIDL: ") else "ros2msg"
+            encoding, msgdef = schema_text(typename)
             self._schemas[typename] = self._writer.add_schema(typename, encoding, msgdef.encode())
         qos = qos or DEFAULT_QOS
         self._connections[topic] = self._writer.add_channel(
@@ -449,7 +477,7 @@ class BagRecorder:
         start = self._start_ns or 0
         duration = self._end_ns - start if self.message_count else 0
         try:
-            _write_metadata_file(self.path, self.mcap_path.name, topics, start, duration, self.custom_data, "rosbags")
+            _write_metadata_file(self.path, self.mcap_path.name, topics, start, duration, self.custom_data, ROS_DISTRO)
         except OSError as exc:
             raise BagError(f"cannot write {self.path / 'metadata.yaml'}: {exc.strerror or exc}; the MCAP is "
                            f"complete, `flexwing bag reindex {self.path}` rebuilds it on a disk with room") from None
@@ -624,7 +652,8 @@ def bag_info(path: str | Path) -> BagInfo:
             conns = [c for c in reader.connections if c.topic == topic]
             if conns and getattr(conns[0].ext, "offered_qos_profiles", None):
                 q = conns[0].ext.offered_qos_profiles[0]
-                qos = f"{q.reliability.name.lower()}, {q.durability.name.lower()}, depth {q.depth}"
+                keep = "keep all" if q.history == QosHistory.KEEP_ALL else f"depth {q.depth}"
+                qos = f"{q.reliability.name.lower()}, {q.durability.name.lower()}, {keep}"
             topics.append(TopicInfo(topic, meta.msgtype or "", count, rate, qos))
         size = sum(p.stat().st_size for p in Path(path).iterdir() if p.is_file())
         meta = _metadata(Path(path))
@@ -1009,7 +1038,7 @@ def reindex(path: str | Path) -> ReindexReport:
     duration = scan.end_ns - start + 1 if scan.message_count else 0
     custom = {**_sidecar(bag), "reindexed_by": f"flexwing_ros {__version__}"}
     try:
-        _write_metadata_file(bag, mcap_path.name, topics, start, duration, custom, "rosbags")
+        _write_metadata_file(bag, mcap_path.name, topics, start, duration, custom, ROS_DISTRO)
     except OSError as exc:
         raise BagError(f"cannot write {bag / 'metadata.yaml'}: {exc.strerror or exc}; run "
                        f"`flexwing bag reindex {bag}` again on a disk with room") from None

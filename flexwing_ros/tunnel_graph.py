@@ -13,7 +13,7 @@ import logging
 import shutil
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -91,11 +91,12 @@ def offered_qos(topic: str) -> Any:
     """The rosbag2 offered QoS of a tunnel topic: its publishers' (docs/graph.md)."""
     from flexwing_ros.bag import qos_profile
     from flexwing_ros.nodes.common import CONDITION, CONDITION_QOS, COUPLING_QOS
-    from flexwing_ros.transport.api import Durability, Reliability
+    from flexwing_ros.transport.api import Durability, History, Reliability
 
     qos = CONDITION_QOS if topic == CONDITION else COUPLING_QOS
     return qos_profile(reliable=qos.reliability == Reliability.RELIABLE,
-                       transient_local=qos.durability == Durability.TRANSIENT_LOCAL, depth=qos.depth)
+                       transient_local=qos.durability == Durability.TRANSIENT_LOCAL, depth=qos.depth,
+                       keep_all=qos.history == History.KEEP_ALL)
 
 
 def with_duration(cfg: Config, duration: float) -> Config:
@@ -104,6 +105,12 @@ def with_duration(cfg: Config, duration: float) -> Config:
     data = to_dict(cfg)
     data["run"]["duration"] = float(duration)
     return config_from_dict(data, source="--duration")
+
+
+#: The unit of each number in ``flexwing run --json`` (counts and names have none).
+RUN_UNITS = {"sim_time": "s", "wall_time": "s", "setup_time": "s", "realtime_factor": "1 (simulated s per wall s)",
+             "steps": "count", "messages": "count", "topics": "count (messages per topic)", "overruns": "count",
+             "worst_lag_s": "s"}
 
 
 @dataclass(frozen=True)
@@ -129,6 +136,7 @@ class RunSummary:
     setup_time: float = 0.0
     overruns: int | None = None
     worst_lag_s: float | None = None
+    dds_domain_id: int | None = None  # the DDS domain (ROS_DOMAIN_ID) of a dds or ros run; None on inproc
 
     def as_json(self) -> dict[str, Any]:
         return {
@@ -136,7 +144,8 @@ class RunSummary:
             "realtime_factor": self.realtime_factor, "steps": self.steps, "transport": self.transport,
             "messages": self.messages, "topics": self.topics, "stopped_by": self.stopped_by,
             "error": self.error, "setup_time": self.setup_time,
-            "overruns": self.overruns, "worst_lag_s": self.worst_lag_s,
+            "overruns": self.overruns, "worst_lag_s": self.worst_lag_s, "dds_domain_id": self.dds_domain_id,
+            "units": RUN_UNITS,
         }
 
 
@@ -167,6 +176,14 @@ def run_tunnel(
         from flexwing_ros.assembly import dds_settings as settings_of
 
         dds_settings = settings_of(cfg)
+    if dds_settings is not None:
+        # resolved here, once, so the summary names the domain the launcher uses
+        dds_settings = replace(dds_settings, domain_id=dds_settings.resolved_domain())
+    domain_id = None
+    if transport != "inproc":  # (the dds package is not imported on inproc)
+        from flexwing_ros.transport.dds.domain import run_domain
+
+        domain_id = run_domain(transport, dds_settings)
     factories = node_factories(cfg) + list(extra_factories or [])
     custom = {"config": cfg.name, "seed": str(cfg.run.seed), "transport": transport, "dt": repr(cfg.run.dt),
               CONFIG_KEY: dump_yaml(cfg)}
@@ -215,6 +232,7 @@ def run_tunnel(
         steps=steps, transport=transport, messages=sum(counts.values()), topics=dict(sorted(counts.items())),
         stopped_by=result.reason if result is not None else "error", error=str(error) if error else None,
         overruns=pacing["overruns"] if pacing else None, worst_lag_s=pacing["worst_lag_s"] if pacing else None,
+        dds_domain_id=domain_id,
     )
     if error is not None:
         error.summary = summary  # type: ignore[attr-defined]

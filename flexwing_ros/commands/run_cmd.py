@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -113,8 +114,18 @@ def _run(args: argparse.Namespace) -> int:
 
     check_transport(transport)
     print(f"running {cfg.name} on {transport} for {duration:g} s (dt {cfg.run.dt:g} s), recording to {out}")
+    settings = None
+    if transport != "inproc":
+        from flexwing_ros.assembly import dds_settings
+        from flexwing_ros.transport.dds.domain import run_domain
+
+        if transport == "dds":  # resolved once, here: the launcher (this process) uses the same id
+            settings = dds_settings(cfg)
+            settings = replace(settings, domain_id=settings.resolved_domain())
+        domain = run_domain(transport, settings)
+        print(f"DDS domain {domain}: see the topics with `ROS_DOMAIN_ID={domain} ros2 topic list`", flush=True)
     try:
-        summary = run_tunnel(cfg, out, transport=transport, progress=line)
+        summary = run_tunnel(cfg, out, transport=transport, progress=line, dds_settings=settings)
     except FlexwingError as exc:
         line.close()
         partial = getattr(exc, "summary", None)

@@ -33,7 +33,7 @@ def test_every_topic_is_recorded_in_lock_step(small_run, small_cfg):
     # the offered QoS is the publishers': latched condition, reliable lock-step topics
     qos = {t.name: t.qos for t in bag_info(bag).topics}
     assert qos["/tunnel/condition"] == "reliable, transient_local, depth 1"
-    assert qos["/wing/state"] == "reliable, volatile, depth 1000"
+    assert qos["/wing/state"] == "reliable, volatile, keep all"  # lock-step publishers keep every sample
 
 
 def test_the_run_starts_from_the_static_aeroelastic_equilibrium_consistency_with_static_aero(small_run, small_cfg):

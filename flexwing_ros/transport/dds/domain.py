@@ -114,3 +114,16 @@ def _another_domain(domain: int | None) -> int:
     """A domain to suggest instead of ``domain`` (the pid-derived default's rule, 1..200)."""
     other = 1 + os.getpid() % 200
     return other if other != domain else 1 + (other % 200)
+
+
+def run_domain(transport: str, settings: DdsSettings | None) -> int | None:
+    """The DDS domain a run of ``transport`` uses, so a user can find its topics
+    (``ROS_DOMAIN_ID=<id> ros2 topic list``): dds resolves ``settings`` (given, or derived from this
+    process's pid: resolve once, in the launcher's process); ros is rclpy's $ROS_DOMAIN_ID (0 when
+    unset); inproc has none."""
+    if transport == "dds":
+        return (settings or DdsSettings()).resolved_domain()
+    if transport == "ros":
+        value = os.environ.get("ROS_DOMAIN_ID", "").strip()
+        return int(value) if value.isdigit() else 0
+    return None
