@@ -15,6 +15,7 @@ SI units throughout; only keys ending ``_deg`` are in degrees.
 
 from __future__ import annotations
 
+import contextvars
 import dataclasses
 import difflib
 import math
@@ -552,7 +553,18 @@ def _convert(value: Any, tp: Any, path: str, many: bool = False) -> Any:
             return (_convert(value, item, path),)  # one mapping: errors name the key as written
         if not isinstance(value, (list, tuple)):
             raise ConfigError(f"expected a list, got {_describe(value)}", path)
-        return tuple(_convert(v, item, f"{path}[{i}]") for i, v in enumerate(value))
+        items, bad = [], False
+        for i, v in enumerate(value):  # every item's errors
+            try:
+                items.append(_convert(v, item, f"{path}[{i}]"))
+            except ConfigError as exc:
+                _report(exc)
+                bad = True
+            except _Invalid:
+                bad = True
+        if bad:
+            raise _Invalid
+        return tuple(items)
     if tp is bool:
         if not isinstance(value, bool):
             raise ConfigError(f"expected true or false, got {_describe(value)}", path)
@@ -594,29 +606,58 @@ def _describe(value: Any) -> str:
     return repr(value)
 
 
+# Every error of a config, not only the first: while config_from_dict validates, each error is
+# collected here and validation goes on with the next key; a section with an error is not built
+# (_Invalid goes up instead), so no check runs on a value that stands in for a wrong one.
+_ERRORS: contextvars.ContextVar[list[ConfigError] | None] = contextvars.ContextVar("config_errors", default=None)
+
+
+class _Invalid(Exception):
+    """A section held an error (already collected)."""
+
+
+def _report(exc: ConfigError) -> None:
+    errors = _ERRORS.get()
+    if errors is None:
+        raise exc
+    errors.append(exc)
+
+
 def _build(cls: type, data: Mapping[str, Any], path: str) -> Any:
     fields = {f.name: f for f in dataclasses.fields(cls)}
+    failed = False
     for key in data:
         if key not in fields:
             where = f"{path}.{key}" if path else str(key)
             close = difflib.get_close_matches(str(key), fields, n=1, cutoff=0.6)
             hint = f"; did you mean '{close[0]}'?" if close else f"; expected one of: {', '.join(fields)}"
-            raise ConfigError(f"unknown key{hint}", where)
+            _report(ConfigError(f"unknown key{hint}", where))
+            failed = True
     hints = _hints(cls)
     values: dict[str, Any] = {}
     for name, f in fields.items():
         where = f"{path}.{name}" if path else name
-        if name not in data:
-            if f.metadata.get("required"):
-                raise ConfigError(f"required key missing ({f.metadata['doc']})", where)
+        try:
+            if name not in data:
+                if f.metadata.get("required"):
+                    raise ConfigError(f"required key missing ({f.metadata['doc']})", where)
+                continue
+            value = _convert(data[name], hints[name], where, f.metadata.get("many", False))
+            if value is not None:
+                for check in f.metadata.get("checks", ()):
+                    problem = check(value)
+                    if problem:
+                        raise ConfigError(f"expected {problem}, got {_shown(value)}", where)
+        except ConfigError as exc:
+            _report(exc)
+            failed = True
             continue
-        value = _convert(data[name], hints[name], where, f.metadata.get("many", False))
-        if value is not None:
-            for check in f.metadata.get("checks", ()):
-                problem = check(value)
-                if problem:
-                    raise ConfigError(f"expected {problem}, got {_shown(value)}", where)
+        except _Invalid:
+            failed = True
+            continue
         values[name] = value
+    if failed:
+        raise _Invalid
     obj = cls(**values)
     _cross_check(obj, path)
     return obj
@@ -809,13 +850,26 @@ def config_from_dict(data: Any, source: str = "config") -> Config:
     """Validate a parsed YAML document and build the :class:`Config`.
 
     Raises:
-        ConfigError: naming the key path and what was expected.
+        ConfigError: naming the key path and what was expected: the first error found, with
+            every error found (one a key, in the order of the schema) in its ``errors``.
     """
     if data is None:
         raise ConfigError(f"{source} is empty")
     if not isinstance(data, Mapping):
         raise ConfigError(f"{source}: expected a mapping at the top level, got {_describe(data)}")
-    return _build(Config, data, "")
+    errors: list[ConfigError] = []
+    token = _ERRORS.set(errors)
+    try:
+        return _build(Config, data, "")
+    except ConfigError as exc:  # a check of the whole config (no section had an error)
+        errors.append(exc)
+    except _Invalid:
+        pass
+    finally:
+        _ERRORS.reset(token)
+    first = errors[0]
+    first.errors = [str(e) for e in errors]  # type: ignore[attr-defined]
+    raise first
 
 
 #: A config file may hold at most this many bytes (a config is a page of YAML; a longer gust
@@ -1018,7 +1072,9 @@ def load_config(path: str | Path) -> Config:
     try:
         return config_from_dict(data, source=str(path))
     except ConfigError as exc:
-        raise ConfigError(f"{path}: {exc}") from None
+        err = ConfigError(f"{path}: {exc}")
+        err.errors = [f"{path}: {e}" for e in getattr(exc, "errors", [str(exc)])]  # type: ignore[attr-defined]
+        raise err from None
 
 
 def to_dict(obj: Any) -> Any:
@@ -1078,15 +1134,24 @@ def schema_lines(cls: type = Config, prefix: str = "") -> list[str]:
         key = f"{prefix}{f.name}"
         tp = hints[f.name]
         sub = _dataclass_in(tp)
-        default = "required" if f.metadata.get("required") else f"default {to_dict(f.default)!r}"
+        default = "required" if f.metadata.get("required") else f"default {_yaml_value(to_dict(f.default))}"
         limits = [c.limit for c in f.metadata.get("checks", ()) if getattr(c, "limit", None)]
         bound = f" [limit: {'; '.join(limits)}]" if limits else ""
+        allowed = [c.json["enum"] for c in f.metadata.get("checks", ()) if "enum" in (getattr(c, "json", None) or {})]
+        if allowed:
+            bound = f" [one of: {', '.join(_yaml_value(v) for v in allowed[0])}]" + bound
         if sub is not None:
             lines.append(f"{key}: {f.metadata.get('doc', '')}{bound}")
             lines.extend(schema_lines(sub, f"{key}{'[]' if typing.get_origin(_strip_none(tp)) is tuple else ''}."))
         else:
             lines.append(f"{key} ({default}): {f.metadata.get('doc', '')}{bound}")
     return lines
+
+
+def _yaml_value(value: Any) -> str:
+    """``value`` as it is written in a config (YAML flow style: null, false, [1, 2])."""
+    text = yaml.dump(value, Dumper=_Dumper, default_flow_style=True, width=1_000_000)
+    return text.removesuffix("\n").removesuffix("\n...").strip()
 
 
 def run_bound_lines() -> list[str]:

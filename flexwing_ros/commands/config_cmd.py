@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 from flexwing_ros.config import dump_yaml, estimate_run, json_schema, load_config, run_bound_lines, schema_lines
 
@@ -19,12 +20,23 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     check.set_defaults(func=_check)
     schema = group.add_parser("schema", help="list every config key with its default, unit and limits")
     schema.add_argument("--format", choices=("text", "json"), default="text",
-                        help="text (one line per key) or a JSON Schema document")
+                        help="text (one line per key, defaults as YAML) or a JSON Schema (draft 2020-12) "
+                             "that editors can validate configs with")
     schema.set_defaults(func=_schema)
 
 
 def _check(args: argparse.Namespace) -> int:
-    cfg = load_config(args.config)
+    from flexwing_ros.errors import ConfigError
+
+    try:
+        cfg = load_config(args.config)
+    except ConfigError as exc:
+        errors = getattr(exc, "errors", None) or [str(exc)]
+        for line in errors:  # every error found, one line each (the other commands stop at the first)
+            print(f"flexwing: error: {line}", file=sys.stderr)
+        if len(errors) > 1:
+            print(f"flexwing: {len(errors)} errors in {args.config}", file=sys.stderr)
+        return exc.exit_code
     if not args.quiet:
         print(f"# {args.config}: valid ({'structural-only' if cfg.structural_only else 'aeroelastic'} case)")
         print("\n".join(estimate_run(cfg).lines()))
