@@ -106,24 +106,44 @@ def _modal(args: argparse.Namespace) -> int:
 def _plot_modes(out: Path, st: Structure, q0: np.ndarray, res: Any) -> None:
     plt = _pyplot()
     s = st.beam.sections.node_arc_lengths
-    m = min(6, len(res.frequencies_hz))
-    fig, axes = plt.subplots(m, 1, figsize=(7, 1.8 * m), sharex=True, squeeze=False)
-    for i in range(m):
-        ax = axes[i, 0]
+    m = len(res.frequencies_hz)  # every mode asked for
+    cols = 1 if m <= 4 else 2
+    rows = -(-m // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(7 * cols, 1.7 * rows + 0.9), sharex=True, squeeze=False)
+    # Mass-normalized shapes in their own units, on axes fixed and shared by every mode: a
+    # component that is round-off (a bending mode's 1e-9 rad twist) stays a flat line at zero
+    # instead of being stretched into a shape by autoscaling.
+    disp = max(float(np.abs(d[:, 1:3]).max()) for d in res.node_displacements[:m]) * 1.1 or 1.0
+    twist = max(float(np.abs(r[:, 0]).max()) for r in res.node_rotations[:m]) * 1.1 or 1.0
+    handles = []
+    for i in range(rows * cols):
+        ax = axes[i % rows, i // rows]
+        if i >= m:
+            ax.set_visible(False)
+            continue
         d, r = res.node_displacements[i], res.node_rotations[i]
-        # Mass-normalized shapes in their own units: displacements (m) left, twist (rad) right.
-        ax.plot(s, d[:, 1], label="Uy chord (m)")
-        ax.plot(s, d[:, 2], label="Uz flap (m)")
+        h1, = ax.plot(s, d[:, 1], color="C0", label="Uy chordwise (m)")
+        h2, = ax.plot(s, d[:, 2], color="C1", label="Uz flapwise (m)")
+        ax.set_ylim(-disp, disp)
+        ax.set_ylabel("U (m)", fontsize=8)
         tw = ax.twinx()
-        tw.plot(s, r[:, 0], "g--", label="twist (rad)")
+        h3, = tw.plot(s, r[:, 0], "g--", label="twist (rad)")
+        tw.set_ylim(-twist, twist)
+        tw.set_ylabel("twist (rad)", color="g", fontsize=8)
         tw.tick_params(axis="y", labelcolor="g", labelsize=7)
-        ax.set_ylabel(f"{res.frequencies_hz[i]:.2f} Hz\n{res.kinds[i]}")
+        ax.tick_params(axis="y", labelsize=7)
+        ax.set_title(f"mode {i + 1}: {res.frequencies_hz[i]:.2f} Hz, {res.kinds[i]}", fontsize=9, loc="left")
         ax.grid(alpha=0.3)
-        if i == 0:
-            lines = ax.get_lines() + tw.get_lines()
-            ax.legend(lines, [ln.get_label() for ln in lines], fontsize=7, ncol=3)
-    axes[-1, 0].set_xlabel("arc length s (m)")
-    fig.tight_layout()
+        handles = [h1, h2, h3]
+    for c in range(cols):
+        axes[-1, c].set_xlabel("arc length s (m)")
+        if (rows - 1) + c * rows >= m:  # the last row's hidden panel: label the one above it
+            axes[-2, c].set_xlabel("arc length s (m)")
+            axes[-2, c].tick_params(labelbottom=True)
+    fig.legend(handles, [h.get_label() for h in handles], loc="upper center", ncol=3, fontsize=9, frameon=False)
+    fig.suptitle("mass-normalized mode shapes (common scale for all modes)", y=0.995, fontsize=10, va="top",
+                 x=0.02, ha="left")
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.3 / fig.get_figheight()))
     fig.savefig(out / "mode_shapes.png", dpi=120)
     plt.close(fig)
 

@@ -173,11 +173,11 @@ def _compare(args: argparse.Namespace) -> int:
     if result["phase_lag"] is not None:
         print(f"  phase lag of SDT behind truth: {result['phase_lag'] * 1e3:.3f} ms")
     else:
-        print("  phase lag: not measured (the tip does not oscillate above the error level)")
+        print(f"  phase lag: not measured: {result['phase_lag_note']}")
     write_json(args.json, {"bag": str(args.bag), **result})
     out = plots_dir(args.plots)
     if out is not None:
-        for p in comparison_plots(data, out):
+        for p in comparison_plots(data, out, bag=args.bag):
             print(f"  figure: {p}")
     return 0
 
