@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from flexwing_ros.commands.common import Progress, add_output_args
+from flexwing_ros.commands.units import with_units
 from flexwing_ros.outputs import plots_dir, write_json
 from flexwing_ros.config import Config, load_config, tunnel_speed
 from flexwing_ros.core.aero import SteadyVLM, UnsteadyVLM, UVLMConfig, rectangular_grid
@@ -94,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
             f"impulsive start: {len(history['t'])} steps of {history['dt']:.4g} s, CL({history['t'][-1]:.3g} s) = "
             f"{history['CL'][-1]:.4f} ({100 * history['CL'][-1] / res.CL:.1f} % of steady)"
         )
-    write_json(args.json, out)
+    write_json(args.json, with_units(out))
     directory = plots_dir(args.plots)
     if directory is not None:
         _plots(directory, grid, v_inf, solver_cfg, stations, res.spanwise_cl, history)

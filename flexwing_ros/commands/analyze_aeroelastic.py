@@ -24,6 +24,7 @@ from flexwing_ros.core.aeroelastic.flutter import FlutterSettings
 from flexwing_ros.errors import UsageError
 
 from flexwing_ros.commands.common import Progress, add_output_args
+from flexwing_ros.commands.units import with_units
 from flexwing_ros.outputs import plots_dir, write_json
 
 
@@ -121,7 +122,7 @@ def _static(args: argparse.Namespace) -> int:
     for point in doc["points"]:
         for warning in point["warnings"]:
             print(f"  warning at {point['speed']:g} m/s: {warning}", file=sys.stderr)
-    write_json(args.json, doc)
+    write_json(args.json, with_units(doc))
     out = plots_dir(args.plots)
     if out is not None:
         from flexwing_ros.analysis.aeroelastic_plots import plot_static
@@ -171,7 +172,7 @@ def _flutter(args: argparse.Namespace) -> int:
     if res.lco_amplitude is not None:
         print(f"  end amplitude at {res.lco_speed:.3f} m/s: tip Uz {res.lco_amplitude[0]:.4g} m "
               f"({'saturated' if res.lco_saturated else 'still growing'})")
-    write_json(args.json, doc)
+    write_json(args.json, with_units(doc))
     out = plots_dir(args.plots)
     if out is not None:
         from flexwing_ros.analysis.aeroelastic_plots import plot_flutter
@@ -199,7 +200,7 @@ def _gust(args: argparse.Namespace) -> int:
     for c in cases:
         ks = " ".join(f"{k:.4f}" for k in c.curvature_amplitude)
         print(f"  {c.frequency_hz:4.2f}  {c.gust_amplitude:7.3f}  {c.tip_uz_amplitude:12.5f}  {c.tip_uz_mean:8.4f}   {ks}")
-    write_json(args.json, doc)
+    write_json(args.json, with_units(doc))
     out = plots_dir(args.plots)
     if out is not None:
         from flexwing_ros.analysis.aeroelastic_plots import plot_gust

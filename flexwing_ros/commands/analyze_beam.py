@@ -17,6 +17,7 @@ import numpy as np
 
 from flexwing_ros.assembly import Structure, build_structure
 from flexwing_ros.commands.common import Progress, add_output_args
+from flexwing_ros.commands.units import with_units
 from flexwing_ros.outputs import plots_dir, write_json
 from flexwing_ros.config import load_config
 from flexwing_ros.core.beam import MODE_KINDS, BeamLoads, NewmarkIntegrator, StaticSolver, modal_analysis
@@ -89,14 +90,14 @@ def _modal(args: argparse.Namespace) -> int:
     print(f"{len(res.frequencies_hz)} modes of {args.config} (about the {about} state):")
     for i, (f, k) in enumerate(zip(res.frequencies_hz, res.kinds, strict=True), 1):
         print(f"  {i:2d}  {f:9.3f} Hz  {k}")
-    write_json(args.json, {
+    write_json(args.json, with_units({
         "frequencies_hz": res.frequencies_hz,
         "modes": [
             {"frequency_hz": f, "kind": k, "energy_fractions": dict(zip(MODE_KINDS, e, strict=True))}
             for f, k, e in zip(res.frequencies_hz, res.kinds, res.energy_fractions, strict=True)
         ],
         "about": about,
-    })
+    }))
     out = plots_dir(args.plots)
     if out is not None:
         _plot_modes(out, st, q0, res)
@@ -189,14 +190,14 @@ def _static(args: argparse.Namespace) -> int:
           f"{solver.factorizations} factorization")
     print(f"  tip displacement (m, B): [{tip_disp[0]:+.5f}, {tip_disp[1]:+.5f}, {tip_disp[2]:+.5f}]")
     print(f"  tip rotation vector (rad, B): [{rotvec[0]:+.5f}, {rotvec[1]:+.5f}, {rotvec[2]:+.5f}]")
-    write_json(args.json, {
+    write_json(args.json, with_units({
         "tip_displacement": tip_disp,
         "tip_rotation_vector": rotvec,
         "iterations": iterations,
         "load_steps": levels,
         "tip_displacement_history": history,
         "load": {"force": args.tip_force, "moment": args.tip_moment, "follower": bool(args.follower)},
-    })
+    }))
     out = plots_dir(args.plots)
     if out is not None:
         _plot_static(out, np.array(levels), np.array(history), shapes)
@@ -260,7 +261,7 @@ def _transient(args: argparse.Namespace) -> int:
     tip_arr = np.array(tip)
     print(f"transient on {args.config}: {steps} steps of {dt:g} s, {np.mean(iters):.2f} Newton iterations per step")
     print(f"  peak tip displacement (m): |Ux| {np.abs(tip_arr[:, 0]).max():.5f}, |Uz| {np.abs(tip_arr[:, 2]).max():.5f}")
-    write_json(args.json, {"t": t, "tip_displacement": tip_arr, "newton_iterations": iters})
+    write_json(args.json, with_units({"t": t, "tip_displacement": tip_arr, "newton_iterations": iters}))
     out = plots_dir(args.plots)
     if out is not None:
         plt = _pyplot()

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from flexwing_ros.commands.common import Progress, add_output_args
+from flexwing_ros.commands.units import with_units
 from flexwing_ros.outputs import plots_dir, write_json
 from flexwing_ros.config import load_config
 from flexwing_ros.errors import UsageError
@@ -71,7 +72,7 @@ def _run(args: argparse.Namespace) -> int:
     wall = time.perf_counter() - t0
     doc = result_json(result, setup, args.about, args.aero)
     doc["wall_time_s"] = wall
-    write_json(args.json, doc)
+    write_json(args.json, with_units(doc))
     print(f"{cfg.name}: linear flutter ({args.aero}, about {args.about}), {args.modes} modes, rho = {result.density:g} kg/m^3")
     for i, (f, k) in enumerate(zip(setup.model.frequencies_hz, setup.model.kinds)):
         print(f"  mode {i + 1}: {f:9.3f} Hz  {k}")

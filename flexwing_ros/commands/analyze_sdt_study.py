@@ -11,6 +11,7 @@ import argparse
 import time
 from pathlib import Path
 
+from flexwing_ros.commands.units import with_units
 from flexwing_ros.outputs import write_json
 from flexwing_ros.config import DEFAULT_CONFIG, load_config
 
@@ -52,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plots is not None:
         for path in write_figures(res, args.plots):
             print(f"sdt-study: wrote {path}")
-    write_json(args.json, res.to_json())
+    write_json(args.json, with_units(res.to_json()))
     c = next(r for r in res.noise if r["noise_pm"] == 1.0 and r["method"] == "curvature")
     print(f"sdt-study: wrote {args.out} ({res.elapsed_s:.0f} s); paper layout, 20 % elliptic, 1 pm: tip RMS {c['tip_rms']:.3f} % (curvature)")
     return 0

@@ -1,0 +1,81 @@
+"""The ``units`` map of every ``--json`` output: the unit of each key the document holds.
+
+One table for all commands: a key means the same thing wherever it appears (``speed`` is m/s in
+flutter, gust and static-aero alike). :func:`with_units` adds ``units``, listing exactly the keys
+of the document (nested ones included) that are in the table. Names and flags (strings, booleans)
+have no unit; a number without one is a count, marked ``count``; ``1`` marks a dimensionless ratio.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+#: key -> unit, for every number any command writes (frames: B for vectors, docs/frames.md).
+KEY_UNITS: dict[str, str] = {
+    # shared
+    "speed": "m/s", "speeds": "m/s", "span": "m", "density": "kg/m^3", "dt": "s", "duration": "s", "t": "s",
+    "wall_time": "s", "wall_time_s": "s", "search_wall_time": "s", "elapsed_s": "s", "setup_time": "s",
+    "sim_time": "s", "iterations": "count", "newton_iterations": "count", "subiterations": "count",
+    "workers": "count", "samples": "count", "steps": "count", "messages": "count", "overruns": "count",
+    "residual": "1 (scaled norm)", "frequency_hz": "Hz", "frequencies_hz": "Hz",
+    # modal
+    "energy_fractions": "1 (fraction of the mode's strain energy per kind)",
+    # static / transient (beam)
+    "tip_displacement": "m (x, y, z in B)", "tip_rotation_vector": "rad (rotation vector in B)",
+    "load_steps": "1 (fraction of the full load)", "tip_displacement_history": "m (x, y, z in B, per load step)",
+    "force": "N (in B)", "moment": "N m (in B)",
+    # aero
+    "CL": "1", "CDi": "1", "CDi_trefftz": "1", "CM": "1", "lift": "N", "drag": "N", "spanwise_cl": "1",
+    "spanwise_stations": "m (span station)", "alpha_deg": "deg", "panels": "count (chordwise, spanwise)",
+    "reference_area": "m^2", "reference_chord": "m", "wake_rows": "count",
+    # static-aero
+    "root_alpha_deg": "deg", "tip_twist_deg": "deg", "shape": "m (node positions in B)",
+    "curvature_flap": "1/m (kappa2 per element)", "curvature_stations": "1 (fraction of span)",
+    "curvature_at_stations": "1/m", "tip_slope_deg": "deg",
+    # flutter (time domain)
+    "flutter_speed": "m/s", "flutter_frequency_hz": "Hz", "bracket": "m/s", "growth_rate": "1/s", "rates": "1/s",
+    "static_tip_displacement": "m (x, y, z in B)", "tip_uz": "m", "tip_uy": "m", "lco_amplitude": "m (tip Uz)",
+    "scan_step": "m/s", "disturbance": "1/(m s) (initial bending strain rate)", "skip": "s",
+    # flutter-linear
+    "flutter_branch": "count (branch index)", "flutter_reduced_frequency": "1 (k = omega c / (2 V))",
+    "divergence_speed": "m/s", "reduced_frequency_range": "1 (k)", "damping": "1 (g = 2 Re(s) / Im(s))",
+    "mode": "count (mode index)", "below_speed": "m/s",
+    # gust
+    "gust_amplitude": "m/s", "tip_uz_amplitude": "m", "tip_uz_mean": "m", "curvature_amplitude": "1/m",
+    "curvature_mean": "1/m", "fit_periods": "count",
+    # compare
+    "tip_rms_error": "m", "tip_max_error": "m", "tip_peak_truth": "m", "tip_oscillation_amplitude": "m",
+    "tip_rms_error_fraction_of_peak": "1", "phase_lag": "s", "stations": "1 (fraction of span)",
+    "station_rms_errors": "m", "station_max_errors": "m",
+    # sdt-study: every error is in % of the true tip deflection (docs/sdt.md)
+    "ei": "N m^2", "thickness": "m", "seeds": "count", "gratings": "errors in % of the true tip deflection",
+    "deflection": "errors in % of the true tip deflection", "noise": "errors in % of the true tip deflection",
+    "layouts": "errors in % of the true tip deflection", "discretization": "errors in % of the true tip deflection",
+    "surrogate": "errors in % of the true tip deflection", "gust": "errors in % of the true tip deflection",
+}
+
+
+def _keys(doc: Any, found: dict[str, None]) -> None:
+    if isinstance(doc, Mapping):
+        for key, value in doc.items():
+            found.setdefault(str(key), None)
+            _keys(value, found)
+    elif isinstance(doc, (list, tuple)):
+        for item in doc:
+            _keys(item, found)
+
+
+def units_for(doc: Mapping[str, Any]) -> dict[str, str]:
+    """The unit of every key of ``doc`` (nested too) that :data:`KEY_UNITS` knows, in order."""
+    found: dict[str, None] = {}
+    _keys(doc, found)
+    return {k: KEY_UNITS[k] for k in found if k in KEY_UNITS}
+
+
+def with_units(doc: Mapping[str, Any]) -> dict[str, Any]:
+    """``doc`` with its ``units`` map (its other keys unchanged)."""
+    return {**doc, "units": units_for(doc)}
+
+
+__all__ = ["KEY_UNITS", "units_for", "with_units"]
