@@ -30,8 +30,10 @@ class ComparisonData:
     sdt: np.ndarray
     method: str
     span: float
-    #: s, when the gust reaches the wing (tunnel.settle_time + gust.distance / speed); None: no gust
+    #: s, the first stamp of /gust/field with a non-zero gust at the wing; None: it never came
     gust_arrival: float | None = None
+    #: why a gust may not have come: "none" (no gust), or when it was due (from the config)
+    gust_due: str = "none"
 
 
 def load_comparison(bag: str | Path) -> ComparisonData:
@@ -50,12 +52,17 @@ def load_comparison(bag: str | Path) -> ComparisonData:
     beam = structural_model(cfg).beam
     states: dict[int, Any] = {}
     shapes: dict[int, Any] = {}
-    for m in read_messages(bag, ["/wing/state", "/sdt/shape"]):
+    arrival = None
+    for m in read_messages(bag, ["/wing/state", "/sdt/shape", "/gust/field"]):
         try:
             msg = m.decode()
         except BagError as exc:
             raise BagError(f"{bag}: {exc}") from None
         stamp = time_to_ns(msg.header.stamp)
+        if m.topic == "/gust/field":
+            if arrival is None and msg.w_ref != 0.0:
+                arrival = stamp * 1e-9
+            continue
         (states if m.topic == "/wing/state" else shapes)[stamp] = msg
     if not shapes:
         raise BagError(f"{bag} has no /sdt/shape messages (was the SDT node running?)")
@@ -75,18 +82,27 @@ def load_comparison(bag: str | Path) -> ComparisonData:
         truth[i] = beam.kinematics_at(st.q, None, None, s).positions - x0
         sdt[i] = np.asarray(shapes[stamp].displacements, dtype=float).reshape(-1, 3)
     t = np.array(stamps, dtype=float) * 1e-9
-    return ComparisonData(t, stations, truth, sdt, str(first.method), cfg.wing.span, _gust_arrival(cfg))
+    return ComparisonData(t, stations, truth, sdt, str(first.method), cfg.wing.span, arrival, _gust_due(cfg))
 
 
-def _gust_arrival(cfg: Any) -> float | None:
-    """s, when the gust generator's first gust reaches the wing: it starts at the end of the
-    settle time and convects over gust.distance at the tunnel's speed."""
+def _gust_due(cfg: Any) -> str:
+    """When the config's gust reaches the wing, in words: a sinusoidal gust starts at the end
+    of the settle time and convects over gust.distance; 1-cos and sampled gusts are given at the
+    wing itself."""
     from flexwing_ros.config import tunnel_speed
 
-    if cfg.gust is None or cfg.gust.kind == "none" or cfg.tunnel is None:
-        return None
+    g = cfg.gust
+    if g is None or g.kind == "none" or cfg.tunnel is None:
+        return "none"
     start = cfg.tunnel.settle_time
-    return start + cfg.gust.distance / tunnel_speed(cfg.tunnel, start)
+    if g.kind == "sinusoidal":
+        travel = g.distance / tunnel_speed(cfg.tunnel, start)
+        return (f"the blades start at tunnel.settle_time = {start:g} s and their gust needs about "
+                f"gust.distance / speed = {travel:.3g} s more to reach the wing")
+    if g.kind == "one_minus_cosine":
+        return f"the gust starts at tunnel.settle_time = {start:g} s"
+    nonzero = [row[0] for row in g.samples if row[1] != 0.0]
+    return f"the first non-zero gust sample is at t = {nonzero[0]:g} s" if nonzero else "every gust sample is zero"
 
 
 #: The unit of each number in ``flexwing compare --json``: Uz (flapwise) errors unless in ``chordwise``.
@@ -110,14 +126,15 @@ def comparison_metrics(data: ComparisonData) -> dict[str, Any]:
         note = "the SDT scans are not evenly spaced in time"
     elif not oscillates:
         end = float(data.t[-1])
-        if data.gust_arrival is not None and end <= data.gust_arrival:
-            note = (f"the run ends at {end:.3f} s, before the gust reaches the wing at {data.gust_arrival:.3f} s "
-                    "(tunnel.settle_time + gust.distance / speed): run longer")
-        elif data.gust_arrival is None:
-            note = "there is no gust (gust.kind none), and the tip does not oscillate above the SDT error"
+        if data.gust_due == "none":
+            note = "there is no gust (gust.kind none) and the tip does not oscillate above the SDT error"
+        elif data.gust_arrival is None or data.gust_arrival >= end:
+            note = (f"the run ended at {end:.3f} s, before the gust reached the wing ({data.gust_due}): "
+                    "run longer")
         else:
-            note = (f"the tip's oscillation ({metrics.oscillation_amplitude * 1e3:.3g} mm half peak-to-peak) is not "
-                    f"above 10 x the SDT's rms error ({metrics.tip_rms_error * 1e3:.3g} mm)")
+            note = (f"the tip's oscillation ({metrics.oscillation_amplitude * 1e3:.3g} mm half peak-to-peak, gust at "
+                    f"the wing from {data.gust_arrival:.3f} s) is not above 10 x the SDT's rms error "
+                    f"({metrics.tip_rms_error * 1e3:.3g} mm)")
     return {
         "method": data.method,
         "samples": metrics.samples,
@@ -258,7 +275,7 @@ def comparison_plots(data: ComparisonData, out: Path, bag: str | Path | None = N
         ax.plot(x, rms, "o-", color=f"C{c}", label=f"{name}: rms")
         ax.plot(x, peak, "^:", color=f"C{c}", label=f"{name}: max |error|")
     ax.set_xlabel("span station (m)")
-    ax.set_ylabel("SDT - truth (mm)")
+    ax.set_ylabel("|SDT - truth| (mm)")
     ax.set_xlim(0, data.span)
     ax.set_ylim(bottom=0)
     ax.set_title(f"SDT ({data.method}) error along the span, {data.t.size} scans")
@@ -282,8 +299,9 @@ def instrument_plots(inst: Instruments, out: Path) -> list[Path]:
         t, meas, ts, exact = inst.adxl
         fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
         for i, (ax, axis) in enumerate(zip(axes, "xyz")):
-            ax.plot(ts, exact[:, i], color="k", lw=1.2, label="exact specific force at the sensor")
-            ax.plot(t, meas[:, i], color="C1", lw=0.8, alpha=0.85, label="ADXL345 (filtered, quantized, noisy)")
+            ax.plot(t, meas[:, i], color="C1", lw=0.8, alpha=0.7, label="ADXL345 (filtered, quantized, noisy)")
+            # on top: the truth stays visible through the sensor's noise
+            ax.plot(ts, exact[:, i], color="k", lw=1.2, zorder=3, label="exact specific force at the sensor")
             ax.set_ylabel(f"{axis}$_S$ (m/s$^2$)")
             ax.grid(alpha=0.3)
         axes[0].legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=2, frameon=False, fontsize=8)
