@@ -149,6 +149,17 @@ class RunSummary:
         }
 
 
+def _stopped_by(result: Any, steps: int, cfg: Config) -> str:
+    """Why the run ended: the transport's reason, except that a graph gone quiet once the state
+    at run.duration is recorded ran its course ("duration"): the tunnel node stops the clock
+    there itself, so no /clock is held back. "quiescent" is then only a stall."""
+    if result is None:
+        return "error"
+    if result.reason == "quiescent" and steps >= round(cfg.run.duration / cfg.run.dt):
+        return "duration"
+    return str(result.reason)
+
+
 def run_tunnel(
     cfg: Config,
     out: str | Path,
@@ -230,7 +241,7 @@ def run_tunnel(
         bag=str(out) if kept else None, sim_time=sim, wall_time=wall, realtime_factor=sim / wall if wall > 0 else 0.0,
         setup_time=max(0.0, total - wall),
         steps=steps, transport=transport, messages=sum(counts.values()), topics=dict(sorted(counts.items())),
-        stopped_by=result.reason if result is not None else "error", error=str(error) if error else None,
+        stopped_by=_stopped_by(result, steps, cfg), error=str(error) if error else None,
         overruns=pacing["overruns"] if pacing else None, worst_lag_s=pacing["worst_lag_s"] if pacing else None,
         dds_domain_id=domain_id,
     )
