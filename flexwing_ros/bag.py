@@ -577,6 +577,8 @@ def _open_reader(path: str | Path) -> Reader:
     if path.is_file():
         raise BagError(f"{path} is a file; give the bag directory (the one holding metadata.yaml)")
     if not (path / "metadata.yaml").exists():
+        if not any(path.glob("*.mcap")):  # nothing reindex could recover: not a bag at all
+            raise BagError(f"{path} is not a bag: it holds no metadata.yaml and no .mcap file")
         raise BagError(
             f"{path} has no metadata.yaml (did the recording die?); repair it with: flexwing bag reindex {path}"
         )

@@ -109,7 +109,8 @@ def test_missing_and_broken_bags_are_user_errors(tmp_path, run_cli):
     assert code == 2 and "bag not found" in err and "Traceback" not in err
     (tmp_path / "empty").mkdir()
     code, _, err = run_cli("bag", "info", tmp_path / "empty")
-    assert code == 2 and "flexwing bag reindex" in err
+    # a folder with nothing to recover is not a bag: reindex would not help, so it is not advised
+    assert code == 2 and "is not a bag: it holds no metadata.yaml and no .mcap file" in err and "reindex" not in err
     code, _, err = run_cli("bag", "reindex", tmp_path / "empty")
     assert code == 2 and "no .mcap file" in err
 

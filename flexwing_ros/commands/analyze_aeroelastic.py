@@ -31,7 +31,7 @@ from flexwing_ros.outputs import plots_dir, write_json
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add the static-aero, flutter and gust subcommands to ``flexwing analyze``."""
     p = sub.add_parser("static-aero", help="static aeroelastic equilibrium at a list of speeds (paper Figs. 18-20)")
-    p.add_argument("config", metavar="CONFIG")
+    p.add_argument("config", metavar="CONFIG", help="YAML config file")
     p.add_argument("--speeds", type=float, nargs="+", required=True, metavar="V", help="m/s")
     p.add_argument("--linear", action="store_true", help="small-displacement (linear) structure")
     p.add_argument("--alpha-deg", type=float, default=None, help="root angle of attack, deg (default: the config's)")
@@ -39,7 +39,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.set_defaults(func=_static)
 
     f = sub.add_parser("flutter", help="time-domain nonlinear flutter boundary (paper section 4.2)")
-    f.add_argument("config", metavar="CONFIG")
+    f.add_argument("config", metavar="CONFIG", help="YAML config file")
     f.add_argument("--speeds", type=float, nargs=2, required=True, metavar=("LO", "HI"), help="m/s search range")
     f.add_argument("--duration", type=float, default=3.0, help="s of transient per probe (default 3)")
     f.add_argument("--dt", type=float, default=None, help="time step, s (default: run.dt)")
@@ -58,13 +58,14 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     f.set_defaults(func=_flutter)
 
     g = sub.add_parser("gust", help="sinusoidal gust response amplitudes (paper section 4.3)")
-    g.add_argument("config", metavar="CONFIG")
+    g.add_argument("config", metavar="CONFIG", help="YAML config file")
     g.add_argument("--speed", type=float, required=True, help="m/s")
     g.add_argument("--frequencies", type=float, nargs="+", required=True, metavar="F", help="Hz")
     g.add_argument("--duration", type=float, default=None, help="s simulated per case (default: run.duration)")
     g.add_argument("--dt", type=float, default=None, help="time step, s (default: run.dt)")
     g.add_argument("--amplitude", type=float, default=None, help="gust amplitude at the wing, m/s (default: A_g a_m)")
-    g.add_argument("--subiterations", type=int, default=0)
+    g.add_argument("--subiterations", type=int, default=0,
+                   help="predictor-corrector passes per step (default 0: the paper's loose coupling)")
     add_output_args(g)
     g.set_defaults(func=_gust)
 

@@ -248,7 +248,12 @@ def _replay(args: argparse.Namespace) -> int:
     finally:
         if bag is not None:
             bag.close()
-    print(f"done: {sum(result.published.values())} messages in {result.wall_time:.2f} s wall")
+    sent = sum(result.published.values())
+    print(f"done: {sent} messages on {len(result.published)} topics in {result.wall_time:.2f} s wall")
+    if args.out is None and args.transport == "inproc":
+        # nothing outside this process saw them: say so, and how to see them
+        print("nothing was recorded and no other process could hear the replay on inproc: give --out BAG2 to "
+              "record it, or --transport dds to let ROS 2 tools (ros2 topic echo) see it")
     if args.out is not None:
         print(f"bag: {args.out}" + (f"   compare: flexwing compare {args.out}" if args.rerun == "sdt" else ""))
     return 0

@@ -58,3 +58,11 @@ def test_instruments_beside_their_truth(small_run):
     field = read_topic(bag, "/gust/field")
     assert inst.field[1].max() == max(f.w_ref for f in field) > 0.4  # the 0.5 m/s 1-cos peak, as sampled
     assert inst.servo[0].size == len(read_topic(bag, "/gust/servo"))
+
+
+def test_replay_without_out_says_what_it_did(small_run, run_cli):
+    bag, _ = small_run
+    code, out, err = run_cli("replay", bag, "--rate", "0")
+    assert code == 0, err
+    assert "done: 201 messages on" in out
+    assert "nothing was recorded" in out and "--out BAG2" in out and "--transport dds" in out
