@@ -110,7 +110,7 @@ def with_duration(cfg: Config, duration: float) -> Config:
 #: The unit of each number in ``flexwing run --json`` (counts and names have none).
 RUN_UNITS = {"sim_time": "s", "wall_time": "s", "setup_time": "s", "realtime_factor": "1 (simulated s per wall s)",
              "steps": "count", "messages": "count", "topics": "count (messages per topic)", "overruns": "count",
-             "worst_lag_s": "s"}
+             "worst_lag_s": "s", "dds_domain_id": "id (ROS_DOMAIN_ID)"}
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,8 @@ KEY_UNITS: dict[str, str] = {
     "residual": "1 (scaled norm)", "frequency_hz": "Hz", "frequencies_hz": "Hz",
     # modal
     "energy_fractions": "1 (fraction of the mode's strain energy per kind)",
+    "axial": "1 (energy fraction)", "chord": "1 (energy fraction)", "flap": "1 (energy fraction)",
+    "torsion": "1 (energy fraction)",
     # static / transient (beam)
     "tip_displacement": "m (x, y, z in B)", "tip_rotation_vector": "rad (rotation vector in B)",
     "load_steps": "1 (fraction of the full load)", "tip_displacement_history": "m (x, y, z in B, per load step)",

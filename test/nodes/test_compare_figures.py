@@ -7,6 +7,24 @@ import json
 import numpy as np
 
 
+def _numeric_keys(doc, found: set[str]) -> set[str]:
+    """Every key of a JSON document (nested too, ``units`` left out) holding a number or numbers."""
+    def numeric(v):
+        return (isinstance(v, (int, float)) and not isinstance(v, bool)) or (
+            isinstance(v, list) and any(numeric(x) for x in v))
+
+    if isinstance(doc, dict):
+        for key, value in doc.items():
+            if key != "units":
+                if numeric(value):
+                    found.add(key)
+                _numeric_keys(value, found)
+    elif isinstance(doc, list):
+        for item in doc:
+            _numeric_keys(item, found)
+    return found
+
+
 def test_compare_draws_every_instrument_and_says_why_no_phase_lag(small_run, run_cli, tmp_path):
     bag, _ = small_run
     code, out, err = run_cli("compare", bag, "--json", tmp_path / "c.json", "--plots", tmp_path / "plots")
@@ -66,3 +84,16 @@ def test_replay_without_out_says_what_it_did(small_run, run_cli):
     assert code == 0, err
     assert "done: 201 messages on" in out
     assert "nothing was recorded" in out and "--out BAG2" in out and "--transport dds" in out
+
+
+def test_run_and_compare_json_have_units(small_run, run_cli, tmp_path):
+    bag, summary = small_run
+    doc = summary.as_json()
+    # (the keys under "topics" are topic names, each a count of messages: the map says so)
+    assert not _numeric_keys({k: v for k, v in doc.items() if k != "topics"}, set()) - set(doc["units"])
+    assert doc["units"]["sim_time"] == "s" and doc["dds_domain_id"] is None  # inproc: no DDS
+    code, _, err = run_cli("compare", bag, "--json", tmp_path / "c.json")
+    assert code == 0, err
+    cmp_ = json.loads((tmp_path / "c.json").read_text())
+    # (chordwise's keys are those of the top level, for Uy: the map says so under "chordwise")
+    assert not _numeric_keys({k: v for k, v in cmp_.items() if k != "chordwise"}, set()) - set(cmp_["units"])

@@ -1,0 +1,73 @@
+"""Every `--json` output carries a `units` map naming the unit of each of its numeric keys."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from flexwing_ros.commands.units import KEY_UNITS, units_for, with_units
+
+ROOT = Path(__file__).resolve().parent.parent
+CONFIG = ROOT / "config" / "meng2021.yaml"
+SMALL = ROOT / "test" / "nodes" / "small.yaml"
+
+
+def _numeric(value) -> bool:
+    if isinstance(value, bool):
+        return False
+    if isinstance(value, (int, float)):
+        return True
+    if isinstance(value, list):
+        return any(_numeric(v) for v in value)
+    return False
+
+
+def _numeric_keys(doc, found: set[str]) -> set[str]:
+    if isinstance(doc, dict):
+        for key, value in doc.items():
+            if key == "units":
+                continue
+            if _numeric(value):
+                found.add(key)
+            _numeric_keys(value, found)
+    elif isinstance(doc, list):
+        for item in doc:
+            _numeric_keys(item, found)
+    return found
+
+
+CASES = {
+    "modal": ["modal", CONFIG, "--modes", "3"],
+    "static": ["static", CONFIG, "--tip-force", "0", "0", "1", "--steps", "2"],
+    "transient": ["transient", SMALL, "--tip-force-amplitude", "0", "0", "0.1", "--frequency", "5", "--duration", "0.01"],
+    "aero": ["aero", CONFIG, "--speed", "14", "--alpha-deg", "3", "--unsteady", "0.01"],
+    "static-aero": ["static-aero", SMALL, "--speeds", "10"],
+    "flutter-linear": ["flutter-linear", SMALL, "--speeds", "10", "12", "--points", "2", "--modes", "2"],
+    "gust": ["gust", "SINUSOIDAL", "--speed", "14", "--frequencies", "50", "--duration", "0.04"],
+}
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_analysis_json_has_a_unit_for_every_number(name, run_cli, tmp_path):
+    import yaml
+
+    out = tmp_path / "a.json"
+    sinusoidal = tmp_path / "sinusoidal.yaml"  # the small wing in a sinusoidal gust
+    data = yaml.safe_load(SMALL.read_text())
+    data["gust"] = {"kind": "sinusoidal", "frequency_hz": 50.0}
+    sinusoidal.write_text(yaml.safe_dump(data))
+    args = [sinusoidal if a == "SINUSOIDAL" else a for a in CASES[name]]
+    code, _, err = run_cli("analyze", *args, "--json", out)
+    assert code == 0, err
+    doc = json.loads(out.read_text())
+    missing = _numeric_keys(doc, set()) - set(doc["units"])
+    assert not missing, f"{name}: no unit for {sorted(missing)}"
+    assert all(doc["units"][k] == KEY_UNITS[k] for k in doc["units"])
+
+
+def test_units_map_lists_only_the_keys_present():
+    doc = {"speed": 14.0, "cases": [{"frequency_hz": 2.0, "name": "x"}], "label": "a"}
+    assert units_for(doc) == {"speed": "m/s", "frequency_hz": "Hz"}
+    assert with_units(doc)["speed"] == 14.0 and list(with_units(doc))[-1] == "units"
