@@ -169,8 +169,12 @@ def test_dds_gives_the_same_payloads_as_inproc(small_cfg, small_run, tmp_path):
     from flexwing_ros.tunnel_graph import run_tunnel
 
     bag, _ = small_run
+    from flexwing_ros.transport.dds import DdsSettings
+
     summary = run_tunnel(small_cfg, tmp_path / "dds", transport="dds")
     assert summary.transport == "dds" and summary.steps == 20
+    # the summary names the domain the graph ran on (this test's, from $FLEXWING_DDS_DOMAIN)
+    assert summary.dds_domain_id == DdsSettings().resolved_domain() and summary.stopped_by == "duration"
 
     def payloads(path):
         out = {}
