@@ -1,6 +1,6 @@
 """The paper's aeroelastic analyses on a config: static aeroelastic sweep, flutter search, gust campaign.
 
-Each returns the JSON document of its CLI command (keys are an interface, see issue 5) together
+Each returns the JSON document of its CLI command (its keys are an interface scripts rely on) together
 with the core results, so that the CLI, the reproduction report and the tests share one code path.
 """
 

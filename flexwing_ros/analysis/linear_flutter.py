@@ -238,7 +238,7 @@ def beyond_k_range(result: LinearFlutterResult) -> list[dict[str, object]]:
 
 
 def result_json(result: LinearFlutterResult, setup: LinearFlutterSetup, about: str, aero_model: str) -> dict[str, object]:
-    """The JSON document of the command (keys are an interface: see issue 5)."""
+    """The JSON document of the command (its keys are an interface scripts rely on)."""
     fl = result.flutter
     out: dict[str, object] = {
         "flutter_speed": None if fl is None else fl.speed,

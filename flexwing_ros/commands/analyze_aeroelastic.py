@@ -1,4 +1,4 @@
-"""``flexwing analyze static-aero | flutter | gust``: the paper's aeroelastic analyses (issue 5).
+"""``flexwing analyze static-aero | flutter | gust``: the paper's aeroelastic analyses.
 
 JSON keys are an interface:
 

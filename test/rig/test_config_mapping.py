@@ -1,4 +1,4 @@
-"""The rig's settings dataclasses take the config's sections name for name (DESIGN.md section 5).
+"""The rig's settings dataclasses take the config's sections name for name (docs/architecture.md).
 
 The builder below is the whole mapping the node layer needs: every key of the config sections has
 a field of the same name and unit in the settings; the extras come from wing.spar, tunnel and run.

@@ -1,4 +1,4 @@
-"""The rig core and the SDT import numerics only (DESIGN.md: core/ is pure numerics; numba
+"""The rig core and the SDT import numerics only (docs/architecture.md: core/ is pure numerics; numba
 compiles kernels, as in the beam and UVLM cores)."""
 
 from __future__ import annotations
