@@ -141,10 +141,9 @@ def _plot_modes(out: Path, st: Structure, q0: np.ndarray, res: Any) -> None:
         if (rows - 1) + c * rows >= m:  # the last row's hidden panel: label the one above it
             axes[-2, c].set_xlabel("arc length s (m)")
             axes[-2, c].tick_params(labelbottom=True)
-    fig.legend(handles, [h.get_label() for h in handles], loc="upper center", ncol=3, fontsize=9, frameon=False)
-    fig.suptitle("mass-normalized mode shapes (common scale for all modes)", y=0.995, fontsize=10, va="top",
-                 x=0.02, ha="left")
-    fig.tight_layout(rect=(0, 0, 1, 1 - 0.3 / fig.get_figheight()))
+    fig.legend(handles, [h.get_label() for h in handles], loc="upper center", ncol=3, fontsize=9, frameon=False,
+               title="mass-normalized mode shapes, one scale for every mode", title_fontsize=9)
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.55 / fig.get_figheight()))
     fig.savefig(out / "mode_shapes.png", dpi=120)
     plt.close(fig)
 
