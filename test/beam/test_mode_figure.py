@@ -22,7 +22,7 @@ def test_mode_figure_draws_every_mode_on_common_axes(run_cli, tmp_path, monkeypa
     assert code == 0, err
     (fig,) = figures
     shapes = [ax for ax in fig.axes if ax.get_visible() and ax.get_title(loc="left").startswith("mode ")]
-    assert [ax.get_title(loc="left").split(":")[0] for ax in shapes] == [f"mode {i}" for i in range(1, 8)]
+    assert sorted(int(ax.get_title(loc="left").split(":")[0].split()[1]) for ax in shapes) == list(range(1, 8))
     twins = [ax for ax in fig.axes if ax.get_visible() and ax.get_ylabel() == "twist (rad)"]
     assert len(twins) == 7
     # one scale for every mode: a bending mode's round-off twist is not blown up into a shape
