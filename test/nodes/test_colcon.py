@@ -63,3 +63,25 @@ def test_without_the_symlink_colcon_finds_only_flexwing_ros(tmp_path):
     ws = _workspace(tmp_path, with_hint=False)
     assert _colcon(ws, "list", "--names-only").split() == ["flexwing_ros"]
     shutil.rmtree(ws)
+
+
+def test_package_xml_declares_every_python_dependency():
+    """Each install_requires entry is a rosdep key (python3-<name>, or <name>-pip where rosdep
+    installs it with pip) or, where rosdep has none, a `pip:` comment; plus the live view's
+    foxglove-sdk and the recorder of record:=true."""
+    import re
+    import xml.etree.ElementTree as ET
+
+    text = (ROOT / "package.xml").read_text()
+    root = ET.fromstring(text)
+    deps = {e.text for e in root.iter("exec_depend")}
+    assert {"ros2bag", "rosbag2_storage_mcap", "visualization_msgs", "tf2_msgs", "flexwing_msgs"} <= deps
+    pip = set(re.findall(r"pip: ([A-Za-z0-9_.-]+)", text))
+    setup = (ROOT / "setup.py").read_text()
+    block = setup[setup.index("install_requires=["):setup.index("extras_require")]
+    names = {re.split(r"[<>=!]", r)[0].lower() for r in re.findall(r'"([A-Za-z0-9_.-]+[<>=!][^"]*)"', block)}
+    assert names, "no install_requires parsed"
+    for name in names:
+        key = name.replace("pyyaml", "yaml")
+        assert f"python3-{key}" in deps or f"python3-{key}-pip" in deps or name in pip, name
+    assert "foxglove-sdk" in pip
