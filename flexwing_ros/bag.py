@@ -888,6 +888,8 @@ def scan_mcap(mcap_path: Path, on_message: Any = None) -> McapScan:
                     for iop, ibody in inner:
                         try:
                             take(iop, ibody, check)
+                        except OSError:  # the caller's own write failing (reindex onto a full disk), not the record
+                            raise
                         except Exception as exc:  # noqa: BLE001 - a malformed record inside the chunk
                             check.crc_ok, check.problem = False, f"holds a malformed record ({exc})"
                             break
