@@ -1,4 +1,4 @@
-"""``flexwing analyze static-aero | flutter | gust``: the paper's aeroelastic analyses (issue 5).
+"""``flexwing analyze static-aero | flutter | gust``: the paper's aeroelastic analyses.
 
 JSON keys are an interface:
 
@@ -24,13 +24,14 @@ from flexwing_ros.core.aeroelastic.flutter import FlutterSettings
 from flexwing_ros.errors import UsageError
 
 from flexwing_ros.commands.common import Progress, add_output_args
+from flexwing_ros.commands.units import with_units
 from flexwing_ros.outputs import plots_dir, write_json
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add the static-aero, flutter and gust subcommands to ``flexwing analyze``."""
     p = sub.add_parser("static-aero", help="static aeroelastic equilibrium at a list of speeds (paper Figs. 18-20)")
-    p.add_argument("config", metavar="CONFIG")
+    p.add_argument("config", metavar="CONFIG", help="YAML config file")
     p.add_argument("--speeds", type=float, nargs="+", required=True, metavar="V", help="m/s")
     p.add_argument("--linear", action="store_true", help="small-displacement (linear) structure")
     p.add_argument("--alpha-deg", type=float, default=None, help="root angle of attack, deg (default: the config's)")
@@ -38,7 +39,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.set_defaults(func=_static)
 
     f = sub.add_parser("flutter", help="time-domain nonlinear flutter boundary (paper section 4.2)")
-    f.add_argument("config", metavar="CONFIG")
+    f.add_argument("config", metavar="CONFIG", help="YAML config file")
     f.add_argument("--speeds", type=float, nargs=2, required=True, metavar=("LO", "HI"), help="m/s search range")
     f.add_argument("--duration", type=float, default=3.0, help="s of transient per probe (default 3)")
     f.add_argument("--dt", type=float, default=None, help="time step, s (default: run.dt)")
@@ -57,13 +58,14 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     f.set_defaults(func=_flutter)
 
     g = sub.add_parser("gust", help="sinusoidal gust response amplitudes (paper section 4.3)")
-    g.add_argument("config", metavar="CONFIG")
+    g.add_argument("config", metavar="CONFIG", help="YAML config file")
     g.add_argument("--speed", type=float, required=True, help="m/s")
     g.add_argument("--frequencies", type=float, nargs="+", required=True, metavar="F", help="Hz")
     g.add_argument("--duration", type=float, default=None, help="s simulated per case (default: run.duration)")
     g.add_argument("--dt", type=float, default=None, help="time step, s (default: run.dt)")
     g.add_argument("--amplitude", type=float, default=None, help="gust amplitude at the wing, m/s (default: A_g a_m)")
-    g.add_argument("--subiterations", type=int, default=0)
+    g.add_argument("--subiterations", type=int, default=0,
+                   help="predictor-corrector passes per step (default 0: the paper's loose coupling)")
     add_output_args(g)
     g.set_defaults(func=_gust)
 
@@ -121,7 +123,7 @@ def _static(args: argparse.Namespace) -> int:
     for point in doc["points"]:
         for warning in point["warnings"]:
             print(f"  warning at {point['speed']:g} m/s: {warning}", file=sys.stderr)
-    write_json(args.json, doc)
+    write_json(args.json, with_units(doc))
     out = plots_dir(args.plots)
     if out is not None:
         from flexwing_ros.analysis.aeroelastic_plots import plot_static
@@ -171,7 +173,7 @@ def _flutter(args: argparse.Namespace) -> int:
     if res.lco_amplitude is not None:
         print(f"  end amplitude at {res.lco_speed:.3f} m/s: tip Uz {res.lco_amplitude[0]:.4g} m "
               f"({'saturated' if res.lco_saturated else 'still growing'})")
-    write_json(args.json, doc)
+    write_json(args.json, with_units(doc))
     out = plots_dir(args.plots)
     if out is not None:
         from flexwing_ros.analysis.aeroelastic_plots import plot_flutter
@@ -199,7 +201,7 @@ def _gust(args: argparse.Namespace) -> int:
     for c in cases:
         ks = " ".join(f"{k:.4f}" for k in c.curvature_amplitude)
         print(f"  {c.frequency_hz:4.2f}  {c.gust_amplitude:7.3f}  {c.tip_uz_amplitude:12.5f}  {c.tip_uz_mean:8.4f}   {ks}")
-    write_json(args.json, doc)
+    write_json(args.json, with_units(doc))
     out = plots_dir(args.plots)
     if out is not None:
         from flexwing_ros.analysis.aeroelastic_plots import plot_gust

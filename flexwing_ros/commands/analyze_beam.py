@@ -17,6 +17,7 @@ import numpy as np
 
 from flexwing_ros.assembly import Structure, build_structure
 from flexwing_ros.commands.common import Progress, add_output_args
+from flexwing_ros.commands.units import with_units
 from flexwing_ros.outputs import plots_dir, write_json
 from flexwing_ros.config import load_config
 from flexwing_ros.core.beam import MODE_KINDS, BeamLoads, NewmarkIntegrator, StaticSolver, modal_analysis
@@ -89,14 +90,14 @@ def _modal(args: argparse.Namespace) -> int:
     print(f"{len(res.frequencies_hz)} modes of {args.config} (about the {about} state):")
     for i, (f, k) in enumerate(zip(res.frequencies_hz, res.kinds, strict=True), 1):
         print(f"  {i:2d}  {f:9.3f} Hz  {k}")
-    write_json(args.json, {
+    write_json(args.json, with_units({
         "frequencies_hz": res.frequencies_hz,
         "modes": [
             {"frequency_hz": f, "kind": k, "energy_fractions": dict(zip(MODE_KINDS, e, strict=True))}
             for f, k, e in zip(res.frequencies_hz, res.kinds, res.energy_fractions, strict=True)
         ],
         "about": about,
-    })
+    }))
     out = plots_dir(args.plots)
     if out is not None:
         _plot_modes(out, st, q0, res)
@@ -106,24 +107,43 @@ def _modal(args: argparse.Namespace) -> int:
 def _plot_modes(out: Path, st: Structure, q0: np.ndarray, res: Any) -> None:
     plt = _pyplot()
     s = st.beam.sections.node_arc_lengths
-    m = min(6, len(res.frequencies_hz))
-    fig, axes = plt.subplots(m, 1, figsize=(7, 1.8 * m), sharex=True, squeeze=False)
-    for i in range(m):
-        ax = axes[i, 0]
+    m = len(res.frequencies_hz)  # every mode asked for
+    cols = 1 if m <= 4 else 2
+    rows = -(-m // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(7 * cols, 1.7 * rows + 0.9), sharex=True, squeeze=False)
+    # Mass-normalized shapes in their own units, on axes fixed and shared by every mode: a
+    # component that is round-off (a bending mode's 1e-9 rad twist) stays a flat line at zero
+    # instead of being stretched into a shape by autoscaling.
+    disp = max(float(np.abs(d[:, 1:3]).max()) for d in res.node_displacements[:m]) * 1.1 or 1.0
+    twist = max(float(np.abs(r[:, 0]).max()) for r in res.node_rotations[:m]) * 1.1 or 1.0
+    handles = []
+    for i in range(rows * cols):
+        ax = axes[i % rows, i // rows]
+        if i >= m:
+            ax.set_visible(False)
+            continue
         d, r = res.node_displacements[i], res.node_rotations[i]
-        # Mass-normalized shapes in their own units: displacements (m) left, twist (rad) right.
-        ax.plot(s, d[:, 1], label="Uy chord (m)")
-        ax.plot(s, d[:, 2], label="Uz flap (m)")
+        h1, = ax.plot(s, d[:, 1], color="C0", label="Uy chordwise (m)")
+        h2, = ax.plot(s, d[:, 2], color="C1", label="Uz flapwise (m)")
+        ax.set_ylim(-disp, disp)
+        ax.set_ylabel("U (m)", fontsize=8)
         tw = ax.twinx()
-        tw.plot(s, r[:, 0], "g--", label="twist (rad)")
+        h3, = tw.plot(s, r[:, 0], "g--", label="twist (rad)")
+        tw.set_ylim(-twist, twist)
+        tw.set_ylabel("twist (rad)", color="g", fontsize=8)
         tw.tick_params(axis="y", labelcolor="g", labelsize=7)
-        ax.set_ylabel(f"{res.frequencies_hz[i]:.2f} Hz\n{res.kinds[i]}")
+        ax.tick_params(axis="y", labelsize=7)
+        ax.set_title(f"mode {i + 1}: {res.frequencies_hz[i]:.2f} Hz, {res.kinds[i]}", fontsize=9, loc="left")
         ax.grid(alpha=0.3)
-        if i == 0:
-            lines = ax.get_lines() + tw.get_lines()
-            ax.legend(lines, [ln.get_label() for ln in lines], fontsize=7, ncol=3)
-    axes[-1, 0].set_xlabel("arc length s (m)")
-    fig.tight_layout()
+        handles = [h1, h2, h3]
+    for c in range(cols):
+        axes[-1, c].set_xlabel("arc length s (m)")
+        if (rows - 1) + c * rows >= m:  # the last row's hidden panel: label the one above it
+            axes[-2, c].set_xlabel("arc length s (m)")
+            axes[-2, c].tick_params(labelbottom=True)
+    fig.legend(handles, [h.get_label() for h in handles], loc="upper center", ncol=3, fontsize=9, frameon=False,
+               title="mass-normalized mode shapes, one scale for every mode", title_fontsize=9)
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.55 / fig.get_figheight()))
     fig.savefig(out / "mode_shapes.png", dpi=120)
     plt.close(fig)
 
@@ -169,14 +189,14 @@ def _static(args: argparse.Namespace) -> int:
           f"{solver.factorizations} factorization")
     print(f"  tip displacement (m, B): [{tip_disp[0]:+.5f}, {tip_disp[1]:+.5f}, {tip_disp[2]:+.5f}]")
     print(f"  tip rotation vector (rad, B): [{rotvec[0]:+.5f}, {rotvec[1]:+.5f}, {rotvec[2]:+.5f}]")
-    write_json(args.json, {
+    write_json(args.json, with_units({
         "tip_displacement": tip_disp,
         "tip_rotation_vector": rotvec,
         "iterations": iterations,
         "load_steps": levels,
         "tip_displacement_history": history,
         "load": {"force": args.tip_force, "moment": args.tip_moment, "follower": bool(args.follower)},
-    })
+    }))
     out = plots_dir(args.plots)
     if out is not None:
         _plot_static(out, np.array(levels), np.array(history), shapes)
@@ -240,7 +260,7 @@ def _transient(args: argparse.Namespace) -> int:
     tip_arr = np.array(tip)
     print(f"transient on {args.config}: {steps} steps of {dt:g} s, {np.mean(iters):.2f} Newton iterations per step")
     print(f"  peak tip displacement (m): |Ux| {np.abs(tip_arr[:, 0]).max():.5f}, |Uz| {np.abs(tip_arr[:, 2]).max():.5f}")
-    write_json(args.json, {"t": t, "tip_displacement": tip_arr, "newton_iterations": iters})
+    write_json(args.json, with_units({"t": t, "tip_displacement": tip_arr, "newton_iterations": iters}))
     out = plots_dir(args.plots)
     if out is not None:
         plt = _pyplot()

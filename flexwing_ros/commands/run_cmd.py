@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -113,8 +114,18 @@ def _run(args: argparse.Namespace) -> int:
 
     check_transport(transport)
     print(f"running {cfg.name} on {transport} for {duration:g} s (dt {cfg.run.dt:g} s), recording to {out}")
+    settings = None
+    if transport != "inproc":
+        from flexwing_ros.assembly import dds_settings
+        from flexwing_ros.transport.dds.domain import run_domain
+
+        if transport == "dds":  # resolved once, here: the launcher (this process) uses the same id
+            settings = dds_settings(cfg)
+            settings = replace(settings, domain_id=settings.resolved_domain())
+        domain = run_domain(transport, settings)
+        print(f"DDS domain {domain}: see the topics with `ROS_DOMAIN_ID={domain} ros2 topic list`", flush=True)
     try:
-        summary = run_tunnel(cfg, out, transport=transport, progress=line)
+        summary = run_tunnel(cfg, out, transport=transport, progress=line, dds_settings=settings)
     except FlexwingError as exc:
         line.close()
         partial = getattr(exc, "summary", None)
@@ -162,11 +173,11 @@ def _compare(args: argparse.Namespace) -> int:
     if result["phase_lag"] is not None:
         print(f"  phase lag of SDT behind truth: {result['phase_lag'] * 1e3:.3f} ms")
     else:
-        print("  phase lag: not measured (the tip does not oscillate above the error level)")
+        print(f"  phase lag: not measured: {result['phase_lag_note']}")
     write_json(args.json, {"bag": str(args.bag), **result})
     out = plots_dir(args.plots)
     if out is not None:
-        for p in comparison_plots(data, out):
+        for p in comparison_plots(data, out, bag=args.bag):
             print(f"  figure: {p}")
     return 0
 
@@ -237,7 +248,12 @@ def _replay(args: argparse.Namespace) -> int:
     finally:
         if bag is not None:
             bag.close()
-    print(f"done: {sum(result.published.values())} messages in {result.wall_time:.2f} s wall")
+    sent = sum(result.published.values())
+    print(f"done: {sent} messages on {len(result.published)} topics in {result.wall_time:.2f} s wall")
+    if args.out is None and args.transport == "inproc":
+        # nothing outside this process saw them: say so, and how to see them
+        print("nothing was recorded and no other process could hear the replay on inproc: give --out BAG2 to "
+              "record it, or --transport dds to let ROS 2 tools (ros2 topic echo) see it")
     if args.out is not None:
         print(f"bag: {args.out}" + (f"   compare: flexwing compare {args.out}" if args.rerun == "sdt" else ""))
     return 0

@@ -33,7 +33,7 @@ def test_every_topic_is_recorded_in_lock_step(small_run, small_cfg):
     # the offered QoS is the publishers': latched condition, reliable lock-step topics
     qos = {t.name: t.qos for t in bag_info(bag).topics}
     assert qos["/tunnel/condition"] == "reliable, transient_local, depth 1"
-    assert qos["/wing/state"] == "reliable, volatile, depth 1000"
+    assert qos["/wing/state"] == "reliable, volatile, keep all"  # lock-step publishers keep every sample
 
 
 def test_the_run_starts_from_the_static_aeroelastic_equilibrium_consistency_with_static_aero(small_run, small_cfg):
@@ -169,8 +169,12 @@ def test_dds_gives_the_same_payloads_as_inproc(small_cfg, small_run, tmp_path):
     from flexwing_ros.tunnel_graph import run_tunnel
 
     bag, _ = small_run
+    from flexwing_ros.transport.dds import DdsSettings
+
     summary = run_tunnel(small_cfg, tmp_path / "dds", transport="dds")
     assert summary.transport == "dds" and summary.steps == 20
+    # the summary names the domain the graph ran on (this test's, from $FLEXWING_DDS_DOMAIN)
+    assert summary.dds_domain_id == DdsSettings().resolved_domain() and summary.stopped_by == "duration"
 
     def payloads(path):
         out = {}
