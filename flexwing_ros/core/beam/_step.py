@@ -522,14 +522,17 @@ def _norm(x):  # type: ignore[no-untyped-def]
 def newmark_kernel(  # type: ignore[no-untyped-def]
     q0, qd0, qdd0, dt, alpha, beta, gamma, Kmat, Cmat, D, old, tol, max_iterations, refresh_after,
     lengths, k0, R0, C0, elem, sigma, n_nodes, mass, offset, inertia, qw, cols,
-    lnode, ldist, lgrav, lflag, have_loads, buf, inertial, applied, Mm, S, vec, nodes_out, rot_out, energy, q, qd, qdd,
-    info,
+    lnode, ldist, lgrav, lflag, have_loads, buf, inertial, applied, Mm, S, held, rho, vec, nodes_out, rot_out, energy,
+    q, qd, qdd, info,
 ):
     """One Newmark attempt with modified Newton (NewmarkIntegrator._attempt, same semantics).
 
-    ``old`` (n,) is the HHT term at t_n (zeros when alpha = 0). Writes the final iterate to q, qd,
-    qdd, the nodal kinematics of the last evaluation to ``nodes_out`` and ``info`` =
-    [converged, iterations, residual]. ``vec`` is (3, n) scratch; ``S`` (n, n) holds the factor.
+    ``old`` (n,) is the HHT term at t_n (zeros when alpha = 0). ``S`` (n, n) holds the factor of
+    the iteration matrix: with ``held`` it already holds one from an earlier step (same dt), used
+    while each iteration cuts the residual by ``rho`` or more, else rebuilt at the current iterate.
+    Writes the final iterate to q, qd, qdd, the nodal kinematics of the last evaluation to
+    ``nodes_out`` and ``info`` = [converged, iterations, residual, S holds a factor, factorizations].
+    ``vec`` is (3, n) scratch.
     """
     n = q0.shape[0]
     a, b, g = alpha, beta, gamma
@@ -540,10 +543,14 @@ def newmark_kernel(  # type: ignore[no-untyped-def]
         qdd[i] = qdd0[i]
         q[i] = q0[i] + dt * qd0[i] + dt * dt * ((0.5 - b) * qdd0[i] + b * qdd[i])
         qd[i] = qd0[i] + dt * ((1.0 - g) * qdd0[i] + g * qdd[i])
-    have_chol = False
+    have_chol = held
+    stale = held  # the factor is an earlier step's: watch its contraction
+    factorizations = 0
     res = np.inf
+    res_prev = np.inf
     cq = g / (b * dt)
     ca = 1.0 / (b * dt * dt)
+    info[3] = 0.0
     for it in range(1, max_iterations + 1):
         refresh = (not have_chol) or it == refresh_after + 1
         evaluate_kernel(q, qd, qdd, True, refresh, have_loads, lengths, k0, R0, C0, elem, sigma, n_nodes,
@@ -570,12 +577,25 @@ def newmark_kernel(  # type: ignore[no-untyped-def]
             info[0] = 1.0
             info[1] = it - 1
             info[2] = res
+            info[3] = 1.0 if have_chol else 0.0
+            info[4] = factorizations
             return
+        if stale and not refresh and res > rho * res_prev:
+            # the held factor no longer contracts fast: rebuild it here (the same iterate,
+            # evaluated again for its mass matrix)
+            refresh = True
+            evaluate_kernel(q, qd, qdd, True, True, have_loads, lengths, k0, R0, C0, elem, sigma, n_nodes,
+                            mass, offset, inertia, qw, cols, lnode, ldist, lgrav, lflag, buf, inertial, applied,
+                            Mm, nodes_out, rot_out, energy)
+        res_prev = res
         if refresh:
             for i in range(n):
                 for j in range(n):
                     S[i, j] = D[i] * (Mm[i, j] * ca + (1.0 + a) * (cq * Cmat[i, j] + Kmat[i, j])) * D[j]
+            factorizations += 1
+            stale = False
             if not cholesky_inplace(S):
+                have_chol = False
                 break
             have_chol = True
         cholesky_solve(S, r, x)
@@ -587,6 +607,8 @@ def newmark_kernel(  # type: ignore[no-untyped-def]
     info[0] = 0.0
     info[1] = max_iterations
     info[2] = res
+    info[3] = 1.0 if have_chol else 0.0
+    info[4] = factorizations
 
 
 class Workspace:
@@ -616,11 +638,10 @@ class Workspace:
         self.inertial = np.zeros(n)
         self.applied = np.zeros(n)
         self.M = np.zeros((n, n))
-        self.S = np.zeros((n, n))
         self.vec = np.zeros((3, n))
         self.nodes = np.zeros((5, N + 1, 3))
         self.rot = np.zeros((N + 1, 3, 3))
-        self.info = np.zeros(3)
+        self.info = np.zeros(5)
         # the kinetic energy of the last moving evaluation, and the (q, qd) it was at
         self.energy = np.zeros(1)
         self.energy_q = np.full(n, np.nan)
@@ -664,22 +685,25 @@ class Workspace:
         return float(self.energy[0])
 
     def newmark(self, q0, qd0, qdd0, dt, alpha, beta, gamma, K, C, D, old, tol, max_iterations,  # type: ignore[no-untyped-def]
-                refresh_after, have_loads):
-        """One Newmark attempt: returns (q, qd, qdd, converged, iterations, residual)."""
+                refresh_after, have_loads, factor, held, rho):
+        """One Newmark attempt: returns (q, qd, qdd, converged, iterations, residual, factor holds a
+        factor, factorizations). ``factor`` (n, n) is the caller's iteration-matrix factor, held
+        (``held``) from an earlier step or rebuilt (newmark_kernel)."""
         n = q0.size
         q, qd, qdd = np.empty(n), np.empty(n), np.empty(n)
+        info = self.info
         newmark_kernel(
             q0, qd0, qdd0, float(dt), float(alpha), float(beta), float(gamma), K, C, D, old, float(tol),
             int(max_iterations), int(refresh_after), *self.geometry(), self.lnode, self.ldist, self.lgrav,
-            self.lflag, bool(have_loads), self.buf, self.inertial, self.applied, self.M, self.S, self.vec,
-            self.nodes, self.rot, self.energy, q, qd, qdd, self.info,
+            self.lflag, bool(have_loads), self.buf, self.inertial, self.applied, self.M, factor, bool(held),
+            float(rho), self.vec, self.nodes, self.rot, self.energy, q, qd, qdd, info,
         )
-        converged = bool(self.info[0] > 0.5)
+        converged = bool(info[0] > 0.5)
         if converged:  # the last evaluation was at the returned iterate
             self._energy_at(q, qd)
         else:
             self.energy_q[:] = np.nan
-        return q, qd, qdd, converged, int(self.info[1]), float(self.info[2])
+        return q, qd, qdd, converged, int(info[1]), float(info[2]), bool(info[3] > 0.5), int(info[4])
 
     def node_kinematics(self):  # type: ignore[no-untyped-def]
         """Copies of the last evaluation's nodal kinematics, as a BeamKinematics."""

@@ -12,10 +12,15 @@ no numerical dissipation. ``alpha`` in [-1/3, 0) with ``beta = (1 - alpha)^2 / 4
 order.
 
 As in the paper, the iteration matrix ``S = M / (beta dt^2) + (1 + alpha) (gamma / (beta dt) C + K)``
-is built from the mass matrix at the predictor and kept for the whole step (one Cholesky
-factorization per step); the residual is exact, so the converged state is the exact Newmark
-solution and only the convergence rate depends on the terms left out of S (load, centrifugal and
-gyroscopic stiffness, of order dt^2 relative to M). Loads are held constant within a step (with
+is built from the mass matrix at a predictor; the residual is exact, so the converged state is the
+Newmark solution to the Newton tolerance and only the convergence rate depends on the terms left
+out of S (load, centrifugal and gyroscopic stiffness, of order dt^2 relative to M). S changes with
+the deflection only through M(q), which moves little in one step, so its Cholesky factor is held
+from step to step along one trajectory (modified Newton across steps): a step that continues the
+last one (it starts from the state that step returned, with the same dt) iterates with the held
+factor as long as every iteration cuts the residual by ``hold_rate`` or more; the first iteration
+that does not rebuilds S at the current iterate, and that factor is held from then on. Any other
+step (a new trajectory, another dt, after a failed attempt) builds S at its predictor, as before. Loads are held constant within a step (with
 HHT the applied force at t_n is that of the same loads at q_n). Residuals
 are measured in the scaled coordinates of :attr:`StrainBeam.dof_scale`.
 """
@@ -90,6 +95,9 @@ class NewmarkIntegrator:
         max_subdivisions: on failure, retry as two half steps, at most this deep (0: never).
         refresh_after: rebuild the iteration matrix at the current iterate after this many
             iterations without convergence.
+        hold_rate: keep the iteration matrix's factor from step to step while each iteration
+            cuts the scaled residual by this factor or more (module docstring); 0 builds it anew
+            every step.
     """
 
     def __init__(
@@ -104,6 +112,7 @@ class NewmarkIntegrator:
         raise_on_failure: bool = True,
         max_subdivisions: int = 4,
         refresh_after: int = 8,
+        hold_rate: float = 0.1,
     ) -> None:
         if not -1.0 / 3.0 - 1e-12 <= alpha <= 0.0:
             raise ValueError(f"`alpha` must lie in [-1/3, 0], got {alpha}")
@@ -124,7 +133,34 @@ class NewmarkIntegrator:
             raise ValueError("`max_subdivisions` must be >= 0 and `refresh_after` >= 1")
         self.max_subdivisions = int(max_subdivisions)
         self.refresh_after = int(refresh_after)
+        if not 0.0 <= hold_rate < 1.0:
+            raise ValueError(f"`hold_rate` must lie in [0, 1), got {hold_rate}")
+        self.hold_rate = float(hold_rate)
         self.steps_taken = 0
+        #: factorizations of the iteration matrix so far (a diagnostic of the held factor)
+        self.factorizations = 0
+        # The held factor: the compiled path's (n, n) upper factor, or the reference's cho_factor
+        # pair, with the state it was last used to reach, the dt and the path it was built for.
+        self._factor = np.zeros((n, n))
+        self._chol: tuple[FloatArray, bool] | None = None
+        self._held_state: BeamState | None = None
+        self._held_dt = 0.0
+        self._held_compiled = False
+
+    def _holds_for(self, state: BeamState, dt: float, compiled: bool) -> bool:
+        """Whether the held factor serves a step from ``state`` by ``dt`` (it continues the last)."""
+        return (self.hold_rate > 0.0 and self._held_state is not None and state is self._held_state
+                and dt == self._held_dt and compiled == self._held_compiled)
+
+    def _hold(self, result: StepResult, dt: float, compiled: bool, valid: bool) -> None:
+        self._held_state = result.state if (valid and result.converged) else None
+        self._held_dt = dt
+        self._held_compiled = compiled
+
+    def reset(self) -> None:
+        """Drop the held factor: the next step builds the iteration matrix at its predictor."""
+        self._held_state = None
+        self._chol = None
 
     def initial_state(
         self, q: FloatArray, qd: FloatArray | None = None, loads: BeamLoads | None = None, t: float = 0.0
@@ -191,11 +227,13 @@ class NewmarkIntegrator:
         if a != 0.0:
             Q0 = beam.applied_force(q0, loads) if loads is not None else 0.0
             old = C @ qd0 + K @ q0 - Q0
-        chol = None
-        res = np.inf
+        chol = self._chol if self._holds_for(state, dt, False) else None
+        stale = chol is not None  # an earlier step's factor: watch its contraction
+        res = res_prev = np.inf
         for it in range(1, self.max_iterations + 1):
-            # The iteration matrix is built at the predictor and, if convergence is slow, rebuilt
-            # once at the current iterate (large rotations within the step change M).
+            # The iteration matrix is built at the predictor (or held from the last step) and, if
+            # convergence is slow, rebuilt once at the current iterate (large rotations within the
+            # step change M).
             refresh = chol is None or it == self.refresh_after + 1
             ev = beam.evaluate(q, qd, qdd, loads, mass_matrix=refresh)
             elastic = C @ qd + K @ q
@@ -207,19 +245,31 @@ class NewmarkIntegrator:
             ref = max(float(np.linalg.norm(D * ev.inertial)), float(np.linalg.norm(D * elastic)),
                       float(np.linalg.norm(D * ev.applied)))
             if res <= self.tol * ref + self.tol * 1e-8:
-                return StepResult(BeamState(q, qd, qdd, state.t + dt), True, it - 1, res, ev.nodes)
+                out = StepResult(BeamState(q, qd, qdd, state.t + dt), True, it - 1, res, ev.nodes)
+                self._chol = chol
+                self._hold(out, dt, False, chol is not None)
+                return out
+            if stale and not refresh and res > self.hold_rate * res_prev:
+                refresh = True  # the held factor no longer contracts fast: rebuild it here
+                ev = beam.evaluate(q, qd, qdd, loads, mass_matrix=True)
+            res_prev = res
             if refresh:
                 assert ev.mass is not None
                 S = ev.mass / (b * dt * dt) + (1.0 + a) * (g / (b * dt) * C + K)
+                self.factorizations += 1
+                stale = False
                 try:
                     chol = scipy.linalg.cho_factor(D[:, None] * S * D[None, :], check_finite=False)
                 except np.linalg.LinAlgError:
+                    chol = None
                     break
             dq = -D * scipy.linalg.cho_solve(chol, Dr, check_finite=False)
             q = q + dq
             qd = qd + g / (b * dt) * dq
             qdd = qdd + dq / (b * dt * dt)
-        return StepResult(BeamState(q, qd, qdd, state.t + dt), False, self.max_iterations, res)
+        out = StepResult(BeamState(q, qd, qdd, state.t + dt), False, self.max_iterations, res)
+        self._hold(out, dt, False, False)
+        return out
 
     def _attempt_compiled(self, state: BeamState, dt: float, loads: BeamLoads | None) -> StepResult:
         """:meth:`_attempt` as one compiled call (:func:`._step.newmark_kernel`), same semantics."""
@@ -234,9 +284,13 @@ class NewmarkIntegrator:
             if have_loads:
                 ws.evaluate(q0, None, None, False, False, True)
                 old = old - ws.applied
-        q, qd, qdd, converged, iterations, res = ws.newmark(
+        q, qd, qdd, converged, iterations, res, valid, nfac = ws.newmark(
             q0, qd0, qdd0, dt, self.alpha, self.beta, self.gamma, K, C, beam.dof_scale, old, self.tol,
-            self.max_iterations, self.refresh_after, have_loads,
+            self.max_iterations, self.refresh_after, have_loads, self._factor,
+            self._holds_for(state, dt, True), self.hold_rate,
         )
+        self.factorizations += nfac
         kin = ws.node_kinematics() if converged else None
-        return StepResult(BeamState(q, qd, qdd, state.t + dt), converged, iterations, res, kin)
+        out = StepResult(BeamState(q, qd, qdd, state.t + dt), converged, iterations, res, kin)
+        self._hold(out, dt, True, valid)
+        return out
