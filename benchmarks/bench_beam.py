@@ -179,8 +179,13 @@ def structure_step() -> None:
             return AeroLoads(t, np.einsum("kij,kj->ki", rot, f), np.zeros((nn, 3)), rot, 0.0, 0.0, np.zeros(3))
 
         row = []
-        for flag in flags:
+        # compiled with the iteration matrix built every step (hold_rate 0: as before the held
+        # factor) and held across steps (the default), then the numpy reference (held)
+        hold = part.integrator.hold_rate
+        runs = [(True, 0.0), (True, hold), (False, hold)] if len(flags) == 2 else [(False, hold)]
+        for flag, rate in runs:
             kin.USE_COMPILED = flag
+            part.integrator.hold_rate = rate
             st = part.initial_state(q_eq, None, loads_at(0.0))
             for _ in range(5):  # warm-up (compilation)
                 st = part.step(st, loads_at(st.t), dt).state
@@ -195,18 +200,23 @@ def structure_step() -> None:
                 state[0] = r.state
                 its.append(r.iterations)
 
+            f0 = part.integrator.factorizations
             t_step = best_of(one, repeat=5, number=100 if flag else 10)
+            per_step = (part.integrator.factorizations - f0) / len(its)
             bl = loads.beam_loads(part.gravity)
             q, qd, qdd = st.q, st.qd, st.qdd
             t_res = best_of(lambda: beam.evaluate(q, qd, qdd, bl), number=100 if flag else 10)
             t_mass = best_of(lambda: beam.evaluate(q, qd, qdd, bl, mass_matrix=True), number=100 if flag else 10)
             row.append((t_step, float(np.mean(its)), t_res, t_mass))
-            label = "compiled" if flag else "numpy   "
-            print(f"  {name}, {label}: step + kinematics {1e3 * t_step:.3f} ms ({row[-1][1]:.2f} Newton iterations), "
-                  f"evaluate {1e3 * t_res:.3f} ms, with mass matrix {1e3 * t_mass:.3f} ms")
-        if len(row) == 2:
-            print(f"    numpy / compiled: step x{row[1][0] / row[0][0]:.1f}, evaluate x{row[1][2] / row[0][2]:.1f}, "
-                  f"with mass matrix x{row[1][3] / row[0][3]:.1f}")
+            label = ("compiled, factor every step" if rate == 0.0 else "compiled, factor held") if flag else "numpy, factor held"
+            print(f"  {name}, {label}: step + kinematics {1e3 * t_step:.3f} ms ({row[-1][1]:.2f} Newton iterations, "
+                  f"{per_step:.3f} factorizations per step), evaluate {1e3 * t_res:.3f} ms, "
+                  f"with mass matrix {1e3 * t_mass:.3f} ms")
+        part.integrator.hold_rate = hold
+        if len(row) == 3:
+            print(f"    factor every step / held: x{row[0][0] / row[1][0]:.2f}; numpy / compiled (held): step "
+                  f"x{row[2][0] / row[1][0]:.1f}, evaluate x{row[2][2] / row[1][2]:.1f}, "
+                  f"with mass matrix x{row[2][3] / row[1][3]:.1f}")
     kin.USE_COMPILED = kin._kernels.AVAILABLE
 
 
