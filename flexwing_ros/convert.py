@@ -64,22 +64,35 @@ _AXES = np.arange(3)
 
 
 def beam_state_msg(beam: Any, state: Any, step: int, *, iterations: int = 0, residual: float = 0.0,
-                   kinematics: Any = None) -> Any:
-    """flexwing_msgs/BeamState (the truth) of a core :class:`~flexwing_ros.core.beam.BeamState`
-    (``kinematics``: the state's nodal kinematics if the caller has them already)."""
+                   kinematics: Any = None, strains: Any = None, energies: Any = None) -> Any:
+    """flexwing_msgs/BeamState (the truth) of a core :class:`~flexwing_ros.core.beam.BeamState`.
+
+    What the caller has already for the state, from the step that reached it (StepResult), is
+    used as is: ``kinematics`` (its nodal kinematics), ``strains`` ((3, N, 6) full strains, rates,
+    accelerations) and ``energies`` ((kinetic, strain), J); the rest is computed from the state."""
     kin = beam.kinematics(state.q, state.qd, state.qdd) if kinematics is None else kinematics
     quat = quaternions(kin.rotations)  # [x, y, z, w], the ROS order
+    if strains is None:
+        strains = (beam.full_strains(state.q), beam.full_strains(state.qd), beam.full_strains(state.qdd))
+    if energies is None:
+        energies = (beam.kinetic_energy(state.q, state.qd), beam.strain_energy(state.q))
     return _STATE(
         header=msgs.header(state.t, "wing"), step=step, num_elements=beam.n_elements,
-        span=float(beam.sections.length),
-        strains=beam.full_strains(state.q), strain_rates=beam.full_strains(state.qd),
-        strain_accelerations=beam.full_strains(state.qdd),
+        span=_span(beam), strains=strains[0], strain_rates=strains[1], strain_accelerations=strains[2],
         positions=kin.positions, orientations=quat, velocities=kin.velocities,
         angular_velocities=kin.angular_velocities, accelerations=kin.accelerations,
         angular_accelerations=kin.angular_accelerations,
-        kinetic_energy=beam.kinetic_energy(state.q, state.qd), strain_energy=beam.strain_energy(state.q),
+        kinetic_energy=energies[0], strain_energy=energies[1],
         newton_iterations=iterations, residual=residual,
     )
+
+
+def _span(beam: Any) -> float:
+    """The beam's length, memoized on it (a sum over the elements, once per message otherwise)."""
+    span = beam.__dict__.get("_span_m")
+    if span is None:
+        span = beam.__dict__["_span_m"] = float(beam.sections.length)
+    return span
 
 
 def rotation_matrices(quat: Any) -> np.ndarray:

@@ -72,7 +72,8 @@ class StructureNode(Node):
             kin = self.beam.kinematics(self.state.q, self.state.qd, self.state.qdd)
         self._rotations = kin.rotations  # the follower loads of the next step turn with these
         self.pub.publish(beam_state_msg(self.beam, self.state, self.step_index, iterations=result.iterations,
-                                        residual=result.residual, kinematics=kin))
+                                        residual=result.residual, kinematics=kin, strains=result.strains,
+                                        energies=result.energies))
 
     def on_loads(self, msg: object) -> None:
         if int(msg.step) != self.step_index:  # type: ignore[attr-defined]

@@ -24,6 +24,8 @@ from numpy.typing import NDArray
 from flexwing_ros.core.aero import AeroResult, AeroState, SteadyVLM, UnsteadyVLM, UVLMConfig
 from flexwing_ros.core.beam import BeamLoads, BeamState, NewmarkIntegrator, StrainBeam
 from flexwing_ros.core.beam import StepResult as BeamStepResult
+from flexwing_ros.core.beam import kinematics as kin_mod
+from flexwing_ros.core.beam.kinematics import BeamKinematics
 from flexwing_ros.errors import ConvergenceError
 
 from .mapping import (
@@ -204,8 +206,13 @@ class StructurePart:
         self.gravity = None if gravity is None else np.asarray(gravity, float)
         self.integrator = NewmarkIntegrator(beam, damping=damping, alpha=alpha, tol=tol, max_iterations=max_iterations)
 
-    def kinematics(self, state: BeamState) -> WingKinematics:
-        return WingKinematics.of_beam(self.beam, state.q, state.qd, state.t)
+    def kinematics(self, state: BeamState, nodes: BeamKinematics | None = None) -> WingKinematics:
+        """The wing's nodal kinematics at ``state``; ``nodes``: the beam's own at that state (a
+        StepResult's, from the step's last evaluation), used instead of running the recursion again."""
+        if nodes is None:
+            return WingKinematics.of_beam(self.beam, state.q, state.qd, state.t)
+        return WingKinematics(float(state.t), nodes.positions, nodes.rotations, nodes.velocities,
+                              nodes.angular_velocities)
 
     def initial_state(self, q: Array, qd: Array | None, loads: AeroLoads, t: float = 0.0) -> BeamState:
         """Consistent accelerations at (q, qd) under the loads."""
@@ -221,7 +228,8 @@ class StructurePart:
         Raises:
             ConvergenceError: the quarter steps failed too.
         """
-        bl = loads.beam_loads(self.gravity)
+        # the compiled step packs the follower loads itself (no BeamLoads in between)
+        bl = _FollowerPack(loads, self.gravity) if kin_mod.USE_COMPILED else loads.beam_loads(self.gravity)
         try:
             return self.integrator.step(state, dt, bl)
         except ConvergenceError:
@@ -230,7 +238,23 @@ class StructurePart:
             log.debug("Newmark step at t = %.6g s failed; retrying as two half steps", state.t)
             a = self.step(state, loads, 0.5 * dt, _depth=_depth + 1)
             b = self.step(a.state, loads, 0.5 * dt, _depth=_depth + 1)
-            return BeamStepResult(b.state, b.converged, a.iterations + b.iterations, b.residual, b.kinematics)
+            return BeamStepResult(b.state, b.converged, a.iterations + b.iterations, b.residual, b.kinematics,
+                                  b.strains, b.energies)
+
+
+class _FollowerPack:
+    """AeroLoads.beam_loads(gravity) for the compiled step: packed into the beam's workspace by a
+    kernel (StrainBeam.pack_follower), the same loads without building a BeamLoads."""
+
+    __slots__ = ("loads", "gravity")
+
+    def __init__(self, loads: AeroLoads, gravity: Array | None) -> None:
+        self.loads = loads
+        self.gravity = gravity
+
+    def pack(self, beam: StrainBeam) -> bool:
+        a = self.loads
+        return beam.pack_follower(a.forces, a.moments, a.rotations, self.gravity)
 
 
 __all__ = ["AeroLoads", "AeroPart", "StructurePart", "WingKinematics"]

@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 
 from flexwing_ros.core.aero import AeroState
 from flexwing_ros.core.beam import BeamState
+from flexwing_ros.core.beam import StepResult as BeamStepResult
 from flexwing_ros.errors import ConvergenceError
 
 from .coupling import AeroLoads, AeroPart, Gust, StructurePart, WingKinematics
@@ -136,7 +137,7 @@ class CoupledStepper:
         timing = {"structure": t1 - t0, "aero": 0.0, "mapping": 0.0}
         newton = res.iterations
         beam_new = res.state
-        aero_new, loads_new, kin_new = self._aero(state.aero, beam_new, timing)
+        aero_new, loads_new, kin_new = self._aero(state.aero, res, timing)
         passes = 0
         change = 0.0
         D = self.model.beam.dof_scale
@@ -151,14 +152,14 @@ class CoupledStepper:
             change = float(np.linalg.norm((res.state.q - beam_new.q) / D)) / max(
                 float(np.linalg.norm(beam_new.q / D)), 1e-30)
             beam_new = res.state
-            aero_new, loads_new, kin_new = self._aero(state.aero, beam_new, timing)
+            aero_new, loads_new, kin_new = self._aero(state.aero, res, timing)
             if change <= self.subiteration_tol:
                 break
         return CoupledStepResult(CoupledState(beam_new, aero_new, loads_new, kin_new), newton, passes, change, timing)
 
-    def _aero(self, aero: AeroState, beam: BeamState, timing: dict[str, float]) -> tuple[AeroState, AeroLoads, WingKinematics]:
+    def _aero(self, aero: AeroState, res: BeamStepResult, timing: dict[str, float]) -> tuple[AeroState, AeroLoads, WingKinematics]:
         t0 = time.perf_counter()
-        kin = self.structure.kinematics(beam)
+        kin = self.structure.kinematics(res.state, res.kinematics)
         t1 = time.perf_counter()
         new, loads = self.aero.solve(aero, kin, self.gust)
         t2 = time.perf_counter()

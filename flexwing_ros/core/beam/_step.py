@@ -40,127 +40,81 @@ def buffer_size(N: int, K: int, Km: int) -> int:
 
 
 @njit(cache=True)
-def _take(buf, o, shape):  # type: ignore[no-untyped-def]
-    size = 1
-    for s in shape:
-        size *= s
-    return buf[o:o + size], o + size
+def _t2(buf, o, a, b):  # type: ignore[no-untyped-def]
+    return buf[o:o + a * b].reshape((a, b)), o + a * b
+
+
+@njit(cache=True)
+def _t3(buf, o, a, b, c):  # type: ignore[no-untyped-def]
+    return buf[o:o + a * b * c].reshape((a, b, c)), o + a * b * c
+
+
+@njit(cache=True)
+def _t4(buf, o, a, b, c, d):  # type: ignore[no-untyped-def]
+    return buf[o:o + a * b * c * d].reshape((a, b, c, d)), o + a * b * c * d
 
 
 @njit(cache=True)
 def _views(buf, N, K, Km):  # type: ignore[no-untyped-def]
-    """Carve the scratch arrays out of ``buf`` (layout fixed by N, K, Km)."""
+    """Carve the scratch arrays out of ``buf`` (layout fixed by N, K, Km); arrays used side by side
+    are carved as one stack and split."""
     o = 0
-    x, o = _take(buf, o, (N * 6,))
-    eps = x.reshape((N, 6))
-    x, o = _take(buf, o, (N * 6,))
-    epsd = x.reshape((N, 6))
-    x, o = _take(buf, o, (N * 6,))
-    epsdd = x.reshape((N, 6))
-    # element-end locals
-    x, o = _take(buf, o, (N * 9,))
-    nE = x.reshape((N, 3, 3))
-    x, o = _take(buf, o, (N * 3,))
-    npp = x.reshape((N, 3))
-    x, o = _take(buf, o, (N * 18,))
-    na = x.reshape((N, 3, 6))
-    x, o = _take(buf, o, (N * 18,))
-    nb = x.reshape((N, 3, 6))
-    x, o = _take(buf, o, (N * 3,))
-    nw = x.reshape((N, 3))
-    x, o = _take(buf, o, (N * 3,))
-    npd = x.reshape((N, 3))
-    x, o = _take(buf, o, (N * 3,))
-    nwd = x.reshape((N, 3))
-    x, o = _take(buf, o, (N * 3,))
-    npdd = x.reshape((N, 3))
-    # node recursion
-    x, o = _take(buf, o, ((N + 1) * 9,))
-    C = x.reshape((N + 1, 3, 3))
-    x, o = _take(buf, o, ((N + 1) * 3,))
-    R = x.reshape((N + 1, 3))
-    x, o = _take(buf, o, ((N + 1) * 3,))
-    w = x.reshape((N + 1, 3))
-    x, o = _take(buf, o, ((N + 1) * 3,))
-    v = x.reshape((N + 1, 3))
-    x, o = _take(buf, o, ((N + 1) * 3,))
-    al = x.reshape((N + 1, 3))
-    x, o = _take(buf, o, ((N + 1) * 3,))
-    ac = x.reshape((N + 1, 3))
-    x, o = _take(buf, o, (N * 18,))
-    A = x.reshape((N, 3, 6))
-    x, o = _take(buf, o, (N * 18,))
-    B = x.reshape((N, 3, 6))
-    # stations: gathered strains and node states, locals, results, partial blocks
-    x, o = _take(buf, o, (K * 6,))
-    seps = x.reshape((K, 6))
-    x, o = _take(buf, o, (K * 6,))
-    sepsd = x.reshape((K, 6))
-    x, o = _take(buf, o, (K * 6,))
-    sepsdd = x.reshape((K, 6))
-    x, o = _take(buf, o, (K * 3,))
-    sk0 = x.reshape((K, 3))
-    x, o = _take(buf, o, (K * 9,))
-    sE = x.reshape((K, 3, 3))
-    x, o = _take(buf, o, (K * 3,))
-    sp = x.reshape((K, 3))
-    x, o = _take(buf, o, (K * 18,))
-    sa = x.reshape((K, 3, 6))
-    x, o = _take(buf, o, (K * 18,))
-    sb = x.reshape((K, 3, 6))
-    x, o = _take(buf, o, (K * 3,))
-    sw = x.reshape((K, 3))
-    x, o = _take(buf, o, (K * 3,))
-    spd = x.reshape((K, 3))
-    x, o = _take(buf, o, (K * 3,))
-    swd = x.reshape((K, 3))
-    x, o = _take(buf, o, (K * 3,))
-    spdd = x.reshape((K, 3))
-    x, o = _take(buf, o, (K * 9,))
-    gC = x.reshape((K, 3, 3))
-    x, o = _take(buf, o, (K * 15,))
-    g5 = x.reshape((5, K, 3))
-    x, o = _take(buf, o, (K * 9,))
-    kC = x.reshape((K, 3, 3))
-    x, o = _take(buf, o, (K * 15,))
-    k5 = x.reshape((5, K, 3))
-    x, o = _take(buf, o, (K * 18,))
-    Ak = x.reshape((K, 3, 6))
-    x, o = _take(buf, o, (K * 18,))
-    Bk = x.reshape((K, 3, 6))
-    x, o = _take(buf, o, (K * 3,))
-    F = x.reshape((K, 3))
-    x, o = _take(buf, o, (K * 3,))
-    Mo = x.reshape((K, 3))
-    # mass stations
-    x, o = _take(buf, o, (Km * 3,))
-    rc = x.reshape((Km, 3))
-    x, o = _take(buf, o, (Km * 9,))
-    IB = x.reshape((Km, 3, 3))
-    x, o = _take(buf, o, (Km * 3,))
-    fin = x.reshape((Km, 3))
-    x, o = _take(buf, o, (Km * 3,))
-    min_ = x.reshape((Km, 3))
-    # mass-matrix composites and the generalized force per element strain
-    x, o = _take(buf, o, (N * 36,))
-    Zown = x.reshape((N, 6, 6))
-    x, o = _take(buf, o, (N * 36,))
-    Mdiag = x.reshape((N, 6, 6))
-    x, o = _take(buf, o, (N,))
-    cm = x
-    x, o = _take(buf, o, (N * 3,))
-    cs = x.reshape((N, 3))
-    x, o = _take(buf, o, (N * 9,))
-    cJ = x.reshape((N, 3, 3))
-    x, o = _take(buf, o, (N * 18,))
-    Ap = x.reshape((N, 3, 6))
-    x, o = _take(buf, o, (N * 6,))
-    out6 = x.reshape((N, 6))
-    x, o = _take(buf, o, (36 * N * N,))
-    Mfull = x.reshape((6 * N, 6 * N))
-    return (eps, epsd, epsdd, nE, npp, na, nb, nw, npd, nwd, npdd, C, R, w, v, al, ac, A, B,
-            seps, sepsd, sepsdd, sk0, sE, sp, sa, sb, sw, spd, swd, spdd, gC, g5, kC, k5, Ak, Bk, F, Mo,
-            rc, IB, fin, min_, Zown, Mdiag, cm, cs, cJ, Ap, out6, Mfull)
+    e3, o = _t3(buf, o, 3, N, 6)  # element strains, rates, accelerations
+    nE, o = _t3(buf, o, N, 3, 3)  # element-end locals
+    n5, o = _t3(buf, o, 5, N, 3)
+    nab, o = _t4(buf, o, 2, N, 3, 6)
+    C, o = _t3(buf, o, N + 1, 3, 3)  # node recursion
+    r5, o = _t3(buf, o, 5, N + 1, 3)
+    AB, o = _t4(buf, o, 2, N, 3, 6)
+    s3, o = _t3(buf, o, 3, K, 6)  # stations: gathered strains and node states, locals, results
+    sk0, o = _t2(buf, o, K, 3)
+    sE, o = _t3(buf, o, K, 3, 3)
+    s5, o = _t3(buf, o, 5, K, 3)
+    sab, o = _t4(buf, o, 2, K, 3, 6)
+    gC, o = _t3(buf, o, K, 3, 3)
+    g5, o = _t3(buf, o, 5, K, 3)
+    kC, o = _t3(buf, o, K, 3, 3)
+    k5, o = _t3(buf, o, 5, K, 3)
+    kAB, o = _t4(buf, o, 2, K, 3, 6)
+    FM, o = _t3(buf, o, 2, K, 3)
+    rc, o = _t2(buf, o, Km, 3)  # mass stations
+    IB, o = _t3(buf, o, Km, 3, 3)
+    fm, o = _t3(buf, o, 2, Km, 3)
+    ZM, o = _t4(buf, o, 2, N, 6, 6)  # mass-matrix composites, generalized force per element strain
+    cm = buf[o:o + N]
+    o += N
+    cs, o = _t2(buf, o, N, 3)
+    cJ, o = _t3(buf, o, N, 3, 3)
+    Ap, o = _t3(buf, o, N, 3, 6)
+    out6, o = _t2(buf, o, N, 6)
+    Mfull, o = _t2(buf, o, 6 * N, 6 * N)
+    return (e3, nE, n5[0], nab[0], nab[1], n5[1], n5[2], n5[3], n5[4], C, r5, AB[0], AB[1], s3, sk0, sE,
+            s5[0], sab[0], sab[1], s5[1], s5[2], s5[3], s5[4], gC, g5, kC, k5, kAB[0], kAB[1], FM[0], FM[1],
+            rc, IB, fm[0], fm[1], ZM[0], ZM[1], cm, cs, cJ, Ap, out6, Mfull)
+
+
+@njit(cache=True)
+def _project_dofs(A, B, R, kR, Ak, Bk, elem, F, Mo, out6, cols, dest):  # type: ignore[no-untyped-def]
+    """dest (n,) = the station wrenches (F, Mo) projected on the generalized DOFs (J^T)."""
+    project_kernel(A, B, R, kR, Ak, Bk, elem, F, Mo, out6)
+    for a in range(cols.shape[0]):
+        c = cols[a]
+        dest[a] = out6[c // 6, c % 6]
+
+
+@njit(cache=True)
+def _rotate_jacobians(Cr, a, b, outA, outB):  # type: ignore[no-untyped-def]
+    """outA[k] = Cr[k] a[k], outB[k] = Cr[k] b[k]: (3, 6) Jacobian blocks turned by (3, 3) rotations."""
+    for k in range(outA.shape[0]):
+        for i in range(3):
+            for j in range(6):
+                sA = 0.0
+                sB = 0.0
+                for m in range(3):
+                    sA += Cr[k, i, m] * a[k, m, j]
+                    sB += Cr[k, i, m] * b[k, m, j]
+                outA[k, i, j] = sA
+                outB[k, i, j] = sB
 
 
 @njit(cache=True, nogil=True)
@@ -184,9 +138,12 @@ def evaluate_kernel(  # type: ignore[no-untyped-def]
     K = elem.shape[0]
     Km = mass.shape[0]
     n = cols.shape[0]
-    (eps, epsd, epsdd, nE, npp, na, nb, nw, npd, nwd, npdd, C, R, w, v, al, ac, A, B,
-     seps, sepsd, sepsdd, sk0, sE, sp, sa, sb, sw, spd, swd, spdd, gC, g5, kC, k5, Ak, Bk, F, Mo,
-     rc, IB, fin, min_, Zown, Mdiag, cm, cs, cJ, Ap, out6, Mfull) = _views(buf, N, K, Km)
+    (e3, nE, npp, na, nb, nw, npd, nwd, npdd, C, r5, A, B, s3, sk0, sE, sp, sa, sb, sw, spd, swd, spdd,
+     gC, g5, kC, k5, Ak, Bk, F, Mo, rc, IB, fin, min_, Zown, Mdiag, cm, cs, cJ, Ap, out6, Mfull) = _views(buf, N, K, Km)
+    eps, epsd, epsdd = e3[0], e3[1], e3[2]
+    seps, sepsd, sepsdd = s3[0], s3[1], s3[2]
+    R, w, v, al, ac = r5[0], r5[1], r5[2], r5[3], r5[4]  # node states (g5 and k5 in the same order)
+    kR, kw, kv, kal, ka = k5[0], k5[1], k5[2], k5[3], k5[4]
     level = 2 if moving else 0
     # full strains (rigid ones zero)
     for e in range(N):
@@ -205,90 +162,43 @@ def evaluate_kernel(  # type: ignore[no-untyped-def]
     # element ends and the recursion from the root
     element_local_kernel(eps, k0, lengths, epsd, epsdd, level, True, nE, npp, na, nb, nw, npd, nwd, npdd)
     recursion_kernel(C0, R0, nE, npp, nw, npd, nwd, npdd, level, C, R, w, v, al, ac)
-    for e in range(N):
-        for i in range(3):
-            for j in range(6):
-                sA = 0.0
-                sB = 0.0
-                for m in range(3):
-                    sA += C[e, i, m] * na[e, m, j]
-                    sB += C[e, i, m] * nb[e, m, j]
-                A[e, i, j] = sA
-                B[e, i, j] = sB
+    _rotate_jacobians(C, na, nb, A, B)
     # Stations. The first n_nodes are the nodes themselves (element 0 at sigma 0, then each
     # element's end): the recursion already holds them, bit for bit what the station pass gives.
     nn = n_nodes
-    kR = k5[0]
-    kw = k5[1]
-    kv = k5[2]
-    kal = k5[3]
-    ka = k5[4]
-    for k in range(nn):
-        for i in range(3):
-            kR[k, i] = R[k, i]
-            kw[k, i] = w[k, i]
-            kv[k, i] = v[k, i]
-            kal[k, i] = al[k, i]
-            ka[k, i] = ac[k, i]
-            for j in range(3):
-                kC[k, i, j] = C[k, i, j]
-            for j in range(6):
-                Ak[k, i, j] = 0.0 if k == 0 else A[k - 1, i, j]
-                Bk[k, i, j] = 0.0 if k == 0 else B[k - 1, i, j]
+    k5[:, :nn] = r5[:, :nn]
+    kC[:nn] = C[:nn]
+    Ak[0] = 0.0
+    Bk[0] = 0.0
+    Ak[1:nn] = A[:nn - 1]
+    Bk[1:nn] = B[:nn - 1]
     # The mass stations: own element's local motion composed with its start node's state.
     for k in range(nn, K):
         e = elem[k]
-        for j in range(6):
-            seps[k, j] = eps[e, j]
-            sepsd[k, j] = epsd[e, j]
-            sepsdd[k, j] = epsdd[e, j]
-        for i in range(3):
-            sk0[k, i] = k0[e, i]
-            g5[0, k, i] = R[e, i]
-            g5[1, k, i] = w[e, i]
-            g5[2, k, i] = v[e, i]
-            g5[3, k, i] = al[e, i]
-            g5[4, k, i] = ac[e, i]
-            for j in range(3):
-                gC[k, i, j] = C[e, i, j]
+        s3[:, k] = e3[:, e]
+        sk0[k] = k0[e]
+        g5[:, k] = r5[:, e]
+        gC[k] = C[e]
     element_local_kernel(seps[nn:], sk0[nn:], sigma[nn:], sepsd[nn:], sepsdd[nn:], level, True, sE[nn:], sp[nn:],
                          sa[nn:], sb[nn:], sw[nn:], spd[nn:], swd[nn:], spdd[nn:])
     combine_kernel(gC[nn:], g5[0, nn:], g5[1, nn:], g5[2, nn:], g5[3, nn:], g5[4, nn:], sE[nn:], sp[nn:], sw[nn:],
                    spd[nn:], swd[nn:], spdd[nn:], level, kC[nn:], kR[nn:], kw[nn:], kv[nn:], kal[nn:], ka[nn:])
-    for k in range(nn, K):
-        for i in range(3):
-            for j in range(6):
-                sA = 0.0
-                sB = 0.0
-                for m in range(3):
-                    sA += gC[k, i, m] * sa[k, m, j]
-                    sB += gC[k, i, m] * sb[k, m, j]
-                Ak[k, i, j] = sA
-                Bk[k, i, j] = sB
+    _rotate_jacobians(gC[nn:], sa[nn:], sb[nn:], Ak[nn:], Bk[nn:])
     inertia_kernel(kC[nn:], offset, inertia, mass, kw[nn:], kal[nn:], ka[nn:], moving, rc, IB, fin, min_)
     # inertial forces
     if moving:
-        for k in range(K):
-            for i in range(3):
-                F[k, i] = 0.0
-                Mo[k, i] = 0.0
-        for m in range(Km):
-            for i in range(3):
-                F[nn + m, i] = fin[m, i]
-                Mo[nn + m, i] = min_[m, i]
-        project_kernel(A, B, R, kR, Ak, Bk, elem, F, Mo, out6)
-        for a in range(n):
-            c = cols[a]
-            inertial[a] = out6[c // 6, c % 6]
+        F[:] = 0.0
+        Mo[:] = 0.0
+        F[nn:nn + Km] = fin
+        Mo[nn:nn + Km] = min_
+        _project_dofs(A, B, R, kR, Ak, Bk, elem, F, Mo, out6, cols, inertial)
     else:
         for a in range(n):
             inertial[a] = 0.0
     # applied loads
     if want_applied:
-        for k in range(K):
-            for i in range(3):
-                F[k, i] = 0.0
-                Mo[k, i] = 0.0
+        F[:] = 0.0
+        Mo[:] = 0.0
         for k in range(nn):
             for i in range(3):
                 if lflag[0]:
@@ -320,10 +230,7 @@ def evaluate_kernel(  # type: ignore[no-untyped-def]
                 Mo[k, 0] += rc[m, 1] * f2 - rc[m, 2] * f1
                 Mo[k, 1] += rc[m, 2] * f0 - rc[m, 0] * f2
                 Mo[k, 2] += rc[m, 0] * f1 - rc[m, 1] * f0
-        project_kernel(A, B, R, kR, Ak, Bk, elem, F, Mo, out6)
-        for a in range(n):
-            c = cols[a]
-            applied[a] = out6[c // 6, c % 6]
+        _project_dofs(A, B, R, kR, Ak, Bk, elem, F, Mo, out6, cols, applied)
     else:
         for a in range(n):
             applied[a] = 0.0
@@ -345,15 +252,12 @@ def evaluate_kernel(  # type: ignore[no-untyped-def]
                 rot += kw[k, i] * (IB[m, i, 0] * wx + IB[m, i, 1] * wy + IB[m, i, 2] * wz)
             T += mass[m] * (vx * vx + vy * vy + vz * vz) + rot
         energy[0] = 0.5 * T
-    for k in range(nn):
-        for i in range(3):
-            nodes_out[0, k, i] = kR[k, i]
-            nodes_out[1, k, i] = kv[k, i]
-            nodes_out[2, k, i] = kw[k, i]
-            nodes_out[3, k, i] = ka[k, i]
-            nodes_out[4, k, i] = kal[k, i]
-            for j in range(3):
-                rot_out[k, i, j] = kC[k, i, j]
+    nodes_out[0] = kR[:nn]
+    nodes_out[1] = kv[:nn]
+    nodes_out[2] = kw[:nn]
+    nodes_out[3] = ka[:nn]
+    nodes_out[4] = kal[:nn]
+    rot_out[:] = kC[:nn]
 
 
 @njit(cache=True)
@@ -519,11 +423,44 @@ def _norm(x):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, nogil=True)
+def pack_follower_kernel(rotations, forces, moments, gravity, lnode, lgrav, lflag):  # type: ignore[no-untyped-def]
+    """The workspace's loads from nodal forces and moments in B (N+1, 3) turned into follower
+    loads in each node's frame G (``C_BG^T f``, AeroLoads.beam_loads), plus ``gravity`` (3,) when
+    it has 3 entries (none when empty)."""
+    nn = forces.shape[0]
+    for k in range(nn):
+        for i in range(3):
+            lnode[2, k, i] = rotations[k, 0, i] * forces[k, 0] + rotations[k, 1, i] * forces[k, 1] + rotations[k, 2, i] * forces[k, 2]
+            lnode[3, k, i] = rotations[k, 0, i] * moments[k, 0] + rotations[k, 1, i] * moments[k, 1] + rotations[k, 2, i] * moments[k, 2]
+    for i in range(7):
+        lflag[i] = False
+    lflag[2] = True
+    lflag[3] = True
+    if gravity.shape[0] == 3:
+        for i in range(3):
+            lgrav[i] = gravity[i]
+        lflag[6] = True
+
+
+@njit(cache=True)
+def _scatter_strains(cols, q, qd, qdd, out):  # type: ignore[no-untyped-def]
+    """out (3, N, 6): the full strains, rates and accelerations of the DOF vectors (rigid ones 0)."""
+    out[:] = 0.0
+    for a in range(cols.shape[0]):
+        c = cols[a]
+        e = c // 6
+        j = c - 6 * e
+        out[0, e, j] = q[a]
+        out[1, e, j] = qd[a]
+        out[2, e, j] = qdd[a]
+
+
+@njit(cache=True, nogil=True)
 def newmark_kernel(  # type: ignore[no-untyped-def]
     q0, qd0, qdd0, dt, alpha, beta, gamma, Kmat, Cmat, D, old, tol, max_iterations, refresh_after,
     lengths, k0, R0, C0, elem, sigma, n_nodes, mass, offset, inertia, qw, cols,
     lnode, ldist, lgrav, lflag, have_loads, buf, inertial, applied, Mm, S, held, rho, vec, nodes_out, rot_out, energy,
-    q, qd, qdd, info,
+    q, qd, qdd, strains_out, info,
 ):
     """One Newmark attempt with modified Newton (NewmarkIntegrator._attempt, same semantics).
 
@@ -531,8 +468,10 @@ def newmark_kernel(  # type: ignore[no-untyped-def]
     the iteration matrix: with ``held`` it already holds one from an earlier step (same dt), used
     while each iteration cuts the residual by ``rho`` or more, else rebuilt at the current iterate.
     Writes the final iterate to q, qd, qdd, the nodal kinematics of the last evaluation to
-    ``nodes_out`` and ``info`` = [converged, iterations, residual, S holds a factor, factorizations].
-    ``vec`` is (3, n) scratch.
+    ``nodes_out`` and ``info`` = [converged, iterations, residual, S holds a factor, factorizations,
+    strain energy]; when converged, also the full (N, 6) strains, rates and accelerations to
+    ``strains_out`` (3, N, 6) and the strain energy ``1/2 q^T K q`` to info[5] (what the state's
+    message carries). ``vec`` is (3, n) scratch.
     """
     n = q0.shape[0]
     a, b, g = alpha, beta, gamma
@@ -579,6 +518,14 @@ def newmark_kernel(  # type: ignore[no-untyped-def]
             info[2] = res
             info[3] = 1.0 if have_chol else 0.0
             info[4] = factorizations
+            _scatter_strains(cols, q, qd, qdd, strains_out)
+            u = 0.0
+            for i in range(n):
+                ki = 0.0
+                for j in range(n):
+                    ki += Kmat[i, j] * q[j]
+                u += q[i] * ki
+            info[5] = 0.5 * u
             return
         if stale and not refresh and res > rho * res_prev:
             # the held factor no longer contracts fast: rebuild it here (the same iterate,
@@ -611,6 +558,31 @@ def newmark_kernel(  # type: ignore[no-untyped-def]
     info[4] = factorizations
 
 
+class NewmarkOut:
+    """What :meth:`Workspace.newmark` returns: the final iterate (q, qd, qdd), the nodal kinematics
+    of its last evaluation (``nodes`` (5, N+1, 3) as in evaluate_kernel, ``rot`` (N+1, 3, 3)), and,
+    when converged, the full strains (3, N, 6) and the (kinetic, strain) energies of the state."""
+
+    __slots__ = ("q", "qd", "qdd", "nodes", "rot", "strains", "converged", "iterations", "residual",
+                 "factor_valid", "factorizations", "energies")
+
+    def __init__(self, q, qd, qdd, nodes, rot, strains) -> None:  # type: ignore[no-untyped-def]
+        self.q, self.qd, self.qdd, self.nodes, self.rot, self.strains = q, qd, qdd, nodes, rot, strains
+        self.converged = False
+        self.iterations = 0
+        self.residual = math.inf
+        self.factor_valid = False
+        self.factorizations = 0
+        self.energies: tuple[float, float] | None = None
+
+    def kinematics(self):  # type: ignore[no-untyped-def]
+        """The nodal kinematics as a BeamKinematics (views of the output arrays, no copies)."""
+        from .kinematics import BeamKinematics
+
+        nd = self.nodes
+        return BeamKinematics(nd[0], self.rot, nd[1], nd[2], nd[3], nd[4])
+
+
 class Workspace:
     """The constant arrays of one beam and the scratch of its compiled evaluation and step.
 
@@ -641,7 +613,7 @@ class Workspace:
         self.vec = np.zeros((3, n))
         self.nodes = np.zeros((5, N + 1, 3))
         self.rot = np.zeros((N + 1, 3, 3))
-        self.info = np.zeros(5)
+        self.info = np.zeros(6)
         # the kinetic energy of the last moving evaluation, and the (q, qd) it was at
         self.energy = np.zeros(1)
         self.energy_q = np.full(n, np.nan)
@@ -686,24 +658,31 @@ class Workspace:
 
     def newmark(self, q0, qd0, qdd0, dt, alpha, beta, gamma, K, C, D, old, tol, max_iterations,  # type: ignore[no-untyped-def]
                 refresh_after, have_loads, factor, held, rho):
-        """One Newmark attempt: returns (q, qd, qdd, converged, iterations, residual, factor holds a
-        factor, factorizations). ``factor`` (n, n) is the caller's iteration-matrix factor, held
-        (``held``) from an earlier step or rebuilt (newmark_kernel)."""
+        """One Newmark attempt into fresh output arrays: returns a :class:`NewmarkOut`. ``factor``
+        (n, n) is the caller's iteration-matrix factor, held (``held``) from an earlier step or
+        rebuilt (newmark_kernel)."""
         n = q0.size
-        q, qd, qdd = np.empty(n), np.empty(n), np.empty(n)
+        N1 = self.nodes.shape[1]
+        out = NewmarkOut(np.empty(n), np.empty(n), np.empty(n), np.empty((5, N1, 3)), np.empty((N1, 3, 3)),
+                         np.empty((3, N1 - 1, 6)))
         info = self.info
         newmark_kernel(
             q0, qd0, qdd0, float(dt), float(alpha), float(beta), float(gamma), K, C, D, old, float(tol),
             int(max_iterations), int(refresh_after), *self.geometry(), self.lnode, self.ldist, self.lgrav,
             self.lflag, bool(have_loads), self.buf, self.inertial, self.applied, self.M, factor, bool(held),
-            float(rho), self.vec, self.nodes, self.rot, self.energy, q, qd, qdd, info,
+            float(rho), self.vec, out.nodes, out.rot, self.energy, out.q, out.qd, out.qdd, out.strains, info,
         )
-        converged = bool(info[0] > 0.5)
-        if converged:  # the last evaluation was at the returned iterate
-            self._energy_at(q, qd)
+        out.converged = bool(info[0] > 0.5)
+        out.iterations = int(info[1])
+        out.residual = float(info[2])
+        out.factor_valid = bool(info[3] > 0.5)
+        out.factorizations = int(info[4])
+        if out.converged:  # the last evaluation was at the returned iterate
+            self._energy_at(out.q, out.qd)
+            out.energies = (float(self.energy[0]), float(info[5]))
         else:
             self.energy_q[:] = np.nan
-        return q, qd, qdd, converged, int(info[1]), float(info[2]), bool(info[3] > 0.5), int(info[4])
+        return out
 
     def node_kinematics(self):  # type: ignore[no-untyped-def]
         """Copies of the last evaluation's nodal kinematics, as a BeamKinematics."""

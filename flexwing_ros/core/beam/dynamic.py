@@ -70,7 +70,9 @@ class StepResult:
     final scaled residual norm.
 
     ``kinematics``: the nodal kinematics at the returned state (from the converged iterate's own
-    evaluation, so callers need not recompute them), or None when not converged.
+    evaluation, so callers need not recompute them), or None when not converged. ``strains``
+    ((3, N, 6): full strains, rates, accelerations) and ``energies`` ((kinetic, strain), J) of the
+    returned state, when the compiled step had them at hand (else None: compute them from the state).
     """
 
     state: BeamState
@@ -78,6 +80,8 @@ class StepResult:
     iterations: int
     residual: float
     kinematics: BeamKinematics | None = None
+    strains: FloatArray | None = None
+    energies: tuple[float, float] | None = None
 
 
 class NewmarkIntegrator:
@@ -126,6 +130,7 @@ class NewmarkIntegrator:
         self.damping = np.zeros((n, n)) if damping is None else np.asarray(damping, float)
         if self.damping.shape != (n, n):
             raise ValueError(f"`damping` must have shape ({n}, {n})")
+        self._damping_c = np.ascontiguousarray(self.damping)
         self.tol = tol
         self.max_iterations = max_iterations
         self.raise_on_failure = raise_on_failure
@@ -144,22 +149,28 @@ class NewmarkIntegrator:
         self._factor = np.zeros((n, n))
         self._chol: tuple[FloatArray, bool] | None = None
         self._held_state: BeamState | None = None
+        self._held_start: BeamState | None = None
         self._held_dt = 0.0
         self._held_compiled = False
 
     def _holds_for(self, state: BeamState, dt: float, compiled: bool) -> bool:
         """Whether the held factor serves a step from ``state`` by ``dt`` (it continues the last)."""
-        return (self.hold_rate > 0.0 and self._held_state is not None and state is self._held_state
+        return (self.hold_rate > 0.0 and self._held_state is not None
+                and (state is self._held_state or state is self._held_start)
                 and dt == self._held_dt and compiled == self._held_compiled)
 
-    def _hold(self, result: StepResult, dt: float, compiled: bool, valid: bool) -> None:
-        self._held_state = result.state if (valid and result.converged) else None
+    def _hold(self, start: BeamState, result: StepResult, dt: float, compiled: bool, valid: bool) -> None:
+        # held for the step that continues this one, and for this step taken again from the same
+        # start (a predictor-corrector pass under corrected loads)
+        ok = valid and result.converged
+        self._held_state = result.state if ok else None
+        self._held_start = start if ok else None
         self._held_dt = dt
         self._held_compiled = compiled
 
     def reset(self) -> None:
         """Drop the held factor: the next step builds the iteration matrix at its predictor."""
-        self._held_state = None
+        self._held_state = self._held_start = None
         self._chol = None
 
     def initial_state(
@@ -208,7 +219,7 @@ class NewmarkIntegrator:
             return StepResult(first.state, False, res.iterations + first.iterations, first.residual)
         second = self._subdivided(first.state, 0.5 * dt, loads, depth + 1)
         return StepResult(second.state, second.converged, res.iterations + first.iterations + second.iterations,
-                          second.residual, second.kinematics)
+                          second.residual, second.kinematics, second.strains, second.energies)
 
     def _attempt(self, state: BeamState, dt: float, loads: BeamLoads | None) -> StepResult:
         """One Newmark step with modified Newton; never raises."""
@@ -247,7 +258,7 @@ class NewmarkIntegrator:
             if res <= self.tol * ref + self.tol * 1e-8:
                 out = StepResult(BeamState(q, qd, qdd, state.t + dt), True, it - 1, res, ev.nodes)
                 self._chol = chol
-                self._hold(out, dt, False, chol is not None)
+                self._hold(state, out, dt, False, chol is not None)
                 return out
             if stale and not refresh and res > self.hold_rate * res_prev:
                 refresh = True  # the held factor no longer contracts fast: rebuild it here
@@ -268,29 +279,39 @@ class NewmarkIntegrator:
             qd = qd + g / (b * dt) * dq
             qdd = qdd + dq / (b * dt * dt)
         out = StepResult(BeamState(q, qd, qdd, state.t + dt), False, self.max_iterations, res)
-        self._hold(out, dt, False, False)
+        self._hold(state, out, dt, False, False)
         return out
 
     def _attempt_compiled(self, state: BeamState, dt: float, loads: BeamLoads | None) -> StepResult:
-        """:meth:`_attempt` as one compiled call (:func:`._step.newmark_kernel`), same semantics."""
+        """:meth:`_attempt` as one compiled call (:func:`._step.newmark_kernel`), same semantics.
+
+        ``loads`` may also be an object with ``pack(beam) -> bool`` that writes itself into the
+        beam's workspace (coupling.AeroLoads' follower form, packed by a kernel)."""
         beam = self.beam
         ws = beam.workspace()
-        K, C = beam.stiffness, np.ascontiguousarray(self.damping)
-        q0, qd0, qdd0 = (np.ascontiguousarray(x, dtype=float) for x in (state.q, state.qd, state.qdd))
-        have_loads = beam.pack_loads(loads)
+        K, C = beam.stiffness, self._damping_c
+        q0, qd0, qdd0 = state.q, state.qd, state.qdd
+        if not (q0.flags.c_contiguous and qd0.flags.c_contiguous and qdd0.flags.c_contiguous
+                and q0.dtype == qd0.dtype == qdd0.dtype == np.float64):
+            q0, qd0, qdd0 = (np.ascontiguousarray(x, dtype=float) for x in (q0, qd0, qdd0))
+        pack = getattr(loads, "pack", None)
+        have_loads = pack(beam) if pack is not None else beam.pack_loads(loads)
         old = ws.zero
         if self.alpha != 0.0:
             old = C @ qd0 + K @ q0
             if have_loads:
                 ws.evaluate(q0, None, None, False, False, True)
                 old = old - ws.applied
-        q, qd, qdd, converged, iterations, res, valid, nfac = ws.newmark(
+        out = ws.newmark(
             q0, qd0, qdd0, dt, self.alpha, self.beta, self.gamma, K, C, beam.dof_scale, old, self.tol,
             self.max_iterations, self.refresh_after, have_loads, self._factor,
             self._holds_for(state, dt, True), self.hold_rate,
         )
-        self.factorizations += nfac
-        kin = ws.node_kinematics() if converged else None
-        out = StepResult(BeamState(q, qd, qdd, state.t + dt), converged, iterations, res, kin)
-        self._hold(out, dt, True, valid)
-        return out
+        self.factorizations += out.factorizations
+        if out.converged:
+            res = StepResult(BeamState(out.q, out.qd, out.qdd, state.t + dt), True, out.iterations, out.residual,
+                             out.kinematics(), out.strains, out.energies)
+        else:
+            res = StepResult(BeamState(out.q, out.qd, out.qdd, state.t + dt), False, out.iterations, out.residual)
+        self._hold(state, res, dt, True, out.factor_valid)
+        return res

@@ -456,6 +456,21 @@ class StrainBeam:
             ws.lflag[i] = True
         return True
 
+    def pack_follower(self, forces: FloatArray, moments: FloatArray, rotations: FloatArray,
+                      gravity: FloatArray | None) -> bool:
+        """Pack nodal forces and moments in B, held as followers of the nodes' frames at
+        ``rotations`` (N+1, 3, 3), plus ``gravity`` (3,) or None, into the workspace (the compiled
+        :meth:`pack_loads` of ``AeroLoads.beam_loads``); True (there are loads)."""
+        nn = self.n_elements + 1
+        f = _shape(forces, (nn, 3), "forces")
+        m = _shape(moments, (nn, 3), "moments")
+        C = _shape(rotations, (nn, 3, 3), "rotations")
+        g = _NO_GRAVITY if gravity is None else _shape(gravity, (3,), "gravity")
+        ws = self.workspace()
+        c = np.ascontiguousarray
+        _step.pack_follower_kernel(c(C), c(f), c(m), c(g), ws.lnode, ws.lgrav, ws.lflag)
+        return True
+
     def _evaluate_compiled(
         self, q: FloatArray, qd: FloatArray | None, qdd: FloatArray | None, loads: BeamLoads | None,
         mass_matrix: bool,
@@ -576,5 +591,7 @@ def _shape(x: FloatArray, shape: tuple[int, ...], name: str) -> FloatArray:
         raise ValueError(f"`{name}` must have shape {shape}, got {a.shape}")
     return a
 
+
+_NO_GRAVITY = np.zeros(0)
 
 __all__ = ["BeamLoads", "Evaluation", "StrainBeam"]
