@@ -1,5 +1,12 @@
-"""The same config and seed give the same bag as the reference recorded before the "one house"
-refactor (test/data/reference_small_bag: test/nodes/small.yaml, seed 3, inproc).
+"""The same config and seed give the same bag as the reference (test/data/reference_small_bag:
+test/nodes/small.yaml, seed 3, inproc), first recorded before the "one house" refactor.
+
+Regenerated once since, when the beam's Newton iteration matrix came to be held from step to step
+(core/beam/dynamic.py): the converged states moved within the Newton tolerance (tol 1e-8 of the
+force scale) of the old ones, as a modified Newton with another matrix must. Against the old
+reference: strains by 1e-9 of their largest value, strain rates by 3e-7 and strain accelerations
+by 3e-6 (the same change of q times gamma/(beta dt) = 1e3 and 1/(beta dt^2) = 1e6), positions and
+loads by 2e-9; the Newton iteration counts went from 2 to 3 on some steps.
 
 Every message of every topic is compared field by field: integers, strings and bools (stamps,
 frame ids, sequence numbers, flags) exactly, floats to round-off. Bytes cannot be compared across

@@ -5,7 +5,7 @@ residual is exact, so a held run and a run that builds the factor every step bot
 Newton tolerance of the same Newmark solution. Their states differ by what the last correction
 left: the scaled residual is <= tol x the force scale, and one solve with the iteration matrix
 maps it to a state change of about tol x |q| x (the matrix's condition in the scaled units, ~1e3
-here). Measured on the tunnel's beam (tol 1e-8): 2e-9 of the largest strain over 40 steps; the
+here). Measured on the tunnel's beam (tol 1e-8): 1.1e-8 of the largest strain over 200 steps; the
 bound 1e-6 sits well above that and far below a wrong step (a missing load or mass term moves
 the states by 1e-3 or more).
 """

@@ -12,8 +12,8 @@ flexwing_config: "name: small-test\nwing:\n  span: 0.9\n  chord: 0.1\n  elements
   \ horseshoe, wake_merge_ratio: 0.25}\ntunnel: {speed: 14.0, schedule: null, settle_time:\
   \ 0.01}\ngust:\n  kind: one_minus_cosine\n  frequency_hz: 2.0\n  blade_amplitude_deg:\
   \ 5.0\n  coefficient: null\n  distance: 2.0\n  blade_chord: 0.3\n  blade_span: 2.0\n\
-  \  blade_spacing: 0.6\n  blade_pivot: 0.25\n  finite_span: true\n  ramp_cycles:\
-  \ 0.0\n  length: 0.28\n  amplitude: 0.5\n  samples: []\n  servo: {bandwidth_hz:\
+  \  blade_spacing: 0.6\n  blade_pivot: 0.25\n  finite_span: true\n  model: vortex\n\
+  \  ramp_cycles: 0.0\n  length: 0.28\n  amplitude: 0.5\n  samples: []\n  servo: {bandwidth_hz:\
   \ 12.0, damping_ratio: 0.7, rate_limit_deg_s: 400.0, travel_deg: 7.0, linkage_gain:\
   \ 1.0,\n    backlash_deg: 0.0}\nsensors:\n  fbg:\n    stations: [0.1, 0.3, 0.5,\
   \ 0.7, 0.9]\n    faces: [flap]\n    rate_hz: 500.0\n    noise_pm: 1.0\n    resolution_pm:\
