@@ -38,6 +38,7 @@ import math
 import numpy as np
 
 from flexwing_ros.core._backend import njit
+from flexwing_ros.core.aero.biot_savart import distance, segment_term
 
 FOUR_PI = 4.0 * math.pi
 #: Relative residual the refined solve reaches (module doc).
@@ -57,78 +58,61 @@ V_INF, V_R0, V_O, V_REF, V_AXIS, V_UP = 0, 1, 4, 5, 6, 7
 
 
 @njit(cache=True, nogil=True, fastmath=_FM, error_model="numpy")
-def unit_influence(px, py, pz, ax, ay, az, bx, by, bz, core2, out, s):  # type: ignore[no-untyped-def]
-    """out[s, :, p]: velocity at the points (px, py, pz) of the unit segment a -> b (1/m)."""
-    n_p = px.shape[0]
-    for p in range(n_p):
-        r1x = px[p] - ax
-        r1y = py[p] - ay
-        r1z = pz[p] - az
-        r2x = px[p] - bx
-        r2y = py[p] - by
-        r2z = pz[p] - bz
-        r0x = r1x - r2x
-        r0y = r1y - r2y
-        r0z = r1z - r2z
-        cx = r1y * r2z - r1z * r2y
-        cy = r1z * r2x - r1x * r2z
-        cz = r1x * r2y - r1y * r2x
-        cr2 = cx * cx + cy * cy + cz * cz
-        n1sq = r1x * r1x + r1y * r1y + r1z * r1z
-        n2sq = r2x * r2x + r2y * r2y + r2z * r2z
-        ok = (cr2 > core2 * (r0x * r0x + r0y * r0y + r0z * r0z)) & (n1sq > core2) & (n2sq > core2)
-        cr2s = cr2 if ok else 1.0
-        n1 = math.sqrt(n1sq if ok else 1.0)
-        n2 = math.sqrt(n2sq if ok else 1.0)
-        proj = ((r0x * r1x + r0y * r1y + r0z * r1z) * n2 - (r0x * r2x + r0y * r2y + r0z * r2z) * n1) / (
-            FOUR_PI * cr2s * n1 * n2
-        )
-        f = proj if ok else 0.0
-        out[s, 0, p] = f * cx
-        out[s, 1, p] = f * cy
-        out[s, 2, p] = f * cz
+def vertex_distances(pts, verts, n_v, core2, dist):  # type: ignore[no-untyped-def]
+    """dist[v, p] = |pts[:, p] - verts[:, v]| beyond the cut-off, else 0 (biot_savart.distance),
+    for the first n_v vertices (3, V): computed once per vertex and point, shared by the two to
+    four segments that meet at the vertex (the square root is the costly part of a term)."""
+    px, py, pz = pts[0], pts[1], pts[2]
+    for v in range(n_v):
+        ax, ay, az = verts[0, v], verts[1, v], verts[2, v]
+        row = dist[v]
+        for p in range(px.shape[0]):
+            row[p] = distance(px[p], py[p], pz[p], ax, ay, az, core2)
 
 
 @njit(cache=True, nogil=True, fastmath=_FM, error_model="numpy")
-def add_velocity(px, py, pz, ax, ay, az, bx, by, bz, g, core2, vx, vy, vz):  # type: ignore[no-untyped-def]
-    """(vx, vy, vz)[p] += velocity at the points of the segment a -> b carrying g (m/s)."""
-    n_p = px.shape[0]
-    for p in range(n_p):
-        r1x = px[p] - ax
-        r1y = py[p] - ay
-        r1z = pz[p] - az
-        r2x = px[p] - bx
-        r2y = py[p] - by
-        r2z = pz[p] - bz
-        r0x = r1x - r2x
-        r0y = r1y - r2y
-        r0z = r1z - r2z
-        cx = r1y * r2z - r1z * r2y
-        cy = r1z * r2x - r1x * r2z
-        cz = r1x * r2y - r1y * r2x
-        cr2 = cx * cx + cy * cy + cz * cz
-        n1sq = r1x * r1x + r1y * r1y + r1z * r1z
-        n2sq = r2x * r2x + r2y * r2y + r2z * r2z
-        ok = (cr2 > core2 * (r0x * r0x + r0y * r0y + r0z * r0z)) & (n1sq > core2) & (n2sq > core2)
-        cr2s = cr2 if ok else 1.0
-        n1 = math.sqrt(n1sq if ok else 1.0)
-        n2 = math.sqrt(n2sq if ok else 1.0)
-        proj = ((r0x * r1x + r0y * r1y + r0z * r1z) * n2 - (r0x * r2x + r0y * r2y + r0z * r2z) * n1) / (
-            FOUR_PI * cr2s * n1 * n2
-        )
-        f = g * proj if ok else 0.0
-        vx[p] += f * cx
-        vy[p] += f * cy
-        vz[p] += f * cz
+def unit_field(pts, verts, ia, ib, n_seg, dist, core2, out):  # type: ignore[no-untyped-def]
+    """out[s, :, p]: velocity at the points pts (3, P) of the unit segment s from vertex ia[s] to
+    vertex ib[s] of verts (3, V), for the first n_seg segments (1/m); dist from
+    :func:`vertex_distances`. The loop over the points is innermost and vectorizes."""
+    px, py, pz = pts[0], pts[1], pts[2]
+    for s in range(n_seg):
+        a, b = ia[s], ib[s]
+        ax, ay, az, bx, by, bz = verts[0, a], verts[1, a], verts[2, a], verts[0, b], verts[1, b], verts[2, b]
+        da, db = dist[a], dist[b]
+        for p in range(px.shape[0]):
+            f, cx, cy, cz = segment_term(px[p], py[p], pz[p], ax, ay, az, bx, by, bz, da[p], db[p], core2)
+            out[s, 0, p] = f * cx
+            out[s, 1, p] = f * cy
+            out[s, 2, p] = f * cz
+
+
+@njit(cache=True, nogil=True, fastmath=_FM, error_model="numpy")
+def add_field(pts, verts, ia, ib, gam, n_seg, dist, core2, v):  # type: ignore[no-untyped-def]
+    """v (3, P) += velocity at the points pts (3, P) of the first n_seg segments ia[s] -> ib[s]
+    of verts (3, V) carrying gam[s] (m/s): the wake's Biot-Savart loop (each point sums in
+    segment order, so the vectorized loop reassociates nothing)."""
+    px, py, pz = pts[0], pts[1], pts[2]
+    vx, vy, vz = v[0], v[1], v[2]
+    for s in range(n_seg):
+        a, b = ia[s], ib[s]
+        ax, ay, az, bx, by, bz = verts[0, a], verts[1, a], verts[2, a], verts[0, b], verts[1, b], verts[2, b]
+        da, db = dist[a], dist[b]
+        g = gam[s]
+        for p in range(px.shape[0]):
+            f, cx, cy, cz = segment_term(px[p], py[p], pz[p], ax, ay, az, bx, by, bz, da[p], db[p], core2)
+            f = g * f
+            vx[p] += f * cx
+            vy[p] += f * cy
+            vz[p] += f * cz
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def segments_velocity(pts, sa, sb, gam, n_seg, core2, v):  # type: ignore[no-untyped-def]
-    """v (3, P) += velocity at the points pts (3, P) of the first n_seg segments (3, S) sa -> sb
-    carrying gam (S,): the wake's Biot-Savart loop (benchmarks/bench_uvlm.py times it)."""
-    for s in range(n_seg):
-        add_velocity(pts[0], pts[1], pts[2], sa[0, s], sa[1, s], sa[2, s], sb[0, s], sb[1, s], sb[2, s], gam[s],
-                     core2, v[0], v[1], v[2])
+def lattice_velocity(pts, verts, n_v, ia, ib, gam, n_seg, core2, dist, v):  # type: ignore[no-untyped-def]
+    """v (3, P) += velocity at pts of the segments ia -> ib (carrying gam) of a lattice whose
+    n_v vertices are verts (3, V): the distances, then the terms (benchmarks/bench_uvlm.py)."""
+    vertex_distances(pts, verts, n_v, core2, dist)
+    add_field(pts, verts, ia, ib, gam, n_seg, dist, core2, v)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -210,18 +194,15 @@ def _cross(ax, ay, az, bx, by, bz):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, nogil=True, fastmath=_FM, error_model="numpy")
-def _segment_field(pts, vecs, mirror, core2, seg_a, seg_b, n_seg, infl, img, imgpts):  # type: ignore[no-untyped-def]
-    """infl[s, :, p] for the n_seg segments (3, S) a -> b: unit influences, with the image wing."""
-    px, py, pz = pts[0], pts[1], pts[2]
-    for s in range(n_seg):
-        unit_influence(px, py, pz, seg_a[0, s], seg_a[1, s], seg_a[2, s], seg_b[0, s], seg_b[1, s], seg_b[2, s],
-                       core2, infl, s)
+def _segment_field(pts, vecs, mirror, core2, verts, n_v, ia, ib, n_seg, dist, infl, img, imgpts):  # type: ignore[no-untyped-def]
+    """infl[s, :, p] for the n_seg segments ia -> ib of verts: unit influences, with the image wing."""
+    vertex_distances(pts, verts, n_v, core2, dist)
+    unit_field(pts, verts, ia, ib, n_seg, dist, core2, infl)
     if mirror:
-        qx, qy, qz = imgpts[0], imgpts[1], imgpts[2]
-        n_p = px.shape[0]
+        vertex_distances(imgpts, verts, n_v, core2, dist)
+        n_p = pts.shape[1]
         for s in range(n_seg):
-            unit_influence(qx, qy, qz, seg_a[0, s], seg_a[1, s], seg_a[2, s], seg_b[0, s], seg_b[1, s],
-                           seg_b[2, s], core2, img, 0)
+            unit_field(imgpts, verts, ia[s:s + 1], ib[s:s + 1], 1, dist, core2, img)
             for k in range(3):
                 r0 = vecs[V_R0, k]
                 r1 = vecs[V_R0 + 1, k]
@@ -345,7 +326,8 @@ def unpack(flat, m, n, kw):  # type: ignore[no-untyped-def]
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def solve_kernel(grid, rings, colloc, normals, areas, kin, gamma_old, gamma_prev, gw_old, wake_grid, starts,
-                 prm, vecs, infl, img, aic_t, minv_t, counters, seg_a, seg_b, wa, wb, ws, work):  # type: ignore[no-untyped-def]
+                 prm, vecs, infl, img, aic_t, minv_t, counters, verts, bia, bib, wverts, wia, wib, ws, dist,
+                 work):  # type: ignore[no-untyped-def]
     """The rest of the unsteady step (module doc); returns one fresh array (not a buffer) that
     :func:`unpack` splits into the step's results."""
     m, n = gamma_old.shape
@@ -368,24 +350,16 @@ def solve_kernel(grid, rings, colloc, normals, areas, kin, gamma_old, gamma_prev
             d2 = pts[2, p] - vecs[V_O, 2]
             for k in range(3):
                 ipts[k, p] = d0 * vecs[V_R0, k] + d1 * vecs[V_R0 + 1, k] + d2 * vecs[V_R0 + 2, k] + vecs[V_O, k]
-    # Bound segments (lattice.grid_segments order): spanwise (i, j) r[i, j+1] -> r[i, j], then
-    # chordwise (i, j) r[i, j] -> r[i+1, j].
+    # Bound segments (lattice.grid_segments order, StepBuffers.bia/bib): spanwise (i, j)
+    # r[i, j+1] -> r[i, j], then chordwise (i, j) r[i, j] -> r[i+1, j]; vertex (i, j) is i (N+1) + j.
     n_span = (m + 1) * n
-    s = 0
+    n1 = n + 1
     for i in range(m + 1):
-        for j in range(n):
+        for j in range(n1):
             for k in range(3):
-                seg_a[k, s] = rings[i, j + 1, k]
-                seg_b[k, s] = rings[i, j, k]
-            s += 1
-    for i in range(m):
-        for j in range(n + 1):
-            for k in range(3):
-                seg_a[k, s] = rings[i, j, k]
-                seg_b[k, s] = rings[i + 1, j, k]
-            s += 1
-    n_bound = s
-    _segment_field(pts, vecs, mirror, core2, seg_a, seg_b, n_bound, infl, img, ipts)
+                verts[k, i * n1 + j] = rings[i, j, k]
+    n_bound = bia.shape[0]
+    _segment_field(pts, vecs, mirror, core2, verts, (m + 1) * n1, bia, bib, n_bound, dist, infl, img, ipts)
     # Influence matrix, transposed: aic_t[l, p] = (ring l's velocity at p) . n_p.
     for i in range(m):
         for j in range(n):
@@ -412,15 +386,15 @@ def solve_kernel(grid, rings, colloc, normals, areas, kin, gamma_old, gamma_prev
     for r_ in range(1, kw):
         for j in range(n):
             gamma_wake[r_, j] = gw_old[r_ - 1, j]
-    # Merged groups: coarse ring grid rows wake[starts] + wake[kw] (row 0 on the trailing edge).
+    # Merged groups: coarse ring grid rows wake[starts] + wake[kw] (row 0 on the trailing edge),
+    # vertex (gi, j) at gi (N+1) + j of wverts.
     n_groups = starts.shape[0]
-    cg = np.empty((n_groups + 1, n + 1, 3))
     cgam = np.empty((n_groups, n))
     for gi in range(n_groups + 1):
         row = starts[gi] if gi < n_groups else kw
-        for j in range(n + 1):
+        for j in range(n1):
             for k in range(3):
-                cg[gi, j, k] = rings[m, j, k] if row == 0 else wake_grid[row, j, k]
+                wverts[k, gi * n1 + j] = rings[m, j, k] if row == 0 else wake_grid[row, j, k]
     for gi in range(n_groups):
         lo = starts[gi]
         hi = starts[gi + 1] if gi + 1 < n_groups else kw
@@ -435,27 +409,26 @@ def solve_kernel(grid, rings, colloc, normals, areas, kin, gamma_old, gamma_prev
         for j in range(n):
             g = (cgam[gi, j] if gi < n_groups else 0.0) - (cgam[gi - 1, j] if gi > 0 else 0.0)
             if g != 0.0:
-                for k in range(3):
-                    wa[k, sw] = cg[gi, j + 1, k]
-                    wb[k, sw] = cg[gi, j, k]
+                wia[sw] = gi * n1 + j + 1
+                wib[sw] = gi * n1 + j
                 ws[sw] = g
                 sw += 1
     for gi in range(n_groups):
-        for j in range(n + 1):
+        for j in range(n1):
             g = (cgam[gi, j] if j < n else 0.0) - (cgam[gi, j - 1] if j > 0 else 0.0)
             if g != 0.0:
-                for k in range(3):
-                    wa[k, sw] = cg[gi, j, k]
-                    wb[k, sw] = cg[gi + 1, j, k]
+                wia[sw] = gi * n1 + j
+                wib[sw] = (gi + 1) * n1 + j
                 ws[sw] = g
                 sw += 1
+    n_wv = (n_groups + 1) * n1
     vw = work[6:9]
     vi = work[9:12]
     vw[:, :] = 0.0
-    segments_velocity(pts, wa, wb, ws, sw, core2, vw)
+    lattice_velocity(pts, wverts, n_wv, wia, wib, ws, sw, core2, dist, vw)
     if mirror:
         vi[:, :] = 0.0
-        segments_velocity(ipts, wa, wb, ws, sw, core2, vi)
+        lattice_velocity(ipts, wverts, n_wv, wia, wib, ws, sw, core2, dist, vi)
         for p in range(n_p):
             a0, a1, a2 = vi[0, p], vi[1, p], vi[2, p]
             for k in range(3):
@@ -663,11 +636,19 @@ class StepBuffers:
         self.img = np.empty((1, 3, p))
         self.aic_t = np.empty((p, p))
         self.minv_t = np.empty((p, p))
-        self.seg_a = np.empty((3, n_bound))
-        self.seg_b = np.empty((3, n_bound))
-        self.wa = np.empty((3, n_wake))
-        self.wb = np.empty((3, n_wake))
+        n1 = n + 1
+        # Bound lattice vertices (3, (M+1)(N+1)) and its segments' vertex indices (solve_kernel).
+        self.verts = np.empty((3, (m + 1) * n1))
+        span = [(i * n1 + j + 1, i * n1 + j) for i in range(m + 1) for j in range(n)]
+        chord = [(i * n1 + j, (i + 1) * n1 + j) for i in range(m) for j in range(n1)]
+        ends = np.array(span + chord, dtype=np.int64).reshape(-1, 2)
+        self.bia = np.ascontiguousarray(ends[:, 0])
+        self.bib = np.ascontiguousarray(ends[:, 1])
+        self.wverts = np.empty((3, (g + 1) * n1))
+        self.wia = np.empty(n_wake, dtype=np.int64)
+        self.wib = np.empty(n_wake, dtype=np.int64)
         self.ws = np.empty(n_wake)
+        self.dist = np.empty((max(self.verts.shape[1], self.wverts.shape[1]), p))
         self.work = np.empty((19, p))
         self.zeros_grid = np.zeros((m + 1, n + 1, 3))
         # Python slices of the packed result (solve_kernel / unpack), computed once.
@@ -685,4 +666,4 @@ class StepBuffers:
         return [flat[a:b].reshape(shape) for a, b, shape in self._slices]
 
 
-__all__ = ["REFINE_SWEEPS", "REFINE_TOL", "StepBuffers", "geometry_kernel", "loads_kernel", "segments_velocity", "solve_kernel"]
+__all__ = ["REFINE_SWEEPS", "REFINE_TOL", "StepBuffers", "geometry_kernel", "loads_kernel", "lattice_velocity", "solve_kernel"]

@@ -102,54 +102,77 @@ def segment_velocity_numpy(
     return np.einsum("psk,s->pk", segment_influence_numpy(points, a, b, core), gamma)
 
 
+_FM = {"contract", "arcp", "nsz"}
+
+
+@njit(cache=True, nogil=True, fastmath=_FM, error_model="numpy")
+def segment_term(px, py, pz, ax, ay, az, bx, by, bz, n1, n2, core2):  # type: ignore[no-untyped-def]
+    """The one Biot-Savart term every compiled kernel inlines: (f, r1 x r2) with f the factor
+    r0 . (r1/|r1| - r2/|r2|) / (4 pi |r1 x r2|^2), so the unit segment a -> b induces f (r1 x r2)
+    at p (1/m). ``n1``, ``n2`` are |p - a|, |p - b| when they exceed the cut-off and 0 otherwise
+    (:func:`distance`): each lattice vertex's distance is computed once per point and shared by
+    the segments that meet there. Branch-free (selects), so the callers' loops vectorize; one
+    division over a common denominator instead of three."""
+    r1x = px - ax
+    r1y = py - ay
+    r1z = pz - az
+    r2x = px - bx
+    r2y = py - by
+    r2z = pz - bz
+    r0x = r1x - r2x
+    r0y = r1y - r2y
+    r0z = r1z - r2z
+    cx = r1y * r2z - r1z * r2y
+    cy = r1z * r2x - r1x * r2z
+    cz = r1x * r2y - r1y * r2x
+    cr2 = cx * cx + cy * cy + cz * cz
+    ok = (cr2 > core2 * (r0x * r0x + r0y * r0y + r0z * r0z)) & (n1 > 0.0) & (n2 > 0.0)
+    cr2s = cr2 if ok else 1.0
+    m1 = n1 if ok else 1.0
+    m2 = n2 if ok else 1.0
+    proj = ((r0x * r1x + r0y * r1y + r0z * r1z) * m2 - (r0x * r2x + r0y * r2y + r0z * r2z) * m1) / (
+        FOUR_PI * cr2s * m1 * m2
+    )
+    return (proj if ok else 0.0), cx, cy, cz
+
+
+@njit(cache=True, nogil=True, fastmath=_FM, error_model="numpy")
+def distance(px, py, pz, ax, ay, az, core2):  # type: ignore[no-untyped-def]
+    """|p - a| when it exceeds the cut-off radius (core2 = core^2), else 0 (the segments that end
+    at a then induce nothing at p: :func:`segment_term`)."""
+    dx = px - ax
+    dy = py - ay
+    dz = pz - az
+    nsq = dx * dx + dy * dy + dz * dz
+    return math.sqrt(nsq) if nsq > core2 else 0.0
+
+
 if HAVE_NUMBA:
 
     # Serial on purpose: with two threads on a busy 2-core machine (the tunnel's other nodes, or
     # parallel tests) OpenMP threads spin and throughput collapsed from 63 to 14 M interactions/s
     # (measured, benchmarks/bench_uvlm.py); the kernels are small enough for one core.
-    @njit(cache=True, fastmath={"contract", "arcp", "nsz"})
+    # Segments as structure of arrays (sa, sb: (3, S)), the segment loop innermost; fastmath only
+    # allows fused multiply-adds, reciprocals and signed zeros (no reassociation, no NaN
+    # assumptions): equal to the reference within 1e-12.
+    @njit(cache=True, fastmath=_FM)
     def _influence_nb(points, sa, sb, core):  # type: ignore[no-untyped-def]
-        # Same arithmetic as _velocity_nb (structure of arrays, branch-free, vectorizable).
         n_p, n_s = points.shape[0], sa.shape[1]
         out = np.empty((n_p, 3, n_s))
         core2 = core * core
         for i in range(n_p):
             px, py, pz = points[i, 0], points[i, 1], points[i, 2]
             for s in range(n_s):
-                r1x = px - sa[0, s]
-                r1y = py - sa[1, s]
-                r1z = pz - sa[2, s]
-                r2x = px - sb[0, s]
-                r2y = py - sb[1, s]
-                r2z = pz - sb[2, s]
-                r0x = r1x - r2x
-                r0y = r1y - r2y
-                r0z = r1z - r2z
-                cx = r1y * r2z - r1z * r2y
-                cy = r1z * r2x - r1x * r2z
-                cz = r1x * r2y - r1y * r2x
-                cr2 = cx * cx + cy * cy + cz * cz
-                n1sq = r1x * r1x + r1y * r1y + r1z * r1z
-                n2sq = r2x * r2x + r2y * r2y + r2z * r2z
-                ok = (cr2 > core2 * (r0x * r0x + r0y * r0y + r0z * r0z)) & (n1sq > core2) & (n2sq > core2)
-                cr2s = cr2 if ok else 1.0
-                n1 = math.sqrt(n1sq if ok else 1.0)
-                n2 = math.sqrt(n2sq if ok else 1.0)
-                # One division instead of three: (d1 / n1 - d2 / n2) / (4 pi cr2) over a common denominator.
-                proj = ((r0x * r1x + r0y * r1y + r0z * r1z) * n2 - (r0x * r2x + r0y * r2y + r0z * r2z) * n1) / (
-                    FOUR_PI * cr2s * n1 * n2
-                )
-                f = proj if ok else 0.0
+                ax, ay, az, bx, by, bz = sa[0, s], sa[1, s], sa[2, s], sb[0, s], sb[1, s], sb[2, s]
+                f, cx, cy, cz = segment_term(px, py, pz, ax, ay, az, bx, by, bz, distance(px, py, pz, ax, ay, az, core2),
+                                             distance(px, py, pz, bx, by, bz, core2), core2)
                 out[i, 0, s] = f * cx
                 out[i, 1, s] = f * cy
                 out[i, 2, s] = f * cz
         return out
 
-    @njit(cache=True, fastmath={"contract", "arcp", "nsz"})
+    @njit(cache=True, fastmath=_FM)
     def _velocity_nb(points, sa, sb, gamma, core):  # type: ignore[no-untyped-def]
-        # Segments as structure of arrays (sa, sb: (3, S)) and a branch-free inner loop so that
-        # LLVM vectorizes it; fastmath only allows fused multiply-adds, reciprocals and signed
-        # zeros (no reassociation, no NaN assumptions): equal to the reference within 1e-12.
         n_p, n_s = points.shape[0], sa.shape[1]
         out = np.zeros((n_p, 3))
         core2 = core * core
@@ -159,30 +182,10 @@ if HAVE_NUMBA:
             sy = 0.0
             sz = 0.0
             for s in range(n_s):
-                r1x = px - sa[0, s]
-                r1y = py - sa[1, s]
-                r1z = pz - sa[2, s]
-                r2x = px - sb[0, s]
-                r2y = py - sb[1, s]
-                r2z = pz - sb[2, s]
-                r0x = r1x - r2x
-                r0y = r1y - r2y
-                r0z = r1z - r2z
-                cx = r1y * r2z - r1z * r2y
-                cy = r1z * r2x - r1x * r2z
-                cz = r1x * r2y - r1y * r2x
-                cr2 = cx * cx + cy * cy + cz * cz
-                n1sq = r1x * r1x + r1y * r1y + r1z * r1z
-                n2sq = r2x * r2x + r2y * r2y + r2z * r2z
-                ok = (cr2 > core2 * (r0x * r0x + r0y * r0y + r0z * r0z)) & (n1sq > core2) & (n2sq > core2)
-                cr2s = cr2 if ok else 1.0
-                n1 = math.sqrt(n1sq if ok else 1.0)
-                n2 = math.sqrt(n2sq if ok else 1.0)
-                # One division instead of three: (d1 / n1 - d2 / n2) / (4 pi cr2) over a common denominator.
-                proj = ((r0x * r1x + r0y * r1y + r0z * r1z) * n2 - (r0x * r2x + r0y * r2y + r0z * r2z) * n1) / (
-                    FOUR_PI * cr2s * n1 * n2
-                )
-                f = gamma[s] * proj if ok else 0.0
+                ax, ay, az, bx, by, bz = sa[0, s], sa[1, s], sa[2, s], sb[0, s], sb[1, s], sb[2, s]
+                f, cx, cy, cz = segment_term(px, py, pz, ax, ay, az, bx, by, bz, distance(px, py, pz, ax, ay, az, core2),
+                                             distance(px, py, pz, bx, by, bz, core2), core2)
+                f = gamma[s] * f
                 sx += f * cx
                 sy += f * cy
                 sz += f * cz

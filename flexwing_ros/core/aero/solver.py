@@ -814,7 +814,8 @@ class UnsteadyVLM:
         flat = _step.solve_kernel(
             g, buf.rings, buf.colloc, buf.normals, buf.areas, buf.kin, state.gamma, state.gamma_prev,
             state.gamma_wake, state.wake_grid, buf.starts, prm, self._vecs, buf.infl, buf.img, buf.aic_t,
-            buf.minv_t, self._counters, buf.seg_a, buf.seg_b, buf.wa, buf.wb, buf.ws, buf.work,
+            buf.minv_t, self._counters, buf.verts, buf.bia, buf.bib, buf.wverts, buf.wia, buf.wib, buf.ws, buf.dist,
+            buf.work,
         )
         gamma, dgdt, gamma_wake, velocity, forces, pts, couples, delta_p, total, moment, sc, spanwise = (
             buf.unpack(flat)
