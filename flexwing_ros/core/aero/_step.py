@@ -38,7 +38,7 @@ import math
 import numpy as np
 
 from flexwing_ros.core._backend import njit
-from flexwing_ros.core.aero.biot_savart import distance, segment_term
+from flexwing_ros.core.aero.biot_savart import distance, segment_constants, segment_term
 
 FOUR_PI = 4.0 * math.pi
 #: Relative residual the refined solve reaches (module doc).
@@ -79,9 +79,11 @@ def unit_field(pts, verts, ia, ib, n_seg, dist, core2, out):  # type: ignore[no-
     for s in range(n_seg):
         a, b = ia[s], ib[s]
         ax, ay, az, bx, by, bz = verts[0, a], verts[1, a], verts[2, a], verts[0, b], verts[1, b], verts[2, b]
+        k = segment_constants(ax, ay, az, bx, by, bz, core2)
         da, db = dist[a], dist[b]
         for p in range(px.shape[0]):
-            f, cx, cy, cz = segment_term(px[p], py[p], pz[p], ax, ay, az, bx, by, bz, da[p], db[p], core2)
+            f, cx, cy, cz = segment_term(px[p], py[p], pz[p], ax, ay, az, bx, by, bz, k, da[p], db[p])
+            f = f / FOUR_PI
             out[s, 0, p] = f * cx
             out[s, 1, p] = f * cy
             out[s, 2, p] = f * cz
@@ -97,10 +99,11 @@ def add_field(pts, verts, ia, ib, gam, n_seg, dist, core2, v):  # type: ignore[n
     for s in range(n_seg):
         a, b = ia[s], ib[s]
         ax, ay, az, bx, by, bz = verts[0, a], verts[1, a], verts[2, a], verts[0, b], verts[1, b], verts[2, b]
+        k = segment_constants(ax, ay, az, bx, by, bz, core2)
         da, db = dist[a], dist[b]
-        g = gam[s]
+        g = gam[s] / FOUR_PI
         for p in range(px.shape[0]):
-            f, cx, cy, cz = segment_term(px[p], py[p], pz[p], ax, ay, az, bx, by, bz, da[p], db[p], core2)
+            f, cx, cy, cz = segment_term(px[p], py[p], pz[p], ax, ay, az, bx, by, bz, k, da[p], db[p])
             f = g * f
             vx[p] += f * cx
             vy[p] += f * cy

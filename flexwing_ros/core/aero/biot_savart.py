@@ -106,33 +106,40 @@ _FM = {"contract", "arcp", "nsz"}
 
 
 @njit(cache=True, nogil=True, fastmath=_FM, error_model="numpy")
-def segment_term(px, py, pz, ax, ay, az, bx, by, bz, n1, n2, core2):  # type: ignore[no-untyped-def]
-    """The one Biot-Savart term every compiled kernel inlines: (f, r1 x r2) with f the factor
-    r0 . (r1/|r1| - r2/|r2|) / (4 pi |r1 x r2|^2), so the unit segment a -> b induces f (r1 x r2)
-    at p (1/m). ``n1``, ``n2`` are |p - a|, |p - b| when they exceed the cut-off and 0 otherwise
-    (:func:`distance`): each lattice vertex's distance is computed once per point and shared by
-    the segments that meet there. Branch-free (selects), so the callers' loops vectorize; one
-    division over a common denominator instead of three."""
+def segment_constants(ax, ay, az, bx, by, bz, core2):  # type: ignore[no-untyped-def]
+    """What :func:`segment_term` needs of the segment a -> b alone, computed once per segment:
+    r0 = b - a, |r0|^2 and the cut-off's bound core^2 |r0|^2 on |r1 x r2|^2."""
+    r0x = bx - ax
+    r0y = by - ay
+    r0z = bz - az
+    r0sq = r0x * r0x + r0y * r0y + r0z * r0z
+    return r0x, r0y, r0z, r0sq, core2 * r0sq
+
+
+@njit(cache=True, nogil=True, fastmath=_FM, error_model="numpy")
+def segment_term(px, py, pz, ax, ay, az, bx, by, bz, k, n1, n2):  # type: ignore[no-untyped-def]
+    """The one Biot-Savart term every compiled kernel inlines: (f, r1 x r2) with 4 pi f the factor
+    r0 . (r1/|r1| - r2/|r2|) / |r1 x r2|^2, so the unit segment a -> b induces f (r1 x r2) / (4 pi)
+    at p (1/m; the callers apply 1/(4 pi) once per segment or per result). ``k`` is
+    :func:`segment_constants` of the segment; ``n1``, ``n2`` are |p - a|, |p - b| when they
+    exceed the cut-off and 0 otherwise (:func:`distance`): each lattice vertex's distance is
+    computed once per point and shared by the segments that meet there. r0 . r2 = r0 . r1 - |r0|^2
+    (r2 = r1 - r0) and one division over a common denominator; branch-free (a select), so the
+    callers' loops vectorize. A term outside the cut-off divides by zero (error_model="numpy":
+    no exception) and the select drops it."""
     r1x = px - ax
     r1y = py - ay
     r1z = pz - az
     r2x = px - bx
     r2y = py - by
     r2z = pz - bz
-    r0x = r1x - r2x
-    r0y = r1y - r2y
-    r0z = r1z - r2z
     cx = r1y * r2z - r1z * r2y
     cy = r1z * r2x - r1x * r2z
     cz = r1x * r2y - r1y * r2x
     cr2 = cx * cx + cy * cy + cz * cz
-    ok = (cr2 > core2 * (r0x * r0x + r0y * r0y + r0z * r0z)) & (n1 > 0.0) & (n2 > 0.0)
-    cr2s = cr2 if ok else 1.0
-    m1 = n1 if ok else 1.0
-    m2 = n2 if ok else 1.0
-    proj = ((r0x * r1x + r0y * r1y + r0z * r1z) * m2 - (r0x * r2x + r0y * r2y + r0z * r2z) * m1) / (
-        FOUR_PI * cr2s * m1 * m2
-    )
+    ok = (cr2 > k[4]) & (n1 > 0.0) & (n2 > 0.0)
+    d1 = k[0] * r1x + k[1] * r1y + k[2] * r1z
+    proj = (d1 * n2 - (d1 - k[3]) * n1) / (cr2 * n1 * n2)
     return (proj if ok else 0.0), cx, cy, cz
 
 
@@ -164,8 +171,9 @@ if HAVE_NUMBA:
             px, py, pz = points[i, 0], points[i, 1], points[i, 2]
             for s in range(n_s):
                 ax, ay, az, bx, by, bz = sa[0, s], sa[1, s], sa[2, s], sb[0, s], sb[1, s], sb[2, s]
-                f, cx, cy, cz = segment_term(px, py, pz, ax, ay, az, bx, by, bz, distance(px, py, pz, ax, ay, az, core2),
-                                             distance(px, py, pz, bx, by, bz, core2), core2)
+                f, cx, cy, cz = segment_term(px, py, pz, ax, ay, az, bx, by, bz, segment_constants(ax, ay, az, bx, by, bz, core2),
+                                             distance(px, py, pz, ax, ay, az, core2), distance(px, py, pz, bx, by, bz, core2))
+                f = f / FOUR_PI
                 out[i, 0, s] = f * cx
                 out[i, 1, s] = f * cy
                 out[i, 2, s] = f * cz
@@ -183,9 +191,9 @@ if HAVE_NUMBA:
             sz = 0.0
             for s in range(n_s):
                 ax, ay, az, bx, by, bz = sa[0, s], sa[1, s], sa[2, s], sb[0, s], sb[1, s], sb[2, s]
-                f, cx, cy, cz = segment_term(px, py, pz, ax, ay, az, bx, by, bz, distance(px, py, pz, ax, ay, az, core2),
-                                             distance(px, py, pz, bx, by, bz, core2), core2)
-                f = gamma[s] * f
+                f, cx, cy, cz = segment_term(px, py, pz, ax, ay, az, bx, by, bz, segment_constants(ax, ay, az, bx, by, bz, core2),
+                                             distance(px, py, pz, ax, ay, az, core2), distance(px, py, pz, bx, by, bz, core2))
+                f = (gamma[s] / FOUR_PI) * f
                 sx += f * cx
                 sy += f * cy
                 sz += f * cz
