@@ -6,7 +6,8 @@ python benchmarks/bench_uvlm.py [--quick] [--wall] [--step] [--part].
    cached factorization and wake matrix) and deforming (the aeroelastic case: everything rebuilt),
    on the reference engine and the compiled step;
 3. Biot-Savart throughput (segment-point interactions per second) of the loop the compiled step
-   runs on the wake (core/aero/_step.py segments_velocity; the older per-point kernel beside it),
+   runs on the wake (core/aero/_step.py lattice_velocity, on unrelated segments and on a wake-like
+   lattice; the older per-point kernel beside it),
    and the share of this machine's limit it reaches. The limit: the best double-precision flop
    rate a tight compiled loop reaches on one core (``peak_flops``: numba, fastmath, a degree-32
    Horner recurrence (contraction only, so it cannot be folded) evaluated for 4 and for 8
@@ -46,7 +47,7 @@ QUICK = "--quick" in sys.argv
 STEP_ONLY = "--step" in sys.argv
 KERNELS = ["numpy"] + (["numba"] if HAVE_NUMBA else [])
 SPAN, CHORD, SPEED = 0.9, 0.1, 14.0  # the paper's wing (config/meng2021.yaml) at the gust-test speed
-#: Flops of one segment-point interaction of _step.add_velocity: r1, r2, r0 (9), the cross
+#: Flops of one segment-point interaction computed from scratch: r1, r2, r0 (9), the cross
 #: product (9), |r1 x r2|^2, |r1|^2, |r2|^2, |r0|^2 and the cut-off product (21), two square roots
 #: (2), two dot products (10), the numerator (3), the denominator (3), one division (1), the
 #: strength (1), the three accumulations (6): 65.
@@ -209,15 +210,40 @@ def bench_throughput() -> None:
     if HAVE_NUMBA:
         from flexwing_ros.core.aero import _step
 
-        pt, at, bt = np.ascontiguousarray(pts.T), np.ascontiguousarray(a.T), np.ascontiguousarray(b.T)
+        pt = np.ascontiguousarray(pts.T)
         v = np.zeros((3, p))
-        rows.append(("older kernel (per point)", lambda: segment_velocity_numba(pts, a, b, g, 1e-6)))
-        rows.append(("compiled step (wake loop)", lambda: _step.segments_velocity(pt, at, bt, g, s, 1e-12, v)))
-    for name, fn in rows:
+        # Unrelated segments: every end its own vertex (nothing shared).
+        verts = np.ascontiguousarray(np.concatenate([a, b]).T)
+        ia, ib = np.arange(s), np.arange(s, 2 * s)
+        dist = np.empty((2 * s, p))
+        rows.append(("older kernel (per point)", s, lambda: segment_velocity_numba(pts, a, b, g, 1e-6)))
+        rows.append(("step, unrelated segments", s, lambda: _step.lattice_velocity(pt, verts, 2 * s, ia, ib, g, s,
+                                                                                   1e-12, dist, v)))
+        # A ring lattice like the merged wake (40 rows x 32 strips): each vertex shared by up to 4 segments.
+        lw, lv, la, lb, lg = _wake_lattice(40, 32, rng)
+        ldist = np.empty((lv.shape[1], p))
+        rows.append(("step, wake lattice", la.shape[0], lambda: _step.lattice_velocity(
+            pt, lv, lv.shape[1], la, lb, lg, la.shape[0], 1e-12, ldist, v)))
+    for row in rows:
+        name, n_seg, fn = row if len(row) == 3 else (row[0], s, row[1])
         fn()
         t = best_of(fn, repeat=7)
-        rate = p * s / t
+        rate = p * n_seg / t
         print(f"{name:>26}: {rate / 1e6:8.1f} M interactions/s  ({100 * rate / limit:5.1f} % of the limit)")
+    print("  (the step's kernels share work: each segment's own terms once per segment and each vertex's"
+          " distance once per point, so a lattice interaction costs ~39 flops after them, not 65)")
+
+
+def _wake_lattice(rows: int, strips: int, rng: np.random.Generator):
+    """Vertices (3, V) and segments (vertex indices, circulations) of a flat ring lattice 0.9 m wide
+    behind a wing at y = 0.1..0.1 + rows * 0.03 m, in the solve kernel's order."""
+    n1 = strips + 1
+    x, y = np.meshgrid(np.linspace(0.0, SPAN, n1), 0.1 + 0.03 * np.arange(rows + 1))
+    verts = np.ascontiguousarray(np.stack([x.ravel(), y.ravel(), np.full(x.size, 0.005)]))
+    ends = [(r * n1 + j + 1, r * n1 + j) for r in range(rows + 1) for j in range(strips)]
+    ends += [(r * n1 + j, (r + 1) * n1 + j) for r in range(rows) for j in range(n1)]
+    e = np.array(ends)
+    return rows, verts, np.ascontiguousarray(e[:, 0]), np.ascontiguousarray(e[:, 1]), rng.normal(size=len(ends))
 
 
 def _kinematics(node_s: np.ndarray, t: float):

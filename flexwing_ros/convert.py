@@ -179,8 +179,8 @@ class ProfileGust:
         self.y = np.asarray(msg.profile_y, dtype=float)
         self.w = np.asarray(msg.profile_w, dtype=float)
         self.direction = np.asarray(msg.direction, dtype=float)
-        self.active = self.y.size > 0 and bool(np.any(self.w != 0.0))
+        self.active = self.y.size > 0 and bool(self.w.any())  # any non-zero sample (the method: cheaper than np.any)
 
     def __call__(self, points: np.ndarray, t: float) -> np.ndarray:
         w = np.interp(points[:, 1], self.y, self.w) if self.y.size else np.zeros(points.shape[0])
-        return w[:, None] * self.direction[None, :]
+        return np.multiply.outer(w, self.direction)
