@@ -28,7 +28,10 @@ The Biot-Savart loops run over the evaluation points innermost (structure of arr
 accumulates its own sum in segment order, so the loop vectorizes without reassociating any sum
 (fastmath only contracts multiply-adds, allows reciprocals and ignores the sign of zero), and
 ``error_model="numpy"`` drops the division-by-zero check that would otherwise keep every loop
-scalar (the denominators are guarded: the cut-off, the panel-area check).
+scalar (the denominators are guarded: the cut-off, the panel-area check). Segments are vertex
+index pairs into a lattice's vertices, so each vertex's distance to each point is computed once
+(:func:`vertex_distances`) and shared by the segments that meet there, and the term itself is
+:func:`.biot_savart.segment_term`, the one every compiled Biot-Savart kernel inlines.
 """
 
 from __future__ import annotations

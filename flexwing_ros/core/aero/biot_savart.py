@@ -124,9 +124,8 @@ def segment_term(px, py, pz, ax, ay, az, bx, by, bz, k, n1, n2):  # type: ignore
     :func:`segment_constants` of the segment; ``n1``, ``n2`` are |p - a|, |p - b| when they
     exceed the cut-off and 0 otherwise (:func:`distance`): each lattice vertex's distance is
     computed once per point and shared by the segments that meet there. r0 . r2 = r0 . r1 - |r0|^2
-    (r2 = r1 - r0) and one division over a common denominator; branch-free (a select), so the
-    callers' loops vectorize. A term outside the cut-off divides by zero (error_model="numpy":
-    no exception) and the select drops it."""
+    (r2 = r1 - r0) and one division over a common denominator; branch-free (selects), so the
+    callers' loops vectorize."""
     r1x = px - ax
     r1y = py - ay
     r1z = pz - az
@@ -139,7 +138,8 @@ def segment_term(px, py, pz, ax, ay, az, bx, by, bz, k, n1, n2):  # type: ignore
     cr2 = cx * cx + cy * cy + cz * cz
     ok = (cr2 > k[4]) & (n1 > 0.0) & (n2 > 0.0)
     d1 = k[0] * r1x + k[1] * r1y + k[2] * r1z
-    proj = (d1 * n2 - (d1 - k[3]) * n1) / (cr2 * n1 * n2)
+    den = cr2 * n1 * n2
+    proj = (d1 * n2 - (d1 - k[3]) * n1) / (den if ok else 1.0)
     return (proj if ok else 0.0), cx, cy, cz
 
 
