@@ -179,6 +179,8 @@ DT_MIN = 1e-6
 STEPS_MAX = 10_000_000
 BLAS_THREADS_MAX = 256
 PEERS_MAX = 64
+VIZ_RATE_MAX = 1000.0
+_VIZ = "each frame is a MarkerArray of the whole lifting surface in the bag"
 
 
 def opt(default: Any, doc: str, *checks: Check, many: bool = False) -> Any:
@@ -470,6 +472,20 @@ class RunConfig:
 
 
 @dataclass(frozen=True)
+class VizConfig:
+    """The 3-D view of the wing: /tf, /tf_static and /wing/markers, recorded and served live."""
+
+    enabled: bool = opt(True, "publish and record the wing's frames and markers")
+    rate_hz: float = opt(30.0, "Hz of simulated time, frames drawn (every round(1 / (rate_hz dt)) steps, at least every step)", positive, at_most(VIZ_RATE_MAX, _VIZ))
+
+
+def viz_interval(viz: VizConfig, dt: float) -> int:
+    """Coupled steps between two drawn frames: round(1 / (rate_hz dt)), at least 1. Frames are
+    drawn at steps n with n % interval == 0, on simulated time, so bags stay deterministic."""
+    return max(1, int(round(1.0 / (viz.rate_hz * dt))))
+
+
+@dataclass(frozen=True)
 class Config:
     """A whole rig/campaign config."""
 
@@ -481,6 +497,7 @@ class Config:
     sensors: SensorsConfig | None = opt(None, "instruments")
     sdt: SdtConfig | None = opt(None, "shape reconstruction")
     run: RunConfig = opt(RunConfig(), "run settings")
+    viz: VizConfig = opt(VizConfig(), "the wing in 3-D (frames and markers)")
 
     @property
     def structural_only(self) -> bool:
@@ -1201,6 +1218,8 @@ __all__ = [
     "GustConfig",
     "PointMassConfig",
     "RunConfig",
+    "VizConfig",
+    "viz_interval",
     "RunEstimate",
     "ScheduleRow",
     "SdtConfig",
