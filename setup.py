@@ -7,7 +7,7 @@ from setuptools import find_packages, setup
 PACKAGE = "flexwing_ros"
 
 # One console script per node, for `ros2 run flexwing_ros flexwing_<node>` and the launch file.
-NODES = ("tunnel", "gust_generator", "aero", "structure", "fbg_interrogator", "adxl345", "sdt")
+NODES = ("tunnel", "gust_generator", "aero", "structure", "fbg_interrogator", "adxl345", "sdt", "viz")
 NODE_SCRIPTS = [f"flexwing_{n} = {PACKAGE}.nodes.{n}:main" for n in NODES]
 
 setup(
@@ -38,6 +38,7 @@ setup(
         "cyclonedds>=11.0,<11.1",
         "threadpoolctl>=3.1,<4",  # one BLAS thread per solver process (run.blas_threads, flexwing_ros/blas.py)
         "numba>=0.61,<0.70",  # compiled kernels: UVLM Biot-Savart and beam kinematics (docs/uvlm.md, docs/beam.md)
+        "foxglove-sdk>=0.30,<0.31",  # `flexwing run --live`: the Foxglove WebSocket server
     ],
     extras_require={
         "test": [
@@ -45,7 +46,8 @@ setup(
             "pytest-timeout>=2.2,<3",
             "pytest-xdist>=3.5,<4",
             "mcap-ros2-support>=0.5,<1",
-            "jsonschema>=4,<5",  # checks `flexwing config schema --format json` is a valid JSON Schema
+            "jsonschema>=4,<5",
+            "websockets>=12",  # the WebSocket client of the --live test  # checks `flexwing config schema --format json` is a valid JSON Schema
         ],
     },
     zip_safe=True,

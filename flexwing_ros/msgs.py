@@ -36,6 +36,8 @@ T_IMU = "sensor_msgs/msg/Imu"
 T_SHAPE = "flexwing_msgs/msg/WingShape"
 T_POINT = "geometry_msgs/msg/PointStamped"
 T_MARKERS = "visualization_msgs/msg/MarkerArray"
+T_TF = "tf2_msgs/msg/TFMessage"
+T_LATTICE = "flexwing_msgs/msg/AeroLattice"
 
 
 def _msg_dir() -> Path:
@@ -406,12 +408,14 @@ __all__ = [
     "T_FBG",
     "T_FIELD",
     "T_IMU",
+    "T_LATTICE",
     "T_LOADS",
     "T_MARKERS",
     "T_POINT",
     "T_SERVO",
     "T_SHAPE",
     "T_STATE",
+    "T_TF",
     "CUSTOM_TYPES",
     "MSG_DIR",
     "PACKAGE",

@@ -36,6 +36,7 @@ def node_classes(cfg: Config) -> list[type]:
     from flexwing_ros.nodes.sdt import SdtNode
     from flexwing_ros.nodes.structure import StructureNode
     from flexwing_ros.nodes.tunnel import TunnelNode
+    from flexwing_ros.nodes.viz import VizNode
 
     classes: list[type] = [TunnelNode]
     if cfg.aero is not None:  # the gust generator only matters to the air; a structural-only case has neither
@@ -46,6 +47,8 @@ def node_classes(cfg: Config) -> list[type]:
         classes.append(SdtNode)
     if cfg.sensors is not None and cfg.sensors.adxl345 is not None:
         classes.append(Adxl345Node)
+    if cfg.viz.enabled:
+        classes.append(VizNode)
     return classes
 
 
@@ -90,10 +93,10 @@ def preflight(cfg: Config) -> None:
 def offered_qos(topic: str) -> Any:
     """The rosbag2 offered QoS of a tunnel topic: its publishers' (docs/graph.md)."""
     from flexwing_ros.bag import qos_profile
-    from flexwing_ros.nodes.common import CONDITION, CONDITION_QOS, COUPLING_QOS
+    from flexwing_ros.nodes.common import CONDITION, CONDITION_QOS, COUPLING_QOS, TF_STATIC, TF_STATIC_QOS
     from flexwing_ros.transport.api import Durability, Reliability
 
-    qos = CONDITION_QOS if topic == CONDITION else COUPLING_QOS
+    qos = {CONDITION: CONDITION_QOS, TF_STATIC: TF_STATIC_QOS}.get(topic, COUPLING_QOS)
     return qos_profile(reliable=qos.reliability == Reliability.RELIABLE,
                        transient_local=qos.durability == Durability.TRANSIENT_LOCAL, depth=qos.depth)
 

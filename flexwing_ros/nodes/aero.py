@@ -5,14 +5,20 @@ to the lattice (Eq. 56), makes one unsteady vortex-lattice step with the fixed w
 the loads transferred to the beam nodes (Eqs. 57-58) on /aero/loads with that stamp. The first
 state starts the wake from the steady solution on the initial (equilibrium) shape. A change of
 tunnel speed restarts the wake from the steady solution at the new speed.
+
+With ``viz.enabled`` it also publishes, every ``viz_interval`` steps, the lattice it solved on with
+its pressure jumps and the gust at the leading edge (/aero/lattice), which the viz node draws.
 """
 
 from __future__ import annotations
 
 from flexwing_ros import msgs
-from flexwing_ros.config import Config, tunnel_speed
+import numpy as np
+
+from flexwing_ros.config import Config, tunnel_speed, viz_interval
 from flexwing_ros.nodes.common import (
-    AERO_LOADS, COUPLING_QOS, GUST_FIELD, T_FIELD, T_LOADS, T_STATE, WING_STATE, node_config,
+    AERO_LATTICE, AERO_LOADS, COUPLING_QOS, GUST_FIELD, T_FIELD, T_LATTICE, T_LOADS, T_STATE, WING_STATE,
+    node_config,
 )
 from flexwing_ros.convert import ProfileGust, aero_loads_msg, wing_kinematics_of
 from flexwing_ros.transport.api import Context, Node
@@ -32,6 +38,9 @@ class AeroNode(Node):
         self.part = None
         self.aero_state = None
         self.pub = self.create_publisher(T_LOADS, AERO_LOADS, COUPLING_QOS)
+        viz = self.cfg.viz
+        self.viz_every = viz_interval(viz, self.dt) if viz.enabled else 0
+        self.lattice_pub = self.create_publisher(T_LATTICE, AERO_LATTICE, COUPLING_QOS) if viz.enabled else None
         self.sync = ExactTimeSynchronizer(self, [(T_STATE, WING_STATE), (T_FIELD, GUST_FIELD)], self.on_pair,
                                           qos=COUPLING_QOS)
 
@@ -47,7 +56,21 @@ class AeroNode(Node):
             loads = self.part.steady_loads(kin, moving=True)  # the motion's downwash counts from the start
         else:
             self.aero_state, loads = self.part.solve(self.aero_state, kin, gust if gust.active else None)
-        self.pub.publish(aero_loads_msg(loads, int(state_msg.step), float(field_msg.w_ref)))  # type: ignore[attr-defined]
+        step = int(state_msg.step)  # type: ignore[attr-defined]
+        self.pub.publish(aero_loads_msg(loads, step, float(field_msg.w_ref)))  # type: ignore[attr-defined]
+        if self.lattice_pub is not None and step % self.viz_every == 0 and loads.result is not None:
+            self._publish_lattice(state_msg, kin, gust, loads.result, step, speed)
+
+    def _publish_lattice(self, state_msg: object, kin: object, gust: ProfileGust, result: object, step: int,
+                         speed: float) -> None:
+        grid = self.part.grid(kin)[0]  # type: ignore[union-attr]  # the lattice of this solve (Eq. 56)
+        w = np.interp(grid[0, :, 1], gust.y, gust.w) if gust.y.size else np.zeros(grid.shape[1])
+        m, s = result.delta_p.shape  # type: ignore[attr-defined]
+        self.lattice_pub.publish(msgs.make(  # type: ignore[union-attr]
+            T_LATTICE, header=state_msg.header, step=step, chordwise_panels=m, spanwise_panels=s,  # type: ignore[attr-defined]
+            grid=grid, delta_p=result.delta_p, dynamic_pressure=0.5 * self.cfg.aero.density * speed**2,  # type: ignore[attr-defined, union-attr]
+            gust_direction=gust.direction, gust_w=w,
+        ))
 
 
 def main() -> int:

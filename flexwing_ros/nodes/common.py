@@ -17,12 +17,14 @@ from flexwing_ros.msgs import (  # the message types, defined with the messages
     T_FBG,
     T_FIELD,
     T_IMU,
+    T_LATTICE,
     T_LOADS,
     T_MARKERS,
     T_POINT,
     T_SERVO,
     T_SHAPE,
     T_STATE,
+    T_TF,
 )
 from flexwing_ros.transport.api import LATCHED, LOCKSTEP, Node, QoSProfile
 
@@ -39,12 +41,17 @@ ADXL_RAW = "/sensors/adxl345/raw"
 ADXL_IMU = "/sensors/adxl345/imu"
 SDT_SHAPE = "/sdt/shape"
 SDT_TIP = "/sdt/tip"
+TF = "/tf"
+TF_STATIC = "/tf_static"
+MARKERS = "/wing/markers"
 
 #: Coupling and sensor topics are all reliable and lossless: the recorded bag must hold every
 #: sample, and the determinism test compares payloads byte for byte.
 COUPLING_QOS: QoSProfile = LOCKSTEP
 SENSOR_QOS: QoSProfile = LOCKSTEP
 CONDITION_QOS: QoSProfile = LATCHED
+#: /tf_static is latched, as tf2's static broadcaster offers it: a viewer joining late gets it.
+TF_STATIC_QOS: QoSProfile = LATCHED
 
 
 def node_config(node: Node, cfg: Config | None) -> Config:

@@ -141,6 +141,15 @@ def stamp_rule(typename: str) -> Callable[[Any], int] | None:
     for name, ftype in msgs.TYPESTORE.get_msgdef(typename).fields:  # a `header` field with a `stamp`
         if name == "header" and ftype[0] == 2 and any(f == "stamp" for f, _ in msgs.TYPESTORE.get_msgdef(ftype[1]).fields):
             return lambda msg: msgs.time_to_ns(msg.header.stamp)
+    fields = msgs.TYPESTORE.get_msgdef(typename).fields
+    if len(fields) == 1 and fields[0][1][0] == 4 and fields[0][1][1][0][0] == 2:  # TFMessage, MarkerArray
+        name, sub = fields[0][0], fields[0][1][1][0][1]
+        if any(f == "header" for f, _ in msgs.TYPESTORE.get_msgdef(sub).fields):
+            def first_item(msg: Any, _name: str = name) -> int:
+                items = getattr(msg, _name)
+                # the graph never publishes an empty one (it would draw nothing); stamped 0 if so
+                return msgs.time_to_ns(items[0].header.stamp) if items else 0
+            return first_item
     return None
 
 

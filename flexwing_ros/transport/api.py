@@ -317,7 +317,8 @@ def record_stamp_ns(node: Node, typename: str, msg: Any) -> int:
     """Timestamp given to a published message for recording (same rule on every transport).
 
     A ``/clock`` message is stamped with the time it carries, a message with a
-    ``std_msgs/Header`` with its header stamp, anything else with the publishing node's clock.
+    ``std_msgs/Header`` with its header stamp, a sequence of stamped items (``/tf``,
+    ``/wing/markers``) with its first item's, anything else with the publishing node's clock.
     The first two make recordings independent of the order in which a node happened to receive
     /clock and its other inputs (which DDS does not fix across topics).
     """
@@ -326,7 +327,22 @@ def record_stamp_ns(node: Node, typename: str, msg: Any) -> int:
     head = getattr(msg, "header", None)
     if head is not None and hasattr(head, "stamp"):
         return msgs.time_to_ns(head.stamp)
+    items = _stamped_items(typename, msg)
+    if items:  # a TFMessage or MarkerArray: the stamp of the state its first item draws
+        return msgs.time_to_ns(items[0].header.stamp)
     return node.get_clock().now().nanoseconds
+
+
+def _stamped_items(typename: str, msg: Any) -> Any:
+    """The items of a message whose one field is a sequence of messages with a header
+    (tf2_msgs/TFMessage, visualization_msgs/MarkerArray), or None."""
+    fields = msgs.TYPESTORE.get_msgdef(typename).fields
+    if len(fields) != 1 or fields[0][1][0] != 4 or fields[0][1][1][0][0] != 2:
+        return None
+    sub = fields[0][1][1][0][1]
+    if not any(name == "header" for name, _ in msgs.TYPESTORE.get_msgdef(sub).fields):
+        return None
+    return getattr(msg, fields[0][0])
 
 
 #: recorder(topic, typename, timestamp_ns, cdr_bytes), called for every message on every transport.

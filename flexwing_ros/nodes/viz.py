@@ -1,0 +1,193 @@
+"""The viz node: the wing in 3-D for Foxglove and RViz (/tf_static, /tf, /wing/markers).
+
+Every output is drawn from one input message and carries that message's stamp, so bags stay
+deterministic on every transport:
+
+- at start, /tf_static: ``tunnel`` (the viewer's frame: Z up against gravity, the stream along
+  +X) -> ``wing`` (frame B, the frame of every message) -> ``wing_root`` (the root section, pitched
+  by the root angle of attack);
+- on every ``viz_interval``-th /wing/state: /tf ``wing_root`` -> ``wing_tip`` (the tip section),
+  ``wing`` -> ``adxl345`` (the sensor's axes: its section's frame turned by its mounting rotation)
+  and ``wing`` -> ``fbg_<grating id>`` (each grating on its spar face); /wing/markers: the spar
+  (LINE_STRIP, ns ``spar``) and a text (ns ``text``) with speed, sim time and tip deflection;
+- on each /aero/lattice (the aero node publishes it on the same steps): the deformed lifting
+  surface (TRIANGLE_LIST coloured by delta-p, blue - white - red saturating at +-2 q, ns
+  ``surface``) and the gust at the leading edge (one ARROW per lattice point, ns ``gust``);
+- on the first /sdt/shape of each frame period (on its own stamps): the SDT's reconstructed spar
+  (LINE_STRIP in orange, ns ``sdt``).
+
+The geometry is ``flexwing_ros.core.scene``; this node only makes messages of it.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from flexwing_ros import msgs
+from flexwing_ros.config import Config, tunnel_speed, viz_interval
+from flexwing_ros.core import scene
+from flexwing_ros.nodes.common import (
+    AERO_LATTICE, COUPLING_QOS, MARKERS, SDT_SHAPE, SENSOR_QOS, T_LATTICE, T_MARKERS, T_SHAPE, T_STATE, T_TF, TF,
+    TF_STATIC, TF_STATIC_QOS, WING_STATE, node_config,
+)
+from flexwing_ros.transport.api import Context, Node
+
+# visualization_msgs/Marker types and action
+ARROW, LINE_STRIP, TEXT_VIEW_FACING, TRIANGLE_LIST, ADD = 0, 4, 9, 11, 0
+#: m of arrow per m/s of gust
+GUST_ARROW_SCALE = 0.1
+#: |delta p| / q at which the surface colour saturates
+DELTA_P_SATURATION = 2.0
+SPAR_COLOR = (0.15, 0.15, 0.15, 1.0)
+SDT_COLOR = (1.0, 0.55, 0.0, 1.0)
+GUST_COLOR = (0.1, 0.6, 0.1, 1.0)
+TEXT_COLOR = (1.0, 1.0, 1.0, 1.0)
+
+_POINT = msgs.msg_class("geometry_msgs/msg/Point")
+_COLOR = msgs.msg_class("std_msgs/msg/ColorRGBA")
+_MARKER = msgs.builder("visualization_msgs/msg/Marker")
+_TRANSFORM = msgs.builder("geometry_msgs/msg/TransformStamped")
+
+
+def points(xyz: np.ndarray) -> list[Any]:
+    """geometry_msgs/Point of every row of an (n, 3) array."""
+    return [_POINT(x, y, z) for x, y, z in np.asarray(xyz, dtype=float).reshape(-1, 3).tolist()]
+
+
+def colors(rgba: np.ndarray) -> list[Any]:
+    """std_msgs/ColorRGBA of every row of an (n, 4) array."""
+    return [_COLOR(r, g, b, a) for r, g, b, a in np.asarray(rgba, dtype=float).reshape(-1, 4).tolist()]
+
+
+def _pose(position: Any = (0.0, 0.0, 0.0), q: Any = (0.0, 0.0, 0.0, 1.0)) -> Any:
+    return msgs.make("geometry_msgs/msg/Pose", position=msgs.make("geometry_msgs/msg/Point", x=position[0],
+                                                                      y=position[1], z=position[2]),
+                     orientation=msgs.make("geometry_msgs/msg/Quaternion", x=q[0], y=q[1], z=q[2], w=q[3]))
+
+
+def marker(head: Any, ns: str, kind: int, *, mid: int = 0, scale: Any = (1.0, 1.0, 1.0),
+           color: Any = (1.0, 1.0, 1.0, 1.0), pts: list[Any] | None = None, cols: list[Any] | None = None,
+           text: str = "", pose: Any = None) -> Any:
+    """A visualization_msgs/Marker (ADD) with the header ``head`` of the state it draws."""
+    return _MARKER(
+        header=head, ns=ns, id=mid, type=kind, action=ADD, pose=pose if pose is not None else _pose(),
+        scale=msgs.make("geometry_msgs/msg/Vector3", x=scale[0], y=scale[1], z=scale[2]),
+        color=_COLOR(*color), points=pts if pts is not None else [], colors=cols if cols is not None else [],
+        text=text,
+    )
+
+
+def transform(head: Any, child: str, p: np.ndarray, C: np.ndarray) -> Any:
+    """geometry_msgs/TransformStamped: ``child`` at position ``p`` with axes ``C`` in the header's frame."""
+    q = scene.quaternion(C)
+    return _TRANSFORM(header=head, child_frame_id=child, transform=msgs.make(
+        "geometry_msgs/msg/Transform",
+        translation=msgs.make("geometry_msgs/msg/Vector3", x=p[0], y=p[1], z=p[2]),
+        rotation=msgs.make("geometry_msgs/msg/Quaternion", x=q[0], y=q[1], z=q[2], w=q[3])))
+
+
+def _head(stamp: Any, frame: str) -> Any:
+    return msgs.make("std_msgs/msg/Header", stamp=stamp, frame_id=frame)
+
+
+class VizNode(Node):
+    """Publishes /tf_static, /tf and /wing/markers from /wing/state, /aero/lattice and /sdt/shape."""
+
+    def __init__(self, context: Context, cfg: Config | None = None) -> None:
+        super().__init__("viz", context)
+        from flexwing_ros import assembly
+        from flexwing_ros.assembly.structure import root_rotation
+
+        self.cfg = cfg = node_config(self, cfg)
+        self.every = viz_interval(cfg.viz, cfg.run.dt)
+        self.period_ns = round(self.every * cfg.run.dt * 1e9)
+        self.C_root = root_rotation(cfg.wing.root_alpha_deg)
+        beam = assembly.build_structure(cfg.wing).beam
+        rest = beam.kinematics(np.zeros(beam.n_dof))
+        self.rest = np.asarray(rest.positions, dtype=float)  # the undeformed elastic axis, for the SDT
+        self.fractions = np.linspace(0.0, 1.0, beam.n_elements + 1)  # the beam's elements are equal
+        self.adxl = assembly.adxl345(cfg) if cfg.sensors is not None and cfg.sensors.adxl345 is not None else None
+        fbg = assembly.fbg_interrogator(cfg) if cfg.sensors is not None and cfg.sensors.fbg is not None else None
+        self.gratings = None if fbg is None else fbg.layout
+        self.tf_pub = self.create_publisher(T_TF, TF, COUPLING_QOS)
+        self.static_pub = self.create_publisher(T_TF, TF_STATIC, TF_STATIC_QOS)
+        self.markers_pub = self.create_publisher(T_MARKERS, MARKERS, COUPLING_QOS)
+        self.create_subscription(T_STATE, WING_STATE, self.on_state, COUPLING_QOS)
+        if cfg.aero is not None:
+            self.create_subscription(T_LATTICE, AERO_LATTICE, self.on_lattice, COUPLING_QOS)
+        if fbg is not None:
+            self.create_subscription(T_SHAPE, SDT_SHAPE, self.on_shape, SENSOR_QOS)
+        self._sdt_frame = -1
+
+    def start(self) -> None:
+        zero = msgs.time_msg(0.0)
+        C_TB = scene.view_rotation(np.asarray(self.cfg.wing.gravity, dtype=float))
+        self.static_pub.publish(msgs.make(T_TF, transforms=[
+            transform(_head(zero, "tunnel"), "wing", np.zeros(3), C_TB),
+            transform(_head(zero, "wing"), "wing_root", np.zeros(3), self.C_root),
+        ]))
+
+    def on_state(self, msg: Any) -> None:
+        if int(msg.step) % self.every:
+            return
+        stamp = msg.header.stamp
+        pos = np.asarray(msg.positions, dtype=float).reshape(-1, 3)
+        rot = np.array([scene.rotation(q) for q in np.asarray(msg.orientations, dtype=float).reshape(-1, 4)])
+        wing = _head(stamp, "wing")
+        tfs = [transform(_head(stamp, "wing_root"), "wing_tip", self.C_root.T @ pos[-1], self.C_root.T @ rot[-1])]
+        if self.adxl is not None:
+            p, C = scene.station_frame(pos, rot, self.fractions, self.adxl.settings.station)
+            tfs.append(transform(wing, "adxl345", p + C @ self.adxl.offset_G, C @ self.adxl.C_GS))
+        if self.gratings is not None:
+            lay = self.gratings
+            for s, y, z, gid in zip(lay.stations, lay.y_face, lay.z_face, lay.ids):
+                p, C = scene.station_frame(pos, rot, self.fractions, float(s))
+                tfs.append(transform(wing, f"fbg_{gid}", p + C @ np.array([0.0, y, z]), C))
+        self.tf_pub.publish(msgs.make(T_TF, transforms=tfs))
+        t = msgs.stamp_seconds(stamp)
+        speed = tunnel_speed(self.cfg.tunnel, t) if self.cfg.tunnel is not None else 0.0
+        tip = pos[-1] - self.rest[-1]
+        text = f"{speed:.1f} m/s   t = {t:.3f} s   tip Uz = {tip[2] * 1e3:+.1f} mm"
+        chord = self.cfg.wing.chord
+        self.markers_pub.publish(msgs.make(T_MARKERS, markers=[
+            marker(wing, "spar", LINE_STRIP, scale=(0.004, 0.0, 0.0), color=SPAR_COLOR, pts=points(pos)),
+            marker(_head(stamp, "wing_tip"), "text", TEXT_VIEW_FACING, scale=(0.0, 0.0, 0.3 * chord),
+                   color=TEXT_COLOR, text=text, pose=_pose((0.0, 0.0, 0.5 * chord))),
+        ]))
+
+    def on_lattice(self, msg: Any) -> None:
+        m, s = int(msg.chordwise_panels), int(msg.spanwise_panels)
+        grid = np.asarray(msg.grid, dtype=float).reshape(m + 1, s + 1, 3)
+        limit = DELTA_P_SATURATION * float(msg.dynamic_pressure)
+        wing = _head(msg.header.stamp, "wing")
+        surface = marker(wing, "surface", TRIANGLE_LIST, pts=points(scene.surface_triangles(grid)),
+                         cols=colors(scene.surface_colors(np.asarray(msg.delta_p, dtype=float), limit)))
+        direction = np.asarray(msg.gust_direction, dtype=float)
+        arrows = []
+        for j, (p, w) in enumerate(zip(grid[0], np.asarray(msg.gust_w, dtype=float))):
+            tip = p + GUST_ARROW_SCALE * w * direction
+            arrows.append(marker(wing, "gust", ARROW, mid=j, scale=(0.002, 0.005, 0.006), color=GUST_COLOR,
+                                 pts=points(np.vstack((p, tip)))))
+        self.markers_pub.publish(msgs.make(T_MARKERS, markers=[surface, *arrows]))
+
+    def on_shape(self, msg: Any) -> None:
+        frame = msgs.time_to_ns(msg.header.stamp) // self.period_ns
+        if frame <= self._sdt_frame:  # one reconstruction per frame period, chosen by its stamp
+            return
+        self._sdt_frame = frame
+        stations = np.asarray(msg.stations, dtype=float)
+        rest = np.column_stack([np.interp(stations, self.fractions, self.rest[:, i]) for i in range(3)])
+        shape = rest + np.asarray(msg.displacements, dtype=float).reshape(-1, 3)
+        self.markers_pub.publish(msgs.make(T_MARKERS, markers=[
+            marker(_head(msg.header.stamp, "wing"), "sdt", LINE_STRIP, scale=(0.004, 0.0, 0.0), color=SDT_COLOR,
+                   pts=points(shape)),
+        ]))
+
+
+def main() -> int:
+    """``ros2 run flexwing_ros flexwing_viz --ros-args -p config:=CONFIG``."""
+    from flexwing_ros.nodes.common import console_main
+
+    return console_main(VizNode)
