@@ -75,9 +75,18 @@ def _read(bag: Path) -> dict[str, list[tuple[int, list[tuple[str, Any]]]]]:
     return topics
 
 
+#: Topics drawn for viewers from the others (docs/graph.md, the wing in 3-D), newer than the
+#: reference bag: they are left out of the comparison, which proves that drawing them changes
+#: nothing else. test/nodes/test_viz.py checks their contents against the recorded state.
+VIEW_TOPICS = ("/aero/lattice", "/tf", "/tf_static", "/wing/markers")
+
+
 def compare_bags(ref: Path, new: Path) -> list[str]:
     """Every difference between two bags beyond round-off (empty: the same run)."""
     a, b = _read(ref), _read(new)
+    for topic in VIEW_TOPICS:
+        if topic not in a:
+            b.pop(topic, None)
     problems: list[str] = []
     if sorted(a) != sorted(b):
         problems.append(f"topics differ: {sorted(a)} against {sorted(b)}")

@@ -8,7 +8,7 @@ deterministic on every transport:
   by the root angle of attack);
 - on every ``viz_interval``-th /wing/state: /tf ``wing_root`` -> ``wing_tip`` (the tip section),
   ``wing`` -> ``adxl345`` (the sensor's axes: its section's frame turned by its mounting rotation)
-  and ``wing`` -> ``fbg_<grating id>`` (each grating on its spar face); /wing/markers: the spar
+  and ``wing`` -> ``fbg_<i>`` (grating i of /sensors/fbg's ``grating_ids``, on its spar face); /wing/markers: the spar
   (LINE_STRIP, ns ``spar``) and a text (ns ``text``) with speed, sim time and tip deflection;
 - on each /aero/lattice (the aero node publishes it on the same steps): the deformed lifting
   surface (TRIANGLE_LIST coloured by delta-p, blue - white - red saturating at +-2 q, ns
@@ -142,9 +142,9 @@ class VizNode(Node):
             tfs.append(transform(wing, "adxl345", p + C @ self.adxl.offset_G, C @ self.adxl.C_GS))
         if self.gratings is not None:
             lay = self.gratings
-            for s, y, z, gid in zip(lay.stations, lay.y_face, lay.z_face, lay.ids):
+            for i, (s, y, z) in enumerate(zip(lay.stations, lay.y_face, lay.z_face)):
                 p, C = scene.station_frame(pos, rot, self.fractions, float(s))
-                tfs.append(transform(wing, f"fbg_{gid}", p + C @ np.array([0.0, y, z]), C))
+                tfs.append(transform(wing, f"fbg_{i}", p + C @ np.array([0.0, y, z]), C))
         self.tf_pub.publish(msgs.make(T_TF, transforms=tfs))
         t = msgs.stamp_seconds(stamp)
         speed = tunnel_speed(self.cfg.tunnel, t) if self.cfg.tunnel is not None else 0.0
