@@ -132,6 +132,8 @@ class RunSummary:
     setup_time: float = 0.0
     overruns: int | None = None
     worst_lag_s: float | None = None
+    live_sent: int | None = None  # messages handed to the live view (--live), None without one
+    live_dropped: int | None = None  # messages the live view dropped because it fell behind
 
     def as_json(self) -> dict[str, Any]:
         return {
@@ -140,6 +142,7 @@ class RunSummary:
             "messages": self.messages, "topics": self.topics, "stopped_by": self.stopped_by,
             "error": self.error, "setup_time": self.setup_time,
             "overruns": self.overruns, "worst_lag_s": self.worst_lag_s,
+            "live_sent": self.live_sent, "live_dropped": self.live_dropped,
         }
 
 
@@ -152,8 +155,12 @@ def run_tunnel(
     progress: Callable[[float, float], None] | None = None,
     extra_factories: list[Callable[[Any], Any]] | None = None,
     dds_settings: Any = None,
+    live: Any = None,
 ) -> RunSummary:
     """Run the tunnel test of ``cfg`` and record every topic to the bag directory ``out``.
+
+    ``live``: a :class:`~flexwing_ros.transport.live.LiveServer` (or anything with ``tap``, the
+    recorder's signature, and ``sent`` / ``dropped`` counts) that gets every recorded message too.
 
     Raises:
         FlexwingError: after closing the bag, when the run failed (a node raised, the solver
@@ -176,6 +183,7 @@ def run_tunnel(
     bag = BagRecorder(out, custom_data=custom)
     counts: dict[str, int] = {}
     kept = True
+    tap = live.tap if live is not None else None
 
     def record(topic: str, typename: str, stamp_ns: int, data: bytes) -> None:
         with shield:  # SIGINT/SIGTERM wait until the message is whole in the bag
@@ -185,6 +193,8 @@ def run_tunnel(
                 counts[topic] = 0
             bag.write(topic, typename, stamp_ns, data)
             counts[topic] += 1
+        if tap is not None:
+            tap(topic, typename, stamp_ns, data)  # never blocks: the live view queues or drops
 
     wall0 = time.perf_counter()
     error: FlexwingError | None = None
@@ -218,6 +228,7 @@ def run_tunnel(
         steps=steps, transport=transport, messages=sum(counts.values()), topics=dict(sorted(counts.items())),
         stopped_by=result.reason if result is not None else "error", error=str(error) if error else None,
         overruns=pacing["overruns"] if pacing else None, worst_lag_s=pacing["worst_lag_s"] if pacing else None,
+        live_sent=live.sent if live is not None else None, live_dropped=live.dropped if live is not None else None,
     )
     if error is not None:
         error.summary = summary  # type: ignore[attr-defined]

@@ -13,6 +13,7 @@ from flexwing_ros.outputs import plots_dir, write_json
 from flexwing_ros.config import load_config
 from flexwing_ros.errors import FlexwingError, UsageError
 from flexwing_ros.names import TRANSPORTS
+from flexwing_ros.transport.live import DEFAULT_HOST, DEFAULT_PORT
 
 if TYPE_CHECKING:
     from flexwing_ros.tunnel_graph import RunSummary
@@ -28,6 +29,12 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     run.add_argument("--out", type=Path, metavar="DIR", help="bag directory (default bags/<name>-<time>)")
     run.add_argument("--json", type=Path, metavar="FILE", help="write the run summary as JSON")
     run.add_argument("--quiet", "-q", action="store_true", help="no progress line")
+    run.add_argument("--live", nargs="?", type=int, const=DEFAULT_PORT, metavar="PORT",
+                     help=f"serve every topic live to Foxglove (WebSocket) while the run goes, on PORT "
+                          f"(default {DEFAULT_PORT}); pair with run.realtime_factor: 1 for tunnel pace")
+    run.add_argument("--live-host", default=DEFAULT_HOST, metavar="HOST",
+                     help=f"address the live view binds (default {DEFAULT_HOST}, this machine only; "
+                          "another address exposes the run, unauthenticated, to that network)")
     run.set_defaults(func=_run)
     register_compare(sub)
     register_replay(sub)
@@ -112,11 +119,16 @@ def _run(args: argparse.Namespace) -> int:
     from flexwing_ros.tunnel_graph import check_transport
 
     check_transport(transport)
+    live = _live_server(args)
     print(f"running {cfg.name} on {transport} for {duration:g} s (dt {cfg.run.dt:g} s), recording to {out}")
+    if live is not None:
+        print(f"live view: {live.url} (Foxglove: Open connection, Foxglove WebSocket; layout config/foxglove/tunnel.json)")
     try:
-        summary = run_tunnel(cfg, out, transport=transport, progress=line)
+        summary = run_tunnel(cfg, out, transport=transport, progress=line, live=live)
     except FlexwingError as exc:
         line.close()
+        if live is not None:
+            live.close()
         partial = getattr(exc, "summary", None)
         if partial is not None:
             print(_stopped_line(partial, exc, out), file=sys.stderr)
@@ -126,13 +138,32 @@ def _run(args: argparse.Namespace) -> int:
                 print(f"flexwing: error: {json_exc}", file=sys.stderr)
         raise
     line.close()
+    if live is not None:
+        live.close(linger=LIVE_LINGER)
     print(f"done: {summary.steps} steps, {summary.sim_time:.3f} s simulated in {summary.wall_time:.2f} s wall "
           f"(real-time factor {summary.realtime_factor:.3f}; set-up {summary.setup_time:.1f} s), "
           f"{summary.messages} messages{pacing_note(summary, cfg.run.realtime_factor)}")
+    if summary.live_sent is not None:
+        print(f"live view: {summary.live_sent} messages served, {summary.live_dropped} dropped")
     print(f"bag: {summary.bag}")
     print(f"compare SDT with the truth: flexwing compare {summary.bag}")
     write_json(args.json, summary.as_json())
     return 0
+
+
+#: s the live view stays up after the run, so a viewer gets the last messages
+LIVE_LINGER = 1.0
+
+
+def _live_server(args: argparse.Namespace) -> object | None:
+    """The live view's server, bound before the run starts (a port in use: exit 2, no bag)."""
+    if args.live is None:
+        return None
+    if not 0 <= args.live <= 65535:
+        raise UsageError(f"--live: expected a port 0..65535, got {args.live}")
+    from flexwing_ros.transport.live import LiveServer
+
+    return LiveServer(args.live, args.live_host)
 
 
 def pacing_note(summary: RunSummary, factor: float) -> str:

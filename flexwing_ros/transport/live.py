@@ -1,0 +1,102 @@
+"""The live view: every message of a run served over the Foxglove WebSocket protocol while it runs.
+
+``flexwing run --live [PORT]`` opens a :class:`LiveServer` before the run starts and hands
+:meth:`LiveServer.tap` to the run beside the bag recorder (the transport's recording hook sees
+every message on every transport, as CDR bytes). Each topic becomes a channel with its ``ros2msg``
+schema, the same text the bag embeds, and message encoding ``cdr``; a message is logged with its
+record stamp (simulated time), so a viewer's clock and the headers agree.
+
+The run never waits for a viewer: :meth:`tap` only appends to a bounded queue, and a sender thread
+hands the queue to foxglove-sdk, whose server keeps a bounded backlog per client (the oldest
+message is dropped when a client reads too slowly). Messages the queue had no room for are dropped
+and counted (:attr:`LiveServer.dropped`, the run summary's ``live_dropped``).
+"""
+
+from __future__ import annotations
+
+import collections
+import threading
+from typing import Any
+
+from flexwing_ros import msgs
+from flexwing_ros.errors import UsageError
+
+#: messages waiting for the sender thread before the newest are dropped (about 2 s of a default run)
+QUEUE_SIZE = 8192
+#: messages foxglove-sdk buffers per client before it drops that client's oldest
+CLIENT_BACKLOG = 4096
+DEFAULT_PORT = 8765
+DEFAULT_HOST = "127.0.0.1"
+
+
+class LiveServer:
+    """A Foxglove WebSocket server fed by a run's recorder hook.
+
+    Raises:
+        UsageError: the port cannot be bound (in use, or not permitted), before any run starts.
+    """
+
+    def __init__(self, port: int = DEFAULT_PORT, host: str = DEFAULT_HOST, name: str = "flexwing_ros") -> None:
+        import foxglove
+
+        self._fox = foxglove
+        self.context = foxglove.Context()
+        try:
+            self.server = foxglove.start_server(name=name, host=host, port=port, context=self.context,
+                                                message_backlog_size=CLIENT_BACKLOG)
+        except RuntimeError as exc:  # foxglove raises FoxgloveError (a RuntimeError) for a failed bind
+            reason = str(exc).split("Failed to bind port: ", 1)[-1]
+            raise UsageError(f"--live: cannot serve on {host}:{port}: {reason}") from None
+        self.host, self.port = host, int(self.server.port)
+        self.channels: dict[str, Any] = {}
+        self.queue: collections.deque[tuple[str, str, int, bytes]] = collections.deque()
+        self.sent = 0  # messages accepted (queued for the server)
+        self.dropped = 0  # messages the queue had no room for
+        self._wake = threading.Event()
+        self._closing = False
+        self._thread = threading.Thread(target=self._send_loop, name="flexwing-live", daemon=True)
+        self._thread.start()
+
+    @property
+    def url(self) -> str:
+        return f"ws://{'localhost' if self.host in ('127.0.0.1', '::1') else self.host}:{self.port}"
+
+    def tap(self, topic: str, typename: str, stamp_ns: int, data: bytes) -> None:
+        """The recorder hook: queue one message, or drop and count it when the queue is full."""
+        if len(self.queue) >= QUEUE_SIZE:
+            self.dropped += 1
+            return
+        self.queue.append((topic, typename, stamp_ns, data))
+        self.sent += 1
+        self._wake.set()
+
+    def _channel(self, topic: str, typename: str) -> Any:
+        channel = self.channels.get(topic)
+        if channel is None:
+            schema = self._fox.Schema(name=typename, encoding="ros2msg", data=msgs.msgdef_text(typename).encode())
+            channel = self._fox.Channel(topic, schema=schema, message_encoding="cdr", context=self.context)
+            self.channels[topic] = channel
+        return channel
+
+    def _send_loop(self) -> None:
+        queue = self.queue
+        while True:
+            self._wake.wait(0.1)
+            self._wake.clear()
+            while queue:
+                topic, typename, stamp, data = queue.popleft()
+                self._channel(topic, typename).log(data, log_time=stamp)
+            if self._closing:
+                return
+
+    def close(self, linger: float = 0.0) -> None:
+        """Send what is queued, wait ``linger`` s (so a viewer gets the last messages), stop."""
+        self._closing = True
+        self._wake.set()
+        self._thread.join(10.0)
+        if linger > 0:
+            threading.Event().wait(linger)
+        self.server.stop()
+
+
+__all__ = ["CLIENT_BACKLOG", "DEFAULT_HOST", "DEFAULT_PORT", "LiveServer", "QUEUE_SIZE"]
