@@ -46,7 +46,12 @@ CALLBACKS = {
     "fbg_interrogator": ("flexwing_ros.nodes.fbg_interrogator", "FbgInterrogatorNode", "on_state"),
     "adxl345": ("flexwing_ros.nodes.adxl345", "Adxl345Node", "on_state"),
     "sdt": ("flexwing_ros.nodes.sdt", "SdtNode", "on_scan"),
+    "viz": ("flexwing_ros.nodes.viz", "VizNode", ("on_state", "on_lattice", "on_shape")),
+    # the aero node's /aero/lattice for the viewer, timed inside aero's on_pair too
+    "aero_lattice": ("flexwing_ros.nodes.aero", "AeroNode", "_publish_lattice"),
 }
+#: callbacks timed inside another one of the table (left out of the sum)
+NESTED = {"aero_lattice"}
 
 
 def instrument() -> dict[str, float]:
@@ -54,18 +59,19 @@ def instrument() -> dict[str, float]:
     import importlib
 
     spent: dict[str, float] = collections.defaultdict(float)
-    for name, (mod, cls, meth) in CALLBACKS.items():
+    for name, (mod, cls, meths) in CALLBACKS.items():
         klass = getattr(importlib.import_module(mod), cls)
-        original = getattr(klass, meth)
+        for meth in (meths,) if isinstance(meths, str) else meths:
+            original = getattr(klass, meth)
 
-        def timed(self, *args, _orig=original, _name=name):
-            t0 = time.perf_counter()
-            try:
-                return _orig(self, *args)
-            finally:
-                spent[_name] += time.perf_counter() - t0
+            def timed(self, *args, _orig=original, _name=name):
+                t0 = time.perf_counter()
+                try:
+                    return _orig(self, *args)
+                finally:
+                    spent[_name] += time.perf_counter() - t0
 
-        setattr(klass, meth, functools.wraps(original)(timed))
+            setattr(klass, meth, functools.wraps(original)(timed))
     return spent
 
 
@@ -298,8 +304,12 @@ def main() -> None:
               f"real-time factor {s.realtime_factor:.3f} (set-up {s.setup_time:.2f} s)")
         total = 0.0
         for name, sec in sorted(spent.items(), key=lambda kv: -kv[1]):
-            total += sec
-            print(f"  {name:18s} {1e3 * sec / s.steps:8.3f} ms/step  {100 * sec / s.wall_time:5.1f} %")
+            total += 0.0 if name in NESTED else sec
+            note = " (inside aero)" if name in NESTED else ""
+            print(f"  {name:18s} {1e3 * sec / s.steps:8.3f} ms/step  {100 * sec / s.wall_time:5.1f} %{note}")
+        view = spent.get("viz", 0.0) + spent.get("aero_lattice", 0.0)
+        print(f"  the 3-D view (viz node + aero's lattice, viz.rate_hz {cfg.viz.rate_hz:g}): "
+              f"{100 * view / s.wall_time:.2f} % of the step")
         rest = s.wall_time - total
         print(f"  {'executor+bag+msgs':18s} {1e3 * rest / s.steps:8.3f} ms/step  {100 * rest / s.wall_time:5.1f} %")
         print("  (the bag writer runs inside each publishing callback: see the next figures)")

@@ -186,3 +186,43 @@ def test_viz_disabled_publishes_no_frames_or_markers(small_cfg, tmp_path):
     data["run"]["duration"] = 0.004
     summary = run_tunnel(config_from_dict(data), tmp_path / "bag", transport="inproc")
     assert not {"/tf", "/tf_static", "/wing/markers", "/aero/lattice"} & set(summary.topics)
+
+
+LAYOUT = __import__("pathlib").Path(__file__).resolve().parents[2] / "config" / "foxglove" / "tunnel.json"
+
+
+def test_the_foxglove_layout_names_real_topics_and_fields():
+    """Every message path of config/foxglove/tunnel.json resolves in the message definitions, and
+    its array indices fit the default config (config/meng2021.yaml)."""
+    import json
+    import re
+
+    from flexwing_ros import msgs
+    from flexwing_ros.config import load_config
+    from flexwing_ros.nodes import common as c
+
+    types = {c.WING_STATE: c.T_STATE, c.SDT_TIP: c.T_POINT, c.ADXL_IMU: c.T_IMU, c.GUST_SERVO: c.T_SERVO,
+             c.FBG: c.T_FBG, c.MARKERS: c.T_MARKERS, c.TF: c.T_TF, c.TF_STATIC: c.T_TF}
+    cfg = load_config(LAYOUT.parents[1] / "meng2021.yaml")
+    sizes = {"positions": 3 * (cfg.wing.elements + 1), "wavelengths": len(cfg.sensors.fbg.stations)}
+    layout = json.loads(LAYOUT.read_text())
+    panels = layout["configById"]
+    three_d = [p for k, p in panels.items() if k.startswith("3D!")]
+    assert three_d and {"/wing/markers", "/tf"} <= set(three_d[0]["topics"])
+    for topic in three_d[0]["topics"]:
+        assert topic in types
+    paths = [s["value"] for k, p in panels.items() if k.startswith("Plot!") for s in p["paths"]]
+    assert len(paths) >= 10
+    for path in paths:
+        topic = next(t for t in sorted(types, key=len, reverse=True) if path.startswith(t + "."))
+        typename = types[topic]
+        for part in path[len(topic) + 1:].split("."):
+            name, index = re.fullmatch(r"(\w+)(?:\[(\d+)\])?", part).groups()
+            fields = dict(msgs.TYPESTORE.get_msgdef(typename).fields)
+            assert name in fields, f"{path}: {typename} has no field {name}"
+            ftype = fields[name]
+            if index is not None:
+                assert ftype[0] in (3, 4) and int(index) < sizes[name], path
+                ftype = ftype[1][0]
+            if ftype[0] == 2:
+                typename = ftype[1]
