@@ -262,7 +262,8 @@ class _CdrGen:
 
     def __init__(self) -> None:
         self.lines: list[str] = []
-        self.env: dict[str, Any] = {"_PAD": _PAD, "_contiguous": _contiguous, "_ndarray": np.ndarray}
+        self.env: dict[str, Any] = {"_PAD": _PAD, "_contiguous": _contiguous, "_ndarray": np.ndarray,
+                                    "_pack_records": _pack_records}
         self.run: list[tuple[str, str]] = []  # pending scalar run: (expression, struct char)
         self.n = 0
         self.helpers: dict[str, str] = {}
@@ -343,6 +344,20 @@ class _CdrGen:
                 if size > 1:
                     self.emit(f"buf += _PAD[{size}][len(buf) & 7]", body)
                 self.emit(f"buf += {local}.tobytes()", body)  # C order whatever the strides
+            elif sub[0] == 2 and _flat_record(sub[1]) is not None:
+                # items of one scalar type only (Point, ColorRGBA): records without padding between
+                # them once the first is aligned, so the whole sequence goes out in one pack
+                names, char = _flat_record(sub[1])  # type: ignore[misc]
+                self.flush(indent)
+                body = indent
+                if kind == 4:
+                    self.emit(f"if len({local}):", indent)
+                    body = indent + 1
+                if _FMT_SIZE[char] > 1:
+                    self.emit(f"buf += _PAD[{_FMT_SIZE[char]}][len(buf) & 7]", body)
+                item = self.var("i")
+                values = ", ".join(f"{item}.{n}" for n in names)
+                self.emit(f"buf += _pack_records('{char}', [x for {item} in {local} for x in ({values},)])", body)
             else:
                 self.flush(indent)
                 item = self.var("i")
@@ -351,6 +366,20 @@ class _CdrGen:
                 self.flush(indent + 1)
         else:
             raise _Unsupported(str(ftype))
+
+
+@functools.lru_cache(maxsize=None)
+def _flat_record(typename: str) -> tuple[tuple[str, ...], str] | None:
+    """(field names, struct char) of a type whose fields are all scalars of one type, else None."""
+    fields = TYPESTORE.get_msgdef(typename).fields
+    chars = {_SCALAR_FMT.get(ftype[1][0]) if ftype[0] == 1 else None for _, ftype in fields}
+    if len(chars) != 1 or None in chars:
+        return None
+    return tuple(name for name, _ in fields), chars.pop()  # type: ignore[return-value]
+
+
+def _pack_records(char: str, values: list[Any]) -> bytes:
+    return struct.pack(f"<{len(values)}{char}", *values)
 
 
 @functools.lru_cache(maxsize=None)

@@ -8,6 +8,9 @@ Quaternions are [x, y, z, w], the ROS order.
 
 from __future__ import annotations
 
+import bisect
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -17,20 +20,22 @@ Array = NDArray[np.float64]
 def quaternion(C: Array) -> Array:
     """Unit quaternion [x, y, z, w] of one rotation matrix (Shepperd's method: the largest of
     the four candidates is divided by, so no branch loses precision)."""
-    C = np.asarray(C, dtype=float)
-    tr = C[0, 0] + C[1, 1] + C[2, 2]
-    i = int(np.argmax([C[0, 0], C[1, 1], C[2, 2], tr]))
-    q = np.empty(4)
+    m = np.asarray(C, dtype=float).tolist()  # nine floats: plain Python is faster than numpy here
+    tr = m[0][0] + m[1][1] + m[2][2]
+    cand = (m[0][0], m[1][1], m[2][2], tr)
+    i = cand.index(max(cand))
     if i == 3:
-        q[:] = (C[2, 1] - C[1, 2], C[0, 2] - C[2, 0], C[1, 0] - C[0, 1], 1.0 + tr)
+        q = [m[2][1] - m[1][2], m[0][2] - m[2][0], m[1][0] - m[0][1], 1.0 + tr]
     else:
         j, k = (i + 1) % 3, (i + 2) % 3
-        q[i] = 1.0 - tr + 2.0 * C[i, i]
-        q[j] = C[j, i] + C[i, j]
-        q[k] = C[k, i] + C[i, k]
-        q[3] = C[k, j] - C[j, k]
-    q /= np.linalg.norm(q)
-    return q if q[3] >= 0.0 else -q  # one sign for the same rotation: w >= 0
+        q = [0.0, 0.0, 0.0, m[k][j] - m[j][k]]
+        q[i] = 1.0 - tr + 2.0 * m[i][i]
+        q[j] = m[j][i] + m[i][j]
+        q[k] = m[k][i] + m[i][k]
+    norm = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    if q[3] < 0.0:  # one sign for the same rotation: w >= 0
+        norm = -norm
+    return np.array([q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm])
 
 
 def rotation(q: Array) -> Array:
@@ -43,41 +48,28 @@ def rotation(q: Array) -> Array:
     ])
 
 
-def _log(C: Array) -> Array:
-    """Rotation vector of a rotation matrix (angle below pi)."""
-    cos = np.clip(0.5 * (np.trace(C) - 1.0), -1.0, 1.0)
-    angle = float(np.arccos(cos))
-    v = 0.5 * np.array([C[2, 1] - C[1, 2], C[0, 2] - C[2, 0], C[1, 0] - C[0, 1]])
-    if angle < 1e-8:
-        return v  # sin(angle) / angle -> 1
-    return v * (angle / np.sin(angle))
-
-
-def _expm(phi: Array) -> Array:
-    angle = float(np.linalg.norm(phi))
-    K = np.array([[0.0, -phi[2], phi[1]], [phi[2], 0.0, -phi[0]], [-phi[1], phi[0], 0.0]])
-    if angle < 1e-8:
-        return np.eye(3) + K + 0.5 * K @ K
-    return np.eye(3) + (np.sin(angle) / angle) * K + ((1.0 - np.cos(angle)) / angle**2) * (K @ K)
-
-
 def station_frame(positions: Array, rotations: Array, fractions: Array, s: float) -> tuple[Array, Array]:
     """Position and C_BG of the spar at span fraction ``s``, between the nodes around it.
 
-    The position is interpolated linearly, the rotation along the geodesic between the two nodes'
-    sections (the element's own rotation field is not linear in s, but over one element the two
-    agree to the element's curvature squared: this is for drawing, not for measuring).
+    The position is interpolated linearly, the rotation by the normalized linear blend of the two
+    nodes' quaternions (over one element the sections turn by a few degrees at most, where this
+    and the exact rotation field agree to far better than a drawing needs; the instruments use the
+    exact kinematics).
 
     Args:
         positions: (K, 3) node positions in B, m. rotations: (K, 3, 3) their C_BG.
         fractions: (K,) increasing span fractions of the nodes. s: the station, 0..1.
     """
-    k = int(np.clip(np.searchsorted(fractions, s, side="right") - 1, 0, len(fractions) - 2))
-    tau = float((s - fractions[k]) / (fractions[k + 1] - fractions[k]))
+    k = min(max(bisect.bisect_right(fractions, s) - 1, 0), len(fractions) - 2)
+    f0, f1 = float(fractions[k]), float(fractions[k + 1])
+    tau = (s - f0) / (f1 - f0)
     p = (1.0 - tau) * positions[k] + tau * positions[k + 1]
-    C0 = rotations[k]
-    C = C0 @ _expm(tau * _log(C0.T @ rotations[k + 1]))
-    return p, C
+    if tau == 0.0 or tau == 1.0:
+        return p, np.array(rotations[k if tau == 0.0 else k + 1], dtype=float)
+    q0, q1 = quaternion(rotations[k]), quaternion(rotations[k + 1])
+    if q0 @ q1 < 0.0:
+        q1 = -q1
+    return p, rotation((1.0 - tau) * q0 + tau * q1)
 
 
 def view_rotation(gravity: Array) -> Array:

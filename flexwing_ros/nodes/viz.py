@@ -27,6 +27,7 @@ import numpy as np
 
 from flexwing_ros import msgs
 from flexwing_ros.config import Config, tunnel_speed, viz_interval
+from flexwing_ros.convert import rotation_matrices
 from flexwing_ros.core import scene
 from flexwing_ros.nodes.common import (
     AERO_LATTICE, COUPLING_QOS, MARKERS, SDT_SHAPE, SENSOR_QOS, T_LATTICE, T_MARKERS, T_SHAPE, T_STATE, T_TF, TF,
@@ -134,7 +135,7 @@ class VizNode(Node):
             return
         stamp = msg.header.stamp
         pos = np.asarray(msg.positions, dtype=float).reshape(-1, 3)
-        rot = np.array([scene.rotation(q) for q in np.asarray(msg.orientations, dtype=float).reshape(-1, 4)])
+        rot = rotation_matrices(msg.orientations)  # as the aero node reads them
         wing = _head(stamp, "wing")
         tfs = [transform(_head(stamp, "wing_root"), "wing_tip", self.C_root.T @ pos[-1], self.C_root.T @ rot[-1])]
         if self.adxl is not None:

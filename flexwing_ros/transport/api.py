@@ -328,8 +328,8 @@ def record_stamp_ns(node: Node, typename: str, msg: Any) -> int:
     if head is not None and hasattr(head, "stamp"):
         return msgs.time_to_ns(head.stamp)
     items = _stamped_items(typename, msg)
-    if items:  # a TFMessage or MarkerArray: the stamp of the state its first item draws
-        return msgs.time_to_ns(items[0].header.stamp)
+    if items is not None:  # a TFMessage or MarkerArray: the stamp of the state its first item draws
+        return msgs.time_to_ns(items[0].header.stamp) if items else 0  # (an empty one draws nothing)
     return node.get_clock().now().nanoseconds
 
 
