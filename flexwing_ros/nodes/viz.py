@@ -39,6 +39,8 @@ from flexwing_ros.transport.api import Context, Node
 ARROW, LINE_STRIP, TEXT_VIEW_FACING, TRIANGLE_LIST, ADD = 0, 4, 9, 11, 0
 #: m of arrow per m/s of gust
 GUST_ARROW_SCALE = 0.1
+#: m, the arrows' shaft diameter, head diameter and head length
+GUST_ARROW_SIZE = (0.002, 0.005, 0.006)
 #: |delta p| / q at which the surface colour saturates
 DELTA_P_SATURATION = 2.0
 SPAR_COLOR = (0.15, 0.15, 0.15, 1.0)
@@ -54,12 +56,27 @@ _TRANSFORM = msgs.builder("geometry_msgs/msg/TransformStamped")
 
 def points(xyz: np.ndarray) -> list[Any]:
     """geometry_msgs/Point of every row of an (n, 3) array."""
-    return [_POINT(x, y, z) for x, y, z in np.asarray(xyz, dtype=float).reshape(-1, 3).tolist()]
+    x, y, z = np.asarray(xyz, dtype=float).reshape(-1, 3).T.tolist()
+    return list(map(_POINT, x, y, z))
 
 
 def colors(rgba: np.ndarray) -> list[Any]:
     """std_msgs/ColorRGBA of every row of an (n, 4) array."""
     return [_COLOR(r, g, b, a) for r, g, b, a in np.asarray(rgba, dtype=float).reshape(-1, 4).tolist()]
+
+
+#: levels of the delta-p colour scale: a frame's colours are taken from prebuilt ColorRGBA
+#: (messages are read-only once built, so they can be shared), 1/128 of the scale apart
+COLOR_LEVELS = 257
+_PALETTE = colors(scene.diverging_colors(np.linspace(-1.0, 1.0, COLOR_LEVELS), 1.0))
+
+
+def palette_colors(values: np.ndarray, limit: float, repeat: int = 1) -> list[Any]:
+    """ColorRGBA of ``values`` on the diverging scale (:func:`scene.diverging_colors`, rounded to
+    one of COLOR_LEVELS), each repeated ``repeat`` times."""
+    x = np.asarray(values, dtype=float).ravel() / limit if limit > 0.0 else np.zeros(np.size(values))
+    index = np.rint((np.clip(x, -1.0, 1.0) + 1.0) * (0.5 * (COLOR_LEVELS - 1))).astype(np.intp)
+    return [_PALETTE[i] for i in np.repeat(index, repeat).tolist()]
 
 
 def _pose(position: Any = (0.0, 0.0, 0.0), q: Any = (0.0, 0.0, 0.0, 1.0)) -> Any:
@@ -68,15 +85,30 @@ def _pose(position: Any = (0.0, 0.0, 0.0), q: Any = (0.0, 0.0, 0.0, 1.0)) -> Any
                      orientation=msgs.make("geometry_msgs/msg/Quaternion", x=q[0], y=q[1], z=q[2], w=q[3]))
 
 
+def _vector(v: Any) -> Any:
+    return msgs.make("geometry_msgs/msg/Vector3", x=v[0], y=v[1], z=v[2])
+
+
+# The parts every marker shares, built once (messages are read-only once built): building a
+# Marker's empty texture, mesh and lifetime anew for each of a frame's markers costs more than
+# its points.
+_SHARED = {name: msgs.make(t) for name, t in (("lifetime", "builtin_interfaces/msg/Duration"),
+                                               ("texture", "sensor_msgs/msg/CompressedImage"),
+                                               ("mesh_file", "visualization_msgs/msg/MeshFile"))}
+_ORIGIN = _pose()
+
+
 def marker(head: Any, ns: str, kind: int, *, mid: int = 0, scale: Any = (1.0, 1.0, 1.0),
            color: Any = (1.0, 1.0, 1.0, 1.0), pts: list[Any] | None = None, cols: list[Any] | None = None,
            text: str = "", pose: Any = None) -> Any:
-    """A visualization_msgs/Marker (ADD) with the header ``head`` of the state it draws."""
+    """A visualization_msgs/Marker (ADD) with the header ``head`` of the state it draws
+    (``scale`` and ``color``: tuples, or prebuilt Vector3 and ColorRGBA to share)."""
     return _MARKER(
-        header=head, ns=ns, id=mid, type=kind, action=ADD, pose=pose if pose is not None else _pose(),
-        scale=msgs.make("geometry_msgs/msg/Vector3", x=scale[0], y=scale[1], z=scale[2]),
-        color=_COLOR(*color), points=pts if pts is not None else [], colors=cols if cols is not None else [],
-        text=text,
+        header=head, ns=ns, id=mid, type=kind, action=ADD, pose=pose if pose is not None else _ORIGIN,
+        scale=_vector(scale) if isinstance(scale, tuple) else scale,
+        color=_COLOR(*color) if isinstance(color, tuple) else color,
+        points=pts if pts is not None else [], colors=cols if cols is not None else [],
+        text=text, uv_coordinates=[], **_SHARED,
     )
 
 
@@ -163,14 +195,16 @@ class VizNode(Node):
         grid = np.asarray(msg.grid, dtype=float).reshape(m + 1, s + 1, 3)
         limit = DELTA_P_SATURATION * float(msg.dynamic_pressure)
         wing = _head(msg.header.stamp, "wing")
+        # each panel's two triangles in its colour (scene.surface_colors, from a palette)
         surface = marker(wing, "surface", TRIANGLE_LIST, pts=points(scene.surface_triangles(grid)),
-                         cols=colors(scene.surface_colors(np.asarray(msg.delta_p, dtype=float), limit)))
+                         cols=palette_colors(np.asarray(msg.delta_p, dtype=float), limit, repeat=6))
         direction = np.asarray(msg.gust_direction, dtype=float)
-        arrows = []
-        for j, (p, w) in enumerate(zip(grid[0], np.asarray(msg.gust_w, dtype=float))):
-            tip = p + GUST_ARROW_SCALE * w * direction
-            arrows.append(marker(wing, "gust", ARROW, mid=j, scale=(0.002, 0.005, 0.006), color=GUST_COLOR,
-                                 pts=points(np.vstack((p, tip)))))
+        lead = grid[0]
+        ends = points(np.stack((lead, lead + GUST_ARROW_SCALE * np.outer(np.asarray(msg.gust_w, dtype=float),
+                                                                        direction)), axis=1))
+        scale, color = _vector(GUST_ARROW_SIZE), _COLOR(*GUST_COLOR)
+        arrows = [marker(wing, "gust", ARROW, mid=j, scale=scale, color=color, pts=ends[2 * j:2 * j + 2])
+                  for j in range(lead.shape[0])]
         self.markers_pub.publish(msgs.make(T_MARKERS, markers=[surface, *arrows]))
 
     def on_shape(self, msg: Any) -> None:

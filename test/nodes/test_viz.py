@@ -226,3 +226,13 @@ def test_the_foxglove_layout_names_real_topics_and_fields():
                 ftype = ftype[1][0]
             if ftype[0] == 2:
                 typename = ftype[1]
+
+
+def test_the_palette_colours_are_the_scale_to_its_resolution():
+    from flexwing_ros.nodes.viz import COLOR_LEVELS, palette_colors
+
+    values = np.random.default_rng(3).uniform(-3.0, 3.0, 500)
+    got = np.array([(c.r, c.g, c.b, c.a) for c in palette_colors(values, 2.0, repeat=2)])
+    want = np.repeat(scene.diverging_colors(values, 2.0), 2, axis=0)
+    # rounded to the nearest of COLOR_LEVELS levels: half a level of the scale's slope (2 per unit)
+    np.testing.assert_allclose(got, want, rtol=0, atol=1.0 / (COLOR_LEVELS - 1) + 1e-12)
