@@ -51,7 +51,6 @@ TEXT_COLOR = (1.0, 1.0, 1.0, 1.0)
 _POINT = msgs.msg_class("geometry_msgs/msg/Point")
 _COLOR = msgs.msg_class("std_msgs/msg/ColorRGBA")
 _MARKER = msgs.builder("visualization_msgs/msg/Marker")
-_TRANSFORM = msgs.builder("geometry_msgs/msg/TransformStamped")
 
 
 def points(xyz: np.ndarray) -> list[Any]:
@@ -112,17 +111,22 @@ def marker(head: Any, ns: str, kind: int, *, mid: int = 0, scale: Any = (1.0, 1.
     )
 
 
+_VEC3 = msgs.msg_class("geometry_msgs/msg/Vector3")
+_QUAT = msgs.msg_class("geometry_msgs/msg/Quaternion")
+_TF = msgs.msg_class("geometry_msgs/msg/Transform")
+_TF_STAMPED = msgs.msg_class("geometry_msgs/msg/TransformStamped")
+_HEADER = msgs.msg_class("std_msgs/msg/Header")
+
+
 def transform(head: Any, child: str, p: np.ndarray, C: np.ndarray) -> Any:
     """geometry_msgs/TransformStamped: ``child`` at position ``p`` with axes ``C`` in the header's frame."""
-    q = scene.quaternion(C)
-    return _TRANSFORM(header=head, child_frame_id=child, transform=msgs.make(
-        "geometry_msgs/msg/Transform",
-        translation=msgs.make("geometry_msgs/msg/Vector3", x=p[0], y=p[1], z=p[2]),
-        rotation=msgs.make("geometry_msgs/msg/Quaternion", x=q[0], y=q[1], z=q[2], w=q[3])))
+    x, y, z, w = scene.quaternion(C).tolist()
+    px, py, pz = np.asarray(p, dtype=float).tolist()
+    return _TF_STAMPED(head, child, _TF(_VEC3(px, py, pz), _QUAT(x, y, z, w)))
 
 
 def _head(stamp: Any, frame: str) -> Any:
-    return msgs.make("std_msgs/msg/Header", stamp=stamp, frame_id=frame)
+    return _HEADER(stamp, frame)
 
 
 class VizNode(Node):
