@@ -16,7 +16,7 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 # structure last: it publishes the first /wing/state when it starts (docs/graph.md)
-NODES = ("tunnel", "gust_generator", "aero", "fbg_interrogator", "adxl345", "sdt", "structure")
+NODES = ("tunnel", "gust_generator", "aero", "fbg_interrogator", "adxl345", "sdt", "viz", "structure")
 
 
 def generate_launch_description() -> LaunchDescription:

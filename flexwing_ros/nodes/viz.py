@@ -138,6 +138,7 @@ class VizNode(Node):
         from flexwing_ros.assembly.structure import root_rotation
 
         self.cfg = cfg = node_config(self, cfg)
+        self.enabled = cfg.viz.enabled  # false: a node started anyway (ros2 launch) publishes nothing
         self.every = viz_interval(cfg.viz, cfg.run.dt)
         self.period_ns = round(self.every * cfg.run.dt * 1e9)
         self.C_root = root_rotation(cfg.wing.root_alpha_deg)
@@ -148,6 +149,9 @@ class VizNode(Node):
         self.adxl = assembly.adxl345(cfg) if cfg.sensors is not None and cfg.sensors.adxl345 is not None else None
         fbg = assembly.fbg_interrogator(cfg) if cfg.sensors is not None and cfg.sensors.fbg is not None else None
         self.gratings = None if fbg is None else fbg.layout
+        self._sdt_frame = -1
+        if not self.enabled:
+            return
         self.tf_pub = self.create_publisher(T_TF, TF, COUPLING_QOS)
         self.static_pub = self.create_publisher(T_TF, TF_STATIC, TF_STATIC_QOS)
         self.markers_pub = self.create_publisher(T_MARKERS, MARKERS, COUPLING_QOS)
@@ -156,9 +160,10 @@ class VizNode(Node):
             self.create_subscription(T_LATTICE, AERO_LATTICE, self.on_lattice, COUPLING_QOS)
         if fbg is not None:
             self.create_subscription(T_SHAPE, SDT_SHAPE, self.on_shape, SENSOR_QOS)
-        self._sdt_frame = -1
 
     def start(self) -> None:
+        if not self.enabled:
+            return
         zero = msgs.time_msg(0.0)
         C_TB = scene.view_rotation(np.asarray(self.cfg.wing.gravity, dtype=float))
         self.static_pub.publish(msgs.make(T_TF, transforms=[

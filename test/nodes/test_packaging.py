@@ -24,7 +24,8 @@ def _launch_nodes() -> tuple[str, ...]:
 def test_every_node_has_a_console_script_and_a_launch_entry():
     setup = (ROOT / "setup.py").read_text()
     nodes = _launch_nodes()
-    assert set(nodes) == {"tunnel", "gust_generator", "aero", "structure", "fbg_interrogator", "adxl345", "sdt"}
+    assert set(nodes) == {"tunnel", "gust_generator", "aero", "structure", "fbg_interrogator", "adxl345", "sdt",
+                         "viz"}
     for name in nodes:
         assert f'"{name}"' in setup
         module = importlib.import_module(f"flexwing_ros.nodes.{name}")
