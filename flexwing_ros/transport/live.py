@@ -25,6 +25,8 @@ from flexwing_ros.errors import UsageError
 QUEUE_SIZE = 8192
 #: messages foxglove-sdk buffers per client before it drops that client's oldest
 CLIENT_BACKLOG = 4096
+#: s between two hand-overs of the queue to the server (a viewer's latency, 50 per second)
+SEND_PERIOD = 0.02
 DEFAULT_PORT = 8765
 DEFAULT_HOST = "127.0.0.1"
 
@@ -66,9 +68,8 @@ class LiveServer:
         if len(self.queue) >= QUEUE_SIZE:
             self.dropped += 1
             return
-        self.queue.append((topic, typename, stamp_ns, data))
+        self.queue.append((topic, typename, stamp_ns, data))  # the sender polls: no wake-up per message
         self.sent += 1
-        self._wake.set()
 
     def _channel(self, topic: str, typename: str) -> Any:
         channel = self.channels.get(topic)
@@ -81,7 +82,9 @@ class LiveServer:
     def _send_loop(self) -> None:
         queue = self.queue
         while True:
-            self._wake.wait(0.1)
+            # every SEND_PERIOD (or at close): a thread woken per message would take the GIL from
+            # the run thousands of times a second
+            self._wake.wait(SEND_PERIOD)
             self._wake.clear()
             while queue:
                 topic, typename, stamp, data = queue.popleft()
