@@ -12,9 +12,9 @@ its pressure jumps and the gust at the leading edge (/aero/lattice), which the v
 
 from __future__ import annotations
 
-from flexwing_ros import msgs
 import numpy as np
 
+from flexwing_ros import msgs
 from flexwing_ros.config import Config, tunnel_speed, viz_interval
 from flexwing_ros.nodes.common import (
     AERO_LATTICE, AERO_LOADS, COUPLING_QOS, GUST_FIELD, T_FIELD, T_LATTICE, T_LOADS, T_STATE, WING_STATE,
