@@ -47,7 +47,12 @@ CALLBACKS = {
     "fbg_interrogator": ("flexwing_ros.nodes.fbg_interrogator", "FbgInterrogatorNode", "on_state"),
     "adxl345": ("flexwing_ros.nodes.adxl345", "Adxl345Node", "on_state"),
     "sdt": ("flexwing_ros.nodes.sdt", "SdtNode", "on_scan"),
+    "viz": ("flexwing_ros.nodes.viz", "VizNode", ("on_state", "on_lattice", "on_shape")),
+    # the aero node's /aero/lattice for the viewer, timed inside aero's on_pair too
+    "aero_lattice": ("flexwing_ros.nodes.aero", "AeroNode", "_publish_lattice"),
 }
+#: callbacks timed inside another one of the table (left out of the sum)
+NESTED = {"aero_lattice"}
 
 
 def instrument() -> dict[str, float]:
@@ -55,23 +60,24 @@ def instrument() -> dict[str, float]:
     import importlib
 
     spent: dict[str, float] = collections.defaultdict(float)
-    for name, (mod, cls, meth) in CALLBACKS.items():
+    for name, (mod, cls, meths) in CALLBACKS.items():
         klass = getattr(importlib.import_module(mod), cls)
-        original = getattr(klass, meth)
+        for meth in (meths,) if isinstance(meths, str) else meths:
+            original = getattr(klass, meth)
 
-        def timed(self, *args, _orig=original, _name=name):
-            t0 = time.perf_counter()
-            try:
-                return _orig(self, *args)
-            finally:
-                spent[_name] += time.perf_counter() - t0
+            def timed(self, *args, _orig=original, _name=name):
+                t0 = time.perf_counter()
+                try:
+                    return _orig(self, *args)
+                finally:
+                    spent[_name] += time.perf_counter() - t0
 
-        setattr(klass, meth, functools.wraps(original)(timed))
+            setattr(klass, meth, functools.wraps(original)(timed))
     return spent
 
 
 #: the nodes the inproc executor runs on its worker with 2 threads (the graph's sinks)
-WORKER_NODES = ("fbg_interrogator", "adxl345", "sdt")
+WORKER_NODES = ("fbg_interrogator", "adxl345", "sdt", "viz")
 
 def thread_clocks() -> dict[str, float]:
     """CPU time of the inproc executor's main thread (inside ``run``) and of its worker thread,
@@ -349,16 +355,21 @@ def main() -> None:
         names = sorted(CALLBACKS, key=lambda n: -runs[args.threads[0]][1].get(n, 0.0))
         for name in names:
             cells = "".join(f"  {1e3 * runs[t][1].get(name, 0.0) / runs[t][0].steps:9.3f}" for t in args.threads)
-            lane = "  (worker on 2 threads)" if name in WORKER_NODES else ""
+            lane = "  (worker on 2 threads)" if name in WORKER_NODES else "  (inside aero)" if name in NESTED else ""
             print(f"  {name:22s}{cells}{lane}")
         cells = ""
         for t in args.threads:
             r, sp, _, _ = runs[t]
-            main = sum(v for k, v in sp.items() if t == 1 or k not in WORKER_NODES)
+            main = sum(v for k, v in sp.items() if (t == 1 or k not in WORKER_NODES) and k not in NESTED)
             cells += f"  {1e3 * (r.wall_time - main) / r.steps:9.3f}"
         print(f"  {'main thread, the rest':22s}{cells}  (executor, bag writes, messages; on 2 threads also the"
               " wait for the worker)")
         print("  (the bag writer runs inside each publishing callback on 1 thread: see the next figures)")
+        for t in args.threads:
+            r, sp, _, _ = runs[t]
+            view = sp.get("viz", 0.0) + sp.get("aero_lattice", 0.0)
+            print(f"  the 3-D view on {t} thread{'s' if t > 1 else ''} (viz node + aero's lattice, viz.rate_hz "
+                  f"{cfg.viz.rate_hz:g}): {1e3 * view / r.steps:.3f} ms/step, {100 * view / r.wall_time:.2f} % of the step")
         print("\n  CPU time per step (thread clocks; the machine's load changes these far less than the wall time):")
         for t in args.threads:
             r, _, _, c = runs[t]

@@ -36,6 +36,7 @@ def node_classes(cfg: Config) -> list[type]:
     from flexwing_ros.nodes.sdt import SdtNode
     from flexwing_ros.nodes.structure import StructureNode
     from flexwing_ros.nodes.tunnel import TunnelNode
+    from flexwing_ros.nodes.viz import VizNode
 
     classes: list[type] = [TunnelNode]
     if cfg.aero is not None:  # the gust generator only matters to the air; a structural-only case has neither
@@ -46,6 +47,8 @@ def node_classes(cfg: Config) -> list[type]:
         classes.append(SdtNode)
     if cfg.sensors is not None and cfg.sensors.adxl345 is not None:
         classes.append(Adxl345Node)
+    if cfg.viz.enabled:
+        classes.append(VizNode)
     return classes
 
 
@@ -90,10 +93,10 @@ def preflight(cfg: Config) -> None:
 def offered_qos(topic: str) -> Any:
     """The rosbag2 offered QoS of a tunnel topic: its publishers' (docs/graph.md)."""
     from flexwing_ros.bag import qos_profile
-    from flexwing_ros.nodes.common import CONDITION, CONDITION_QOS, COUPLING_QOS
+    from flexwing_ros.nodes.common import CONDITION, CONDITION_QOS, COUPLING_QOS, TF_STATIC, TF_STATIC_QOS
     from flexwing_ros.transport.api import Durability, History, Reliability
 
-    qos = CONDITION_QOS if topic == CONDITION else COUPLING_QOS
+    qos = {CONDITION: CONDITION_QOS, TF_STATIC: TF_STATIC_QOS}.get(topic, COUPLING_QOS)
     return qos_profile(reliable=qos.reliability == Reliability.RELIABLE,
                        transient_local=qos.durability == Durability.TRANSIENT_LOCAL, depth=qos.depth,
                        keep_all=qos.history == History.KEEP_ALL)
@@ -110,7 +113,8 @@ def with_duration(cfg: Config, duration: float) -> Config:
 #: The unit of each number in ``flexwing run --json`` (counts and names have none).
 RUN_UNITS = {"sim_time": "s", "wall_time": "s", "setup_time": "s", "realtime_factor": "1 (simulated s per wall s)",
              "steps": "count", "messages": "count", "topics": "count (messages per topic)", "overruns": "count",
-             "worst_lag_s": "s", "dds_domain_id": "id (ROS_DOMAIN_ID)"}
+             "worst_lag_s": "s", "dds_domain_id": "id (ROS_DOMAIN_ID)",
+             "live_sent": "messages", "live_dropped": "messages"}
 
 
 @dataclass(frozen=True)
@@ -137,6 +141,8 @@ class RunSummary:
     overruns: int | None = None
     worst_lag_s: float | None = None
     dds_domain_id: int | None = None  # the DDS domain (ROS_DOMAIN_ID) of a dds or ros run; None on inproc
+    live_sent: int | None = None  # messages handed to the live view (--live), None without one
+    live_dropped: int | None = None  # messages the live view dropped because it fell behind
 
     def as_json(self) -> dict[str, Any]:
         return {
@@ -145,6 +151,7 @@ class RunSummary:
             "messages": self.messages, "topics": self.topics, "stopped_by": self.stopped_by,
             "error": self.error, "setup_time": self.setup_time,
             "overruns": self.overruns, "worst_lag_s": self.worst_lag_s, "dds_domain_id": self.dds_domain_id,
+            "live_sent": self.live_sent, "live_dropped": self.live_dropped,
             "units": RUN_UNITS,
         }
 
@@ -170,10 +177,13 @@ def run_tunnel(
     extra_factories: list[Callable[[Any], Any]] | None = None,
     dds_settings: Any = None,
     inproc_threads: int | None = None,
+    live: Any = None,
 ) -> RunSummary:
     """Run the tunnel test of ``cfg`` and record every topic to the bag directory ``out``.
 
     ``inproc_threads`` overrides ``run.inproc_threads`` (the bag is the same either way).
+    ``live``: a :class:`~flexwing_ros.transport.live.LiveServer` (or anything with ``tap``, the
+    recorder's signature, and ``sent`` / ``dropped`` counts) that gets every recorded message too.
 
     Raises:
         FlexwingError: after closing the bag, when the run failed (a node raised, the solver
@@ -210,6 +220,7 @@ def run_tunnel(
     bag = BagRecorder(out, custom_data=custom)
     counts: dict[str, int] = {}
     kept = True
+    tap = live.tap if live is not None else None
 
     def record(topic: str, typename: str, stamp_ns: int, data: bytes) -> None:
         with shield:  # SIGINT/SIGTERM wait until the message is whole in the bag
@@ -219,6 +230,8 @@ def run_tunnel(
                 counts[topic] = 0
             bag.write(topic, typename, stamp_ns, data)
             counts[topic] += 1
+        if tap is not None:
+            tap(topic, typename, stamp_ns, data)  # never blocks: the live view queues or drops
 
     wall0 = time.perf_counter()
     error: FlexwingError | None = None
@@ -253,6 +266,7 @@ def run_tunnel(
         stopped_by=_stopped_by(result, steps, cfg), error=str(error) if error else None,
         overruns=pacing["overruns"] if pacing else None, worst_lag_s=pacing["worst_lag_s"] if pacing else None,
         dds_domain_id=domain_id,
+        live_sent=live.sent if live is not None else None, live_dropped=live.dropped if live is not None else None,
     )
     if error is not None:
         error.summary = summary  # type: ignore[attr-defined]
