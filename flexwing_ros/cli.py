@@ -25,6 +25,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "flexwing_ros.commands.bag_cmd",
     "flexwing_ros.commands.run_cmd",
     "flexwing_ros.commands.analyze",
+    "flexwing_ros.commands.campaign_cmd",
 )
 
 
