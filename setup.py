@@ -37,7 +37,10 @@ setup(
         # tested against 11.0.0 and 11.0.1 only; 0.10.x lacks the mask argument of ddspy_take.
         "cyclonedds>=11.0,<11.1",
         "threadpoolctl>=3.1,<4",  # one BLAS thread per solver process (run.blas_threads, flexwing_ros/blas.py)
-        "numba>=0.61,<0.70",  # compiled kernels: UVLM Biot-Savart and beam kinematics (docs/uvlm.md, docs/beam.md)
+        "numba>=0.61,<0.70",
+        # campaigns (flexwing campaign): Dask's distributed scheduler, results tables in Parquet
+        "dask[distributed]>=2024.8",
+        "pyarrow>=15",  # compiled kernels: UVLM Biot-Savart and beam kinematics (docs/uvlm.md, docs/beam.md)
     ],
     extras_require={
         "test": [

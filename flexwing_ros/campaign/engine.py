@@ -211,7 +211,10 @@ def run_on_cluster(run: CampaignRun, runner: Runner, *, workers: int | None = No
 
     def drive(todo: list[Case], done: Callable[[Case, dict[str, Any]], None]) -> None:
         nonlocal cluster
-        with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_WORKER_DEATHS}):
+        # worker-saturation 1: a worker holds only the case it runs, so a worker that dies under one
+        # case does not count as a death under the next case queued on it
+        with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_WORKER_DEATHS,
+                              "distributed.scheduler.worker-saturation": 1.0}):
             if scheduler is None:
                 n = workers or default_workers()
                 cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",

@@ -88,23 +88,48 @@ def _is_number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
-def _has_path(data: Mapping[str, Any], dotted: str) -> bool:
+def _has_path(data: Any, dotted: str) -> bool:
+    """Whether ``dotted`` names a value of the resolved config (a number indexes a list; a name
+    under a list, such as ``wing.section.GJ`` of a wing of several sections, names it in each)."""
+    parts = dotted.split(".")
     node: Any = data
-    for part in dotted.split("."):
+    for i, part in enumerate(parts):
+        if isinstance(node, list):
+            if part.isdigit():
+                if int(part) >= len(node):
+                    return False
+                node = node[int(part)]
+                continue
+            return bool(node) and all(_has_path(item, ".".join(parts[i:])) for item in node)
         if not isinstance(node, Mapping) or part not in node:
             return False
         node = node[part]
     return True
 
 
-def _set_path(data: dict[str, Any], dotted: str, value: Any) -> None:
+def _set_path(data: Any, dotted: str, value: Any) -> None:
     parts = dotted.split(".")
     node = data
-    for part in parts[:-1]:
-        if not isinstance(node.get(part), dict):
+    for i, part in enumerate(parts[:-1]):
+        if isinstance(node, list):
+            if part.isdigit():
+                node = node[int(part)]
+                continue
+            for item in node:
+                _set_path(item, ".".join(parts[i:]), value)
+            return
+        if not isinstance(node.get(part), (dict, list)):
             node[part] = {}
         node = node[part]
-    node[parts[-1]] = value
+    last = parts[-1]
+    if isinstance(node, list):
+        if last.isdigit():
+            node[int(last)] = value
+        else:
+            for item in node:
+                item[last] = value
+    else:
+        node[last] = value
 
 
 def _check_key(source: Path, base_data: Mapping[str, Any], key: Any, where: str) -> str:

@@ -175,8 +175,9 @@ def _parse(argv: list[str]) -> argparse.Namespace:
         with contextlib.redirect_stderr(err):
             return build_parser().parse_args(argv)
     except SystemExit:
-        message = err.getvalue().strip().splitlines()
-        raise UsageError(message[-1] if message else f"bad options: {' '.join(argv)}") from None
+        lines = err.getvalue().strip().splitlines()
+        message = lines[-1].split("error: ", 1)[-1] if lines else "bad options"
+        raise UsageError(f"{message} (for `flexwing {' '.join(argv[:2] if argv[0] == 'analyze' else argv[:1])}`)") from None
 
 
 def check_args(camp: Any) -> None:
