@@ -196,3 +196,43 @@ def test_status_counts_the_results_on_disk(tmp_path, capsys):
     assert "4 cases" in line and "1 pending" in line
     assert main(["campaign", "status", str(tmp_path)]) == 2
     assert "not a campaign's results directory" in capsys.readouterr().err
+
+
+def test_sigterm_stops_the_campaign_cleanly_with_what_is_pending_on_disk(tmp_path):
+    path = write(tmp_path, MODAL)
+    out = tmp_path / "out"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    proc = subprocess.Popen([sys.executable, "-m", "flexwing_ros.cli", "campaign", str(path), "--out", str(out),
+                             "--workers", "1"], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 300
+    while not read_results(out) and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    summary = json.loads((out / "campaign.json").read_text())
+    assert summary["state"] == "interrupted"
+    assert summary["ok"] == len(read_results(out)) >= 1
+    assert summary["pending"] == 4 - summary["ok"] == len(summary["pending_ids"]) >= 1
+    assert "campaign stopped (SIGTERM)" in err and "--resume" in err and "Traceback" not in err
+    assert [r["status"] for r in table(out)].count("pending") == summary["pending"]
+
+
+def test_an_existing_scheduler_runs_the_campaign(tmp_path):
+    from distributed import LocalCluster
+
+    camp = load_campaign(write(tmp_path, MODAL))
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as cluster:
+        summary = run_on_cluster(CampaignRun(camp, tmp_path / "out"), run_case, scheduler=cluster.scheduler_address)
+    assert summary["ok"] == 4 and summary["scheduler"] == cluster.scheduler_address
+    serial = tmp_path / "serial"
+    run_serial(CampaignRun(camp, serial), run_case)
+    assert table(tmp_path / "out") == table(serial)
+
+
+def test_an_unreachable_scheduler_is_one_line(tmp_path, capsys):
+    path = write(tmp_path, MODAL)
+    assert main(["campaign", str(path), "--out", str(tmp_path / "o"), "--scheduler", "tcp://127.0.0.1:9", "-q"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("flexwing: error: cannot reach the Dask scheduler at tcp://127.0.0.1:9") and "\n" not in err
