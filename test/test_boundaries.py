@@ -2,10 +2,10 @@
 
 The order (each layer may import the layers to its left, never one to its right):
 
-    core <- config <- assembly <- {nodes, analysis} <- tunnel_graph <- campaign <- commands, cli
+    core <- config <- assembly <- {nodes, analysis} <- tunnel_graph <- campaign <- commands <- cli
 
 ``nodes`` and ``analysis`` sit side by side and import neither each other. Infrastructure
-(transport, msgs, convert, bag, errors, blas, stopping, outputs, names, the package's
+(transport, msgs, convert, bag, errors, blas, stopping, outputs, names, cluster, the package's
 ``__init__``) may be
 used by every layer above the core, imports only the core and other infrastructure, and the core
 never imports it. The core imports no middleware or bag library either.
@@ -30,10 +30,10 @@ LAYERS = {
     "nodes": 3, "analysis": 3,
     "tunnel_graph": 4,
     "campaign": 5,
-    "commands": 6, "cli": 6,
+    "commands": 6, "cli": 7,
 }
 INFRASTRUCTURE = {
-    "transport", "msgs", "convert", "bag", "errors", "blas", "stopping", "outputs", "names", "__init__",
+    "transport", "msgs", "convert", "bag", "errors", "blas", "stopping", "outputs", "names", "cluster", "__init__",
 }
 
 #: the core raises the package's error types: ``errors`` is a leaf (it imports nothing of the

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import logging
 import os
 import time
 from collections.abc import Callable
@@ -25,12 +24,11 @@ from pathlib import Path
 from typing import Any
 
 from flexwing_ros.campaign.spec import Campaign, Case, expand
+from flexwing_ros.cluster import ALLOWED_WORKER_DEATHS, dask_client
 from flexwing_ros.errors import UsageError
 
 #: Result statuses.
 OK, FAILED, INVALID = "ok", "failed", "invalid"
-#: A worker may die under a case once; the case's second death fails it.
-ALLOWED_WORKER_DEATHS = 1
 #: How often the results table and summary are rewritten while a campaign runs, s.
 SAVE_PERIOD = 5.0
 
@@ -203,58 +201,27 @@ def run_on_cluster(run: CampaignRun, runner: Runner, *, workers: int | None = No
                    on_progress: Callable[[Progress], None] | None = None,
                    on_dashboard: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Run every pending case on Dask: an embedded LocalCluster, or the scheduler at ``scheduler``."""
-    import dask
-    from distributed import Client, LocalCluster, as_completed
-
-    logging.getLogger("distributed").setLevel(logging.ERROR)
-    cluster = None
+    from distributed import as_completed
 
     def drive(todo: list[Case], done: Callable[[Case, dict[str, Any]], None]) -> None:
-        nonlocal cluster
-        # worker-saturation 1: a worker holds only the case it runs, so a worker that dies under one
-        # case does not count as a death under the next case queued on it
-        with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_WORKER_DEATHS,
-                              "distributed.scheduler.worker-saturation": 1.0}):
-            if scheduler is None:
-                n = workers or default_workers()
-                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                       dashboard_address=_dashboard_address(), silence_logs=logging.ERROR,
-                                       env=_one_thread_env())
-                client = Client(cluster)
-                run.info.update(scheduler="LocalCluster", workers=n)
-            else:
-                try:
-                    client = Client(scheduler, timeout=10)
-                except (OSError, TimeoutError) as exc:
-                    raise UsageError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
-                run.info.update(scheduler=scheduler, workers=len(client.scheduler_info().get("workers", {})))
-        try:
-            link = getattr(client, "dashboard_link", None)
-            if link and _dashboard_address() is not None or (link and scheduler is not None):
-                run.info["dashboard"] = link
-                if on_dashboard is not None:
-                    on_dashboard(link)
-            futures = {}
-            for case in todo:
-                fut = client.submit(runner, run.task(case), key=f"case-{case.case_id}", pure=False)
-                futures[fut] = case
-            running = set(futures)
-            for fut in as_completed(futures):
-                case = futures[fut]
-                running.discard(fut)
-                try:
-                    result = fut.result()
-                except Exception as exc:  # KilledWorker, or a failure outside the runner's guard
-                    name = type(exc).__name__
-                    msg = _killed_message(exc) if name == "KilledWorker" else f"{name}: {exc}"
-                    result = {"status": FAILED, "error": msg, "outputs": {}, "wall_time_s": None, "worker": None}
-                done(case, result)
-        finally:
-            for fut in list(futures) if "futures" in locals() else []:
-                fut.cancel()
-            client.close()
-            if cluster is not None:
-                cluster.close()
+        with dask_client(workers, scheduler) as (client, info):
+            run.info.update(info)
+            if "dashboard" in info and on_dashboard is not None:
+                on_dashboard(info["dashboard"])
+            futures = {client.submit(runner, run.task(case), key=f"case-{case.case_id}", pure=False): case
+                       for case in todo}
+            try:
+                for fut in as_completed(futures):
+                    try:
+                        result = fut.result()
+                    except Exception as exc:  # KilledWorker, or a failure outside the runner's guard
+                        name = type(exc).__name__
+                        msg = _killed_message(exc) if name == "KilledWorker" else f"{name}: {exc}"
+                        result = {"status": FAILED, "error": msg, "outputs": {}, "wall_time_s": None, "worker": None}
+                    done(futures[fut], result)
+            finally:
+                for fut in futures:
+                    fut.cancel()
 
     return _drive(run, on_progress, drive)
 
@@ -288,22 +255,3 @@ def _drive(run: CampaignRun, on_progress: Callable[[Progress], None] | None,
         run.save("interrupted")
         raise
     return run.save("finished")
-
-
-def default_workers() -> int:
-    """One worker per core this process may use."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not Linux
-        return max(1, os.cpu_count() or 1)
-
-
-def _dashboard_address() -> str | None:
-    """The dashboard on a free loopback port when bokeh is installed (it needs bokeh), else none."""
-    import importlib.util
-
-    return "127.0.0.1:0" if importlib.util.find_spec("bokeh") is not None else None
-
-
-def _one_thread_env() -> dict[str, str]:
-    return {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")}

@@ -168,7 +168,7 @@ def _defaults(analysis: str, config: dict[str, Any], args: dict[str, Any]) -> di
 
 
 def _parse(argv: list[str]) -> argparse.Namespace:
-    from flexwing_ros.cli import build_parser
+    from flexwing_ros.commands import build_parser
 
     err = io.StringIO()
     try:

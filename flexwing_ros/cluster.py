@@ -1,0 +1,80 @@
+"""The Dask cluster every parallel command runs on: an embedded LocalCluster on loopback, or a
+scheduler the user started.
+
+The embedded cluster has one worker process per core (or ``workers``), one thread per worker and
+one BLAS thread in each (the solvers' dense systems are small: more threads only fight over the
+cores). A worker holds only the task it runs (worker saturation 1), so a worker that dies under a
+task is never counted against the tasks queued behind it; a task under which workers died twice
+fails (``allowed-failures`` 1: one retry).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.util
+import logging
+import os
+from collections.abc import Iterator
+from typing import Any
+
+from flexwing_ros.errors import UsageError
+
+#: A worker may die under a task once; the second death fails it.
+ALLOWED_WORKER_DEATHS = 1
+ONE_THREAD_ENV = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")}
+
+
+def default_workers() -> int:
+    """One worker per core this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def dashboard_address() -> str | None:
+    """The dashboard on a free loopback port when bokeh (which it needs) is installed, else none."""
+    return "127.0.0.1:0" if importlib.util.find_spec("bokeh") is not None else None
+
+
+@contextlib.contextmanager
+def dask_client(workers: int | None = None, scheduler: str | None = None) -> Iterator[tuple[Any, dict[str, Any]]]:
+    """A connected ``distributed.Client`` and what to report of it (scheduler, workers, dashboard).
+
+    Raises:
+        UsageError: the scheduler at ``scheduler`` cannot be reached.
+    """
+    import dask
+    from distributed import Client, LocalCluster
+
+    logging.getLogger("distributed").setLevel(logging.ERROR)
+    with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_WORKER_DEATHS,
+                          "distributed.scheduler.worker-saturation": 1.0}):
+        if scheduler is None:
+            n = workers or default_workers()
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                   dashboard_address=dashboard_address(), silence_logs=logging.ERROR,
+                                   env=dict(ONE_THREAD_ENV))
+            try:
+                client = Client(cluster)
+            except BaseException:
+                cluster.close()
+                raise
+            info: dict[str, Any] = {"scheduler": "LocalCluster", "workers": n}
+            if dashboard_address() is not None:
+                info["dashboard"] = client.dashboard_link
+        else:
+            cluster = None
+            try:
+                client = Client(scheduler, timeout=10)
+            except (OSError, TimeoutError) as exc:
+                raise UsageError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
+            info = {"scheduler": scheduler, "workers": len(client.scheduler_info().get("workers", {}))}
+            if client.dashboard_link:
+                info["dashboard"] = client.dashboard_link
+    try:
+        yield client, info
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
