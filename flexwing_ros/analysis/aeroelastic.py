@@ -6,6 +6,7 @@ with the core results, so that the CLI, the reproduction report and the tests sh
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 from collections.abc import Callable, Sequence
@@ -15,7 +16,9 @@ import numpy as np
 
 from flexwing_ros.config import Config
 from flexwing_ros.core.aero import SinusoidalGust
-from flexwing_ros.core.aeroelastic.flutter import FlutterProbe, FlutterResult, FlutterSettings, flutter_boundary
+from flexwing_ros.core.aeroelastic.flutter import (
+    FlutterProbe, FlutterResult, FlutterSettings, flutter_boundary, probe_from_static,
+)
 from flexwing_ros.core.aeroelastic.gust_response import CURVATURE_STATIONS, GustCase, curvature_at, gust_response
 from flexwing_ros.core.aeroelastic.model import AeroelasticModel
 from flexwing_ros.core.aeroelastic.static import StaticAeroResult, solve_static_aero
@@ -115,16 +118,30 @@ def flutter_search(
     model: AeroelasticModel | None = None,
     on_probe: Callable[[FlutterProbe], None] | None = None,
     workers: int = 1,
+    scheduler: str | None = None,
 ) -> tuple[dict[str, Any], FlutterResult]:
     """The time-domain nonlinear flutter boundary between ``low`` and ``high`` m/s.
 
-    ``workers`` > 1 runs the scan's transients in that many processes (the same probes and numbers
-    as ``workers`` 1, see :func:`~flexwing_ros.core.aeroelastic.flutter.flutter_boundary`)."""
+    ``workers`` > 1 runs the scan's transients on that many workers of an embedded Dask cluster,
+    ``scheduler`` on the workers of that Dask scheduler: the same probes and numbers as
+    ``workers`` 1 (see :func:`~flexwing_ros.core.aeroelastic.flutter.flutter_boundary`)."""
     if not 0 < low < high:
         raise UsageError(f"need 0 < LO < HI, got {low} {high}")
     model = build_model(cfg) if model is None else model
-    res = flutter_boundary(model, low, high, settings, tolerance=tolerance, max_probes=max_probes, scan_step=scan_step,
-                           on_probe=on_probe, workers=workers)
+    search = functools.partial(flutter_boundary, model, low, high, settings, tolerance=tolerance,
+                               max_probes=max_probes, scan_step=scan_step, on_probe=on_probe)
+    if workers > 1 or scheduler is not None:
+        from flexwing_ros.cluster import dask_client
+
+        with dask_client(workers, scheduler) as (client, info):
+            [shared] = client.scatter([model], broadcast=True, hash=False)  # sent once, not with each probe
+
+            def submit(v: float, st: FlutterSettings, static: Any) -> Any:
+                return client.submit(probe_from_static, shared, v, st, static, pure=False)
+
+            res = search(workers=max(1, int(info["workers"])), submit=submit)
+    else:
+        res = search()
     b = res.boundary
     doc = {
         "config": cfg.name,
@@ -163,25 +180,45 @@ def gust_campaign(
     amplitude: float | None = None,
     model: AeroelasticModel | None = None,
     callback: Callable[[int, float, int, int], None] | None = None,
+    workers: int = 1,
+    scheduler: str | None = None,
 ) -> tuple[dict[str, Any], list[GustCase]]:
     """Steady gust responses at ``speed`` for each frequency (the paper's Figs. 25-26, Table 3).
 
     ``amplitude`` (m/s) overrides the gust amplitude at the wing (default :func:`gust_amplitude`).
-    ``callback(case_index, frequency, step, n_steps)`` reports progress.
+    ``callback(case_index, frequency, step, n_steps)`` reports progress. ``workers`` > 1 (an
+    embedded Dask cluster) or ``scheduler`` (a Dask scheduler's address) runs the frequencies in
+    parallel, each from the same static equilibrium: the same cases and numbers as one by one
+    (progress is then reported once per finished frequency).
     """
     model = build_model(cfg) if model is None else model
-    static = solve_static_aero(model, speed)
-    le_y = float(model.layout.xi[0])
-    cases: list[GustCase] = []
-    for i, f in enumerate(frequencies):
+    for f in frequencies:
         if not f > 0:
             raise UsageError(f"frequencies must be > 0, got {f}")
+    static = solve_static_aero(model, speed)
+    le_y = float(model.layout.xi[0])
+    jobs = []
+    for f in frequencies:
         w = gust_amplitude(cfg, speed, f) if amplitude is None else float(amplitude)
         field = SinusoidalGust(amplitude=w, frequency_hz=float(f), convection_speed=float(speed),
                                reference_y=le_y, start_time=0.0)
-        cb = None if callback is None else (lambda k, n, s, i=i, f=f: callback(i, f, k, n))
-        cases.append(gust_response(model, speed, field, float(f), gust_amplitude=w, duration=duration, dt=dt,
-                                   subiterations=subiterations, static=static, callback=cb))
+        jobs.append((speed, field, float(f), {"gust_amplitude": w, "duration": duration, "dt": dt,
+                                              "subiterations": subiterations, "static": static}))
+    cases: list[GustCase] = []
+    if (workers > 1 or scheduler is not None) and len(jobs) > 1:
+        from flexwing_ros.cluster import dask_client
+
+        with dask_client(workers, scheduler) as (client, _):
+            [shared] = client.scatter([model], broadcast=True, hash=False)
+            futures = [client.submit(gust_response, shared, *job[:3], pure=False, **job[3]) for job in jobs]
+            for i, fut in enumerate(futures):
+                cases.append(fut.result())
+                if callback is not None:
+                    callback(i, jobs[i][2], 1, 1)
+    else:
+        for i, (v, field, f, kw) in enumerate(jobs):
+            cb = None if callback is None else (lambda k, n, s, i=i, f=f: callback(i, f, k, n))
+            cases.append(gust_response(model, v, field, f, callback=cb, **kw))
     doc = {
         "config": cfg.name,
         "speed": speed,

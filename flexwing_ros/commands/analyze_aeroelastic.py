@@ -51,8 +51,10 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     f.add_argument("--subiterations", type=int, default=0, help="predictor-corrector passes per step (default 0)")
     f.add_argument("--alpha-deg", type=float, default=None, help="root angle of attack, deg (default: the config's)")
     f.add_argument("--workers", type=int, default=None,
-                   help="processes for the scan's transients (default: the cores available, at most 2; "
-                        "1 = serial; the result is the same)")
+                   help="Dask workers for the scan's transients (default: the cores available, at most 2; "
+                        "1 = serial in this process; the result is the same)")
+    f.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run the scan's transients on this Dask scheduler's workers (tcp://host:8786)")
     add_output_args(f)
     f.set_defaults(func=_flutter)
 
@@ -64,6 +66,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     g.add_argument("--dt", type=float, default=None, help="time step, s (default: run.dt)")
     g.add_argument("--amplitude", type=float, default=None, help="gust amplitude at the wing, m/s (default: A_g a_m)")
     g.add_argument("--subiterations", type=int, default=0)
+    g.add_argument("--workers", type=int, default=1,
+                   help="Dask workers, one frequency each (default 1: one by one in this process; the result is the same)")
+    g.add_argument("--scheduler", metavar="ADDRESS", help="run the frequencies on this Dask scheduler's workers")
     add_output_args(g)
     g.set_defaults(func=_gust)
 
@@ -144,6 +149,8 @@ def _flutter(args: argparse.Namespace) -> int:
     workers = default_workers() if args.workers is None else args.workers
     if workers < 1:
         raise UsageError(f"--workers must be >= 1, got {workers}")
+    if args.scheduler and args.workers is not None:
+        raise UsageError("--workers sizes the embedded Dask cluster; with --scheduler the cluster has its own workers")
     lo, hi = args.speeds
     n_scan = int((hi - lo) / args.scan_step) + 1 if args.scan_step else 2
     prog = Progress("flutter", n_scan + args.max_probes)
@@ -155,12 +162,13 @@ def _flutter(args: argparse.Namespace) -> int:
 
     t0 = time.perf_counter()
     doc, res = flutter_search(cfg, lo, hi, st, tolerance=args.tolerance, max_probes=args.max_probes,
-                              scan_step=args.scan_step or None, model=model, on_probe=on_probe, workers=workers)
+                              scan_step=args.scan_step or None, model=model, on_probe=on_probe, workers=workers,
+                              scheduler=args.scheduler)
     prog.close()
     doc["search_wall_time"] = time.perf_counter() - t0
-    doc["workers"] = workers
+    doc["workers"] = workers if args.scheduler is None else args.scheduler
     print(f"time-domain flutter search, {cfg.name} ({len(res.probes)} probes, {doc['search_wall_time']:.0f} s, "
-          f"{workers} process{'es' if workers > 1 else ''}):")
+          f"{'on ' + args.scheduler if args.scheduler else str(workers) + (' Dask workers' if workers > 1 else ' process')}):")
     for p in sorted(res.probes, key=lambda p: p.probe.speed):
         print(f"  {p.probe.speed:8.3f} m/s  growth {p.probe.growth_rate:+8.4f} 1/s  {p.probe.frequency_hz:6.2f} Hz  ({p.signal})")
     b = res.boundary
@@ -185,6 +193,8 @@ def _gust(args: argparse.Namespace) -> int:
     cfg, model = _model(args)
     duration = cfg.run.duration if args.duration is None else args.duration
     dt = cfg.run.dt if args.dt is None else args.dt
+    if args.workers < 1:
+        raise UsageError(f"--workers must be >= 1, got {args.workers}")
     slowest = min(args.frequencies)
     if duration < 2.0 / slowest:
         raise UsageError(f"a {duration:g} s run is shorter than two periods of the {slowest:g} Hz gust; give --duration")
@@ -192,7 +202,8 @@ def _gust(args: argparse.Namespace) -> int:
     prog = Progress("gust", n)
     doc, cases = gust_campaign(cfg, args.speed, args.frequencies, duration=duration, dt=dt,
                                subiterations=args.subiterations, amplitude=args.amplitude, model=model,
-                               callback=lambda i, f, k, m: prog.update(i + k / m, f"{f:g} Hz"))
+                               callback=lambda i, f, k, m: prog.update(i + k / m, f"{f:g} Hz"),
+                               workers=args.workers, scheduler=args.scheduler)
     prog.close()
     print(f"gust response at {args.speed:g} m/s, {cfg.name}:")
     print("  f Hz   w_g m/s   tip Uz amp m   mean m    curvature amplitude 1/m at s/L = 0.1 .. 0.9")

@@ -1,8 +1,15 @@
-"""The flutter scan in worker processes gives the serial search's probes, in its order, bit for bit."""
+"""The flutter scan in worker processes gives the serial search's probes, in its order, bit for bit.
+
+The core search takes any ``submit`` returning futures: the core tests run it on a forked
+concurrent.futures pool (the fakes below are module attributes the forked workers inherit); the
+command line runs it on Dask (``analyze flutter --workers 2``)."""
 
 from __future__ import annotations
 
+import concurrent.futures
+import contextlib
 import json
+import multiprocessing
 
 import numpy as np
 import pytest
@@ -12,7 +19,7 @@ import flexwing_ros.core.aeroelastic.flutter as fl
 from flexwing_ros.core.aeroelastic import FlutterSettings
 from flexwing_ros.errors import ConvergenceError
 
-pytestmark = pytest.mark.skipif(not fl._can_fork(), reason="the parallel scan forks its workers")
+FORK = "fork" in multiprocessing.get_all_start_methods()
 
 # The coarse alpha-0 wing without gravity flutters near 31 m/s, stable at 22 and unstable at 36 m/s
 # with these settings (test_flutter_gust.py): a scan from 22 m/s in 7 m/s steps probes 22 and 29
@@ -21,9 +28,26 @@ pytestmark = pytest.mark.skipif(not fl._can_fork(), reason="the parallel scan fo
 SETTINGS = FlutterSettings(duration=1.2, dt=0.004, skip=0.2, disturbance=0.02)
 
 
-def _search(workers: int):  # noqa: ANN202
+def _probe(model, v, settings, static):  # noqa: ANN001, ANN202 - looked up in the worker: sees the fakes
+    return fl.probe_from_static(model, v, settings, static)
+
+
+@contextlib.contextmanager
+def _forked_submit(model, workers: int):  # noqa: ANN001, ANN202
+    """``submit`` on a forked pool of ``workers`` processes (None for the serial search)."""
+    if workers == 1:
+        yield None
+        return
+    with concurrent.futures.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork")) as pool:
+        yield lambda v, st, static: pool.submit(_probe, model, v, st, static)
+
+
+def _search(workers: int, submitted: list | None = None):  # noqa: ANN202
     m = tunnel_wing(alpha_deg=0.0, damping_ratio=0.01)
-    return fl.flutter_boundary(m, 22.0, 44.0, SETTINGS, tolerance=1.0, max_probes=2, scan_step=7.0, workers=workers)
+    with _forked_submit(m, workers) as submit:
+        spy = None if submit is None else (lambda v, st, static: submitted.append(v) or submit(v, st, static))
+        return fl.flutter_boundary(m, 22.0, 44.0, SETTINGS, tolerance=1.0, max_probes=2, scan_step=7.0,
+                                   workers=workers, submit=spy)
 
 
 def _same_probe(a: fl.FlutterProbe, b: fl.FlutterProbe) -> None:
@@ -36,19 +60,12 @@ def _same_probe(a: fl.FlutterProbe, b: fl.FlutterProbe) -> None:
     np.testing.assert_array_equal(a.amplitude, b.amplitude)
 
 
-def test_parallel_scan_equals_serial(monkeypatch):
-    calls = []
-    real = fl._scan_in_processes
-
-    def spy(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
-        calls.append(args[1])
-        return real(*args, **kwargs)
-
-    monkeypatch.setattr(fl, "_scan_in_processes", spy)
+@pytest.mark.skipif(not FORK, reason="the core test's pool forks its workers")
+def test_parallel_scan_equals_serial():
+    calls: list[float] = []
     serial = _search(1)
-    assert not calls  # workers 1: the serial path, as before
-    parallel = _search(2)
-    assert calls == [[22.0, 29.0, 36.0, 43.0]]  # the scan did run in processes
+    parallel = _search(2, calls)
+    assert calls == [22.0, 29.0, 36.0, 43.0]  # the scan did run in processes, 43 ahead of 36
     speeds = [p.probe.speed for p in serial.probes]
     assert speeds[:3] == [22.0, 29.0, 36.0] and 43.0 not in speeds  # the premise: 36 is the first unstable
     assert [p.probe.speed for p in parallel.probes] == speeds
@@ -83,6 +100,26 @@ def test_cli_rejects_zero_workers(run_cli):
     assert code == 2 and "--workers" in err
 
 
+def test_more_workers_need_somewhere_to_run():
+    with pytest.raises(ValueError, match="needs `submit`"):
+        fl.flutter_boundary(None, 14.0, 30.0, SETTINGS, scan_step=1.0, workers=2)  # type: ignore[arg-type]
+
+
+def test_cli_gust_workers_give_the_same_json(run_cli, tmp_path):
+    docs = []
+    for w in ("1", "2"):
+        out = tmp_path / f"g{w}.json"
+        code, stdout, _ = run_cli("analyze", "gust", "config/meng2021.yaml", "--speed", "12", "--frequencies", "3", "4",
+                                  "--duration", "0.7", "--dt", "0.005", "--workers", w, "--json", out)
+        assert code == 0, stdout
+        doc = json.loads(out.read_text())
+        for c in doc["cases"]:
+            c.pop("wall_time")
+        docs.append(doc)
+    assert docs[0] == docs[1]
+    assert [c["frequency_hz"] for c in docs[0]["cases"]] == [3.0, 4.0]
+
+
 def _fake_search(monkeypatch: pytest.MonkeyPatch, workers: int, static_fails_from: float):  # noqa: ANN202
     """The search with a fake probe (growth > 0 from 20 m/s) whose static solve fails from a speed
     on; the fakes are module attributes, so the forked workers see them too."""
@@ -101,10 +138,12 @@ def _fake_search(monkeypatch: pytest.MonkeyPatch, workers: int, static_fails_fro
 
     monkeypatch.setattr(fl, "solve_static_aero", fake_static)
     monkeypatch.setattr(fl, "probe_from_static", fake_transient)
-    return fl.flutter_boundary(None, 14.0, 30.0, SETTINGS, tolerance=0.05, scan_step=1.0,  # type: ignore[arg-type]
-                               workers=workers)
+    with _forked_submit(None, workers) as submit:
+        return fl.flutter_boundary(None, 14.0, 30.0, SETTINGS, tolerance=0.05, scan_step=1.0,  # type: ignore[arg-type]
+                                   workers=workers, submit=submit)
 
 
+@pytest.mark.skipif(not FORK, reason="the core test's pool forks its workers")
 def test_a_failure_only_ahead_of_the_first_unstable_speed_is_never_seen(monkeypatch):
     # 21 m/s is solved ahead while 20 (the first unstable) runs; the serial scan never reaches it
     serial = _fake_search(monkeypatch, 1, 21.0)
@@ -113,6 +152,7 @@ def test_a_failure_only_ahead_of_the_first_unstable_speed_is_never_seen(monkeypa
     assert parallel.boundary == serial.boundary and serial.boundary.speed == pytest.approx(19.5)
 
 
+@pytest.mark.skipif(not FORK, reason="the core test's pool forks its workers")
 def test_a_failure_the_serial_scan_reaches_is_raised_alike(monkeypatch):
     with pytest.raises(ConvergenceError, match="17.0 m/s"):
         _fake_search(monkeypatch, 1, 17.0)

@@ -15,10 +15,10 @@ nonlinearity limits it: the limit-cycle amplitude is read from the end of the un
 from __future__ import annotations
 
 import logging
-import multiprocessing
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -229,6 +229,7 @@ def flutter_boundary(
     scan_step: float | None = None,
     on_probe: Callable[[FlutterProbe], None] | None = None,
     workers: int = 1,
+    submit: Callable[[float, FlutterSettings, StaticAeroResult], Any] | None = None,
 ) -> FlutterResult:
     """Locate the lowest speed in [low, high] where the transient's growth rate crosses zero.
 
@@ -240,9 +241,11 @@ def flutter_boundary(
     (``max_probes`` more probes at most). Without ``scan_step`` the bracketing starts from the two
     ends. ``on_probe`` is called after every probe (progress reports).
 
-    With ``workers`` > 1 the scan's transients run in that many forked processes, up to
-    ``workers`` speeds ahead (:func:`_scan_in_processes`); the probes kept, their order and every
-    number are those of the serial search (``workers`` 1), and so is the refinement, which needs
+    With ``submit`` and ``workers`` > 1 the scan's transients run elsewhere, up to ``workers``
+    speeds ahead (:func:`_scan_ahead`): ``submit(speed, settings, static)`` starts
+    :func:`probe_from_static` of the model on that speed and equilibrium and returns a future
+    (``result()``, ``cancel()``: a Dask or concurrent.futures future). The probes kept, their
+    order and every number are those of the serial search, and so is the refinement, which needs
     each probe's growth rate before the next and runs in this process.
     """
     done: list[FlutterProbe] = []
@@ -265,14 +268,17 @@ def flutter_boundary(
 
     if workers < 1:
         raise ValueError("`workers` must be >= 1")
+    if workers > 1 and submit is None:
+        raise ValueError("`workers` > 1 needs `submit` (where the transients run)")
     lo_v, hi_v = low, high
     if scan_step is not None:
         if not scan_step > 0:
             raise ValueError("`scan_step` must be > 0")
         speeds = [float(v) for v in np.arange(low, high + 1e-9 * high, scan_step)]
         first: int | None = None
-        if workers > 1 and len(speeds) > 1 and _can_fork():
-            first = _scan_in_processes(model, speeds, settings, workers, commit)
+        if workers > 1 and len(speeds) > 1:
+            assert submit is not None
+            first = _scan_ahead(model, speeds, settings, workers, submit, commit)
         else:
             for k, v in enumerate(speeds):
                 if probe(v).growth_rate > 0:
@@ -302,71 +308,58 @@ def flutter_boundary(
     return FlutterResult(result, tuple(done), lco, lco_v, sat)
 
 
-#: The model a forked scan worker probes (set in the parent just before the fork, inherited):
-#: one item while a pool is open, none otherwise.
-_POOL_MODEL: list[AeroelasticModel] = []
-
-
-def _can_fork() -> bool:
-    return "fork" in multiprocessing.get_all_start_methods()
-
-
-def _pool_probe(speed: float, settings: FlutterSettings, static: StaticAeroResult) -> FlutterProbe:
-    assert _POOL_MODEL, "a scan worker runs only in a process forked by _scan_in_processes"
-    return probe_from_static(_POOL_MODEL[0], speed, settings, static)
-
-
-def _scan_in_processes(
+def _scan_ahead(
     model: AeroelasticModel,
     speeds: list[float],
     settings: FlutterSettings,
     workers: int,
+    submit: Callable[[float, FlutterSettings, StaticAeroResult], Any],
     commit: Callable[[float, FlutterProbe], None],
 ) -> int | None:
     """The serial scan (probe ``speeds`` in order up to the first unstable one), its transients
-    run ``workers`` at a time in forked processes; returns the index of the first unstable speed.
+    run ``workers`` at a time through ``submit``; returns the index of the first unstable speed.
 
     Why it equals the serial scan exactly: each static equilibrium is solved here, in order, from
     the previous speed's (as the serial scan warm-starts from its nearest, i.e. previous, probe);
     a transient depends only on the model, the speed, the settings and that equilibrium, and runs
-    the same code with one BLAS thread in the worker; the probes are committed in speed order, and
-    those started beyond the first unstable one are discarded unseen (the pool is terminated).
+    the same code with one BLAS thread where it runs; the probes are committed in speed order, and
+    those started beyond the first unstable one are cancelled unseen.
     """
     pending: deque = deque()
     state = {"next": 0, "q": None}
-    _POOL_MODEL[:] = [model]  # inherited by the forked workers: the model is never pickled
+
+    def start() -> None:
+        v = speeds[state["next"]]
+        state["next"] += 1
+        try:
+            static = solve_static_aero(model, v, q0=state["q"])
+        except Exception as exc:  # noqa: BLE001 - raised when the serial scan would reach it
+            state["next"] = len(speeds)  # the warm-start chain ends here, as the serial scan would
+            pending.append((v, exc))
+            return
+        state["q"] = static.q
+        pending.append((v, submit(v, settings, static)))
+
     try:
-        with multiprocessing.get_context("fork").Pool(min(workers, len(speeds))) as pool:
-
-            def submit() -> None:
-                v = speeds[state["next"]]
-                state["next"] += 1
-                try:
-                    static = solve_static_aero(model, v, q0=state["q"])
-                except Exception as exc:  # noqa: BLE001 - raised when the serial scan would reach it
-                    state["next"] = len(speeds)  # the warm-start chain ends here, as the serial scan would
-                    pending.append((v, exc))
-                    return
-                state["q"] = static.q
-                pending.append((v, pool.apply_async(_pool_probe, (v, settings, static))))
-
-            while state["next"] < len(speeds) and len(pending) < workers:
-                submit()
-            k = 0
-            while pending:
-                v, job = pending.popleft()
-                if isinstance(job, Exception):
-                    raise job
-                p = job.get()
-                commit(v, p)
-                if p.probe.growth_rate > 0:
-                    return k  # leaving the block terminates the workers still on later speeds
-                k += 1
-                if state["next"] < len(speeds):
-                    submit()
-            return None
+        while state["next"] < len(speeds) and len(pending) < workers:
+            start()
+        k = 0
+        while pending:
+            v, job = pending.popleft()
+            if isinstance(job, Exception):
+                raise job
+            p = job.result()
+            commit(v, p)
+            if p.probe.growth_rate > 0:
+                return k
+            k += 1
+            if state["next"] < len(speeds):
+                start()
+        return None
     finally:
-        _POOL_MODEL.clear()
+        for _, job in pending:  # the speeds started beyond the first unstable one
+            if not isinstance(job, Exception):
+                job.cancel()
 
 
 __all__ = ["SIGNALS", "FlutterProbe", "FlutterResult", "FlutterSettings", "bending_disturbance",
