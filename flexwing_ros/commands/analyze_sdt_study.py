@@ -30,12 +30,19 @@ def _add_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--gust-config", type=Path, default=DEFAULT_CONFIG,
                    help="config of the gust case (section G; the coupled tunnel graph at each of 1, 2, 3 Hz)")
     p.add_argument("--no-gust", action="store_true", help="skip the gust case (section G)")
+    p.add_argument("--workers", type=int, default=1,
+                   help="Dask workers for the gust case's tunnel runs, one frequency each (default 1: one by one "
+                        "in this process; the result is the same)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="run the gust case's frequencies on this Dask scheduler")
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the study (the paper's spar: the default config's ``wing.spar``) and write its outputs."""
     from flexwing_ros.campaign.sdt_study import Spar, render_markdown, run_study, write_figures
+    from flexwing_ros.errors import UsageError
 
+    if args.workers < 1:
+        raise UsageError(f"--workers must be >= 1, got {args.workers}")
     res = run_study(Spar.from_config(load_config(DEFAULT_CONFIG)), quick=args.quick)
     if not args.no_gust:
         from flexwing_ros.campaign.sdt_gust import gust_case_study
@@ -45,6 +52,7 @@ def run(args: argparse.Namespace) -> int:
             args.gust_config, frequencies=(2.0,) if args.quick else (1.0, 2.0, 3.0),
             gust_duration=0.5 if args.quick else 3.0, noise_pm=(1.0,) if args.quick else (0.0, 1.0, 5.0),
             progress=lambda f: print(f"sdt-study: gust case {f:g} Hz done", flush=True),
+            workers=args.workers, scheduler=args.scheduler,
         )
         res.elapsed_s += time.perf_counter() - g0
     args.out.parent.mkdir(parents=True, exist_ok=True)
