@@ -242,6 +242,7 @@ def _drive(run: CampaignRun, on_progress: Callable[[Progress], None] | None,
         prog.failed += result.get("status") != OK
         prog.elapsed_s = time.perf_counter() - t0
         prog.eta_s = prog.elapsed_s / prog.done * (total - prog.done)
+        prog.running = min(int(run.info.get("workers") or 1), total - prog.done)
         if on_progress is not None:
             on_progress(prog)
         if time.perf_counter() - last_save[0] > SAVE_PERIOD:

@@ -105,7 +105,8 @@ class _Reporter:
             return
         self.last = now
         eta = "" if p.eta_s is None or p.done == p.total else f", ETA {_duration(p.eta_s)}"
-        self.say(f"  {p.done}/{p.total} cases done, {p.failed} failed, {_duration(p.elapsed_s)} elapsed{eta}")
+        self.say(f"  {p.done}/{p.total} cases done, {p.running} running, {p.failed} failed, "
+                 f"{_duration(p.elapsed_s)} elapsed{eta}")
 
 
 def _duration(s: float) -> str:
