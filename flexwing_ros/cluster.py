@@ -21,6 +21,10 @@ from flexwing_ros.errors import UsageError
 
 #: A worker may die under a task once; the second death fails it.
 ALLOWED_WORKER_DEATHS = 1
+#: A task no worker can run for this long fails (every worker died and none came back: a nanny
+#: gives up on a worker that cannot start, e.g. on a machine too loaded to import in time) rather
+#: than waiting for ever.
+NO_WORKERS_TIMEOUT = "600s"
 ONE_THREAD_ENV = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")}
 
 
@@ -49,7 +53,8 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
 
     logging.getLogger("distributed").setLevel(logging.ERROR)
     with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_WORKER_DEATHS,
-                          "distributed.scheduler.worker-saturation": 1.0}):
+                          "distributed.scheduler.worker-saturation": 1.0,
+                          "distributed.scheduler.no-workers-timeout": NO_WORKERS_TIMEOUT}):
         if scheduler is None:
             n = workers or default_workers()
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",

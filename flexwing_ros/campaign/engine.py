@@ -216,7 +216,9 @@ def run_on_cluster(run: CampaignRun, runner: Runner, *, workers: int | None = No
                         result = fut.result()
                     except Exception as exc:  # KilledWorker, or a failure outside the runner's guard
                         name = type(exc).__name__
-                        msg = _killed_message(exc) if name == "KilledWorker" else f"{name}: {exc}"
+                        msg = (_killed_message(exc) if name == "KilledWorker" else
+                               f"no worker could run it (every worker died or left): {name}" if name == "NoValidWorkerError"
+                               else f"{name}: {exc}")
                         result = {"status": FAILED, "error": msg, "outputs": {}, "wall_time_s": None, "worker": None}
                     done(futures[fut], result)
             finally:
