@@ -39,6 +39,9 @@ setup(
         "threadpoolctl>=3.1,<4",  # one BLAS thread per solver process (run.blas_threads, flexwing_ros/blas.py)
         "numba>=0.61,<0.70",  # compiled kernels: UVLM Biot-Savart and beam kinematics (docs/uvlm.md, docs/beam.md)
         "foxglove-sdk>=0.30,<0.31",  # `flexwing run --live`: the Foxglove WebSocket server
+        # campaigns (flexwing campaign, docs/campaigns.md): Dask's distributed scheduler, Parquet tables
+        "dask[distributed]>=2024.8",
+        "pyarrow>=15",
     ],
     extras_require={
         "test": [
