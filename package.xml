@@ -36,6 +36,8 @@
        pip: cyclonedds>=11.0,<11.1  (the Python binding; the dds transport reads its internals)
        pip: threadpoolctl>=3.1,<4
        pip: foxglove-sdk  (the live view of a run over the Foxglove WebSocket protocol)
+       pip: dask[distributed]  (flexwing campaign and the parallel analyses: Dask's scheduler)
+       pip: pyarrow  (a campaign's results table, results.parquet)
   -->
 
   <test_depend>ament_copyright</test_depend>
