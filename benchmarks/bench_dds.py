@@ -113,9 +113,12 @@ class Echo(Node):
 
     def __init__(self, context: Any, name: str, triggers: tuple[str, ...], outputs: tuple[str, ...],
                  templates: dict[str, tuple[str, bytes]], types: dict[str, str], dt: float,
-                 profile: str | None = None, cpu_dir: str | None = None) -> None:
+                 profile: str | None = None, cpu_dir: str | None = None, ahead: bool = True,
+                 steps: int = 0) -> None:
         super().__init__(name, context)
         self.dt = dt
+        self.ahead = ahead and name == "gust_generator"
+        self.steps, self.sent = steps, -1
         self.templates = {t: (typename, msgs.deserialize(data, typename)) for t, (typename, data) in templates.items()
                           if t in outputs}
         self.pubs = {t: self.create_publisher(self.templates[t][0], t, SENSOR_QOS if name in RIG else COUPLING_QOS)
@@ -142,6 +145,14 @@ class Echo(Node):
         step = int(getattr(first, "step", 0))
         if self.get_name() == "structure":
             self._publish(step + 1, round((step + 1) * self.dt * 1e9))
+        elif self.ahead:
+            ns = _stamp_ns(first)
+            n = round(ns / round(self.dt * 1e9))
+            if n > self.sent:
+                self._publish(n, ns)
+            if n + 1 < self.steps:
+                self._publish(n + 1, round((n + 1) * self.dt * 1e9))
+            self.sent = n + 1
         else:
             self._publish(step, _stamp_ns(first))
 
@@ -177,11 +188,12 @@ def templates_of(cfg: Any, tmp: Path) -> tuple[dict[str, tuple[str, bytes]], dic
 
 
 def floor_factories(cfg: Any, templates: dict[str, tuple[str, bytes]], types: dict[str, str], rig: bool,
-                    profile: str | None, cpu_dir: str | None = None) -> list[Any]:
+                    profile: str | None, cpu_dir: str | None = None, ahead: bool = True) -> list[Any]:
     nodes = dict(FLOOR, **(RIG if rig else {}))
+    steps = int(round(cfg.run.duration / cfg.run.dt))
     return [functools.partial(Tunnel, cfg=cfg, cpu_dir=cpu_dir)] + [
         functools.partial(Echo, name=name, triggers=trig, outputs=outs, templates=templates, types=types,
-                          dt=cfg.run.dt, profile=profile, cpu_dir=cpu_dir)
+                          dt=cfg.run.dt, profile=profile, cpu_dir=cpu_dir, ahead=ahead, steps=steps)
         for name, (trig, outs) in nodes.items()]
 
 
@@ -235,6 +247,8 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--no-rig", action="store_true", help="the coupled chain only (no FBG, SDT, ADXL345)")
     ap.add_argument("--profile", metavar="DIR", help="cProfile every node process into DIR/<node>.prof")
+    ap.add_argument("--no-ahead", action="store_true",
+                    help="the gust echo publishes step n on /clock t_n (the chain before the pipelined gust)")
     args = ap.parse_args()
     cfg = load_config(args.config)
     cfg = dataclasses.replace(cfg, run=dataclasses.replace(cfg.run, duration=args.duration))
@@ -246,7 +260,8 @@ def main() -> None:
         if args.profile:
             profile = str(Path(args.profile).resolve())
             os.makedirs(profile, exist_ok=True)
-        label = "coupled chain only" if args.no_rig else "coupled chain + rig"
+        label = ("coupled chain only" if args.no_rig else "coupled chain + rig") + (
+            ", gust at t_n" if args.no_ahead else ", gust one step ahead")
         print(f"dds floor ({label}, trivial callbacks), {args.duration:g} s simulated at dt {cfg.run.dt:g} s, "
               f"{args.repeat} runs:")
         per_step, cpu_per_step = [], []
@@ -254,7 +269,7 @@ def main() -> None:
             cpu_dir = tmp / f"cpu-{rep}"
             cpu_dir.mkdir()
             factories = floor_factories(cfg, templates, types, not args.no_rig, profile if rep == 0 else None,
-                                        str(cpu_dir))
+                                        str(cpu_dir), ahead=not args.no_ahead)
             result, steps, counts, launcher_cpu = run_floor(cfg, factories, tmp / f"floor-{rep}",
                                                             profile if rep == 0 else None)
             steps = max(steps, 1)

@@ -44,13 +44,20 @@ class GustGeneratorNode(Node):
         self.profile_y = gust_profile_y(self.cfg)
         self.reference = False
         self._servo_cls, self._field_cls = msgs.msg_class(T_SERVO), msgs.msg_class(T_FIELD)
+        self._clock_cls = msgs.msg_class(T_CLOCK)
         self._header, self._time = msgs.msg_class("std_msgs/msg/Header"), msgs.msg_class("builtin_interfaces/msg/Time")
         self._profile_y = np.ascontiguousarray(self.profile_y, dtype=np.float64)
         self._directions: dict[tuple[float, ...], np.ndarray] = {}
         self.generator.step(self.state, self.cfg.run.dt)  # loads the servo kernel now (pure: the state is kept)
         self.servo_pub = self.create_publisher(T_SERVO, GUST_SERVO, COUPLING_QOS)
         self.field_pub = self.create_publisher(T_FIELD, GUST_FIELD, COUPLING_QOS)
-        self.create_subscription(T_CLOCK, CLOCK, self.on_clock, COUPLING_QOS)
+        # The gust depends on sim time alone, so the field of step n+1 goes out with /clock t_n:
+        # it is waiting at the aero node when /wing/state n+1 arrives, and the lock step's critical
+        # path is structure -> aero -> structure, with the tunnel and this node beside it.
+        self._dt_ns = round(self.cfg.run.dt * 1e9)
+        self._steps = int(round(self.cfg.run.duration / self.cfg.run.dt))  # the tunnel's last /clock is step steps-1
+        self._sent_ns = -1  # the newest stamp published
+        self.create_subscription(T_CLOCK, CLOCK, self.on_tick, COUPLING_QOS)
 
     def use_reference(self) -> None:
         """The generator's numpy reference and ``msgs.make`` (for benchmarks/bench_rig.py)."""
@@ -59,6 +66,23 @@ class GustGeneratorNode(Node):
         g = self.generator
         self.generator = GustGenerator(g.settings, g.speed, reference=True)
         self.reference = True
+
+    def on_tick(self, msg: object) -> None:
+        """/clock t_n: publish t_n unless it went out ahead, then t_(n+1) ahead while the tunnel
+        will send /clock t_(n+1) (the same step grid and end as the tunnel's)."""
+        clock = msg.clock  # type: ignore[attr-defined]
+        ns = int(clock.sec) * 1_000_000_000 + int(clock.nanosec)
+        if ns > self._sent_ns:
+            self.on_clock(msg)
+            self._sent_ns = ns
+        n = round(ns / self._dt_ns)
+        ahead = round((n + 1) * self.cfg.run.dt * 1e9)  # TunnelNode's stamp of step n+1
+        if round(n * self.cfg.run.dt * 1e9) == ns and n + 1 < self._steps and ahead > self._sent_ns:
+            self.on_clock(self._clock_msg(ahead))
+            self._sent_ns = ahead
+
+    def _clock_msg(self, ns: int) -> object:
+        return self._clock_cls(clock=self._time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000))
 
     def on_clock(self, msg: object) -> None:
         if self.reference:
