@@ -30,9 +30,10 @@ from flexwing_ros.transport.api import (
     record_stamp_ns,
 )
 from flexwing_ros.transport.dds import cyclone_adapter as cyclone
+from flexwing_ros.transport.dds.decode import decoder
 from flexwing_ros.transport.dds.domain import _WriterFilter
 from flexwing_ros.transport.dds.protocol import Busy, Error, Expect, Hello, Idle, Ready, Start, Stop
-from flexwing_ros.transport.dds.settings import DdsSettings, Participant, pad_payload, unpad_payload
+from flexwing_ros.transport.dds.settings import DdsSettings, Participant, pad_payload
 
 # The transport's one logger name (the package's), whichever of its modules logs.
 _log = logging.getLogger("flexwing_ros.transport.dds")
@@ -181,7 +182,7 @@ class DdsContext:
             cond = ReadCondition(reader, mask)
             waitset.attach(cond)
             conditions.append(cond)
-        readers = [(topic, cyclone.raw_take(reader), typename, reader)
+        readers = [(topic, cyclone.raw_take(reader), decoder(typename), reader)
                    for topic, (reader, typename) in self.readers.items()]
         filt = self.filter
         recv = self.recv_counts
@@ -206,7 +207,7 @@ class DdsContext:
                 wait_ns = max(0, min(wait_ns, deadline - time.time_ns()))
             waitset.wait(wait_ns)
             batch = []
-            for topic, take, typename, reader in readers:
+            for topic, take, decode, reader in readers:
                 got = take(mask, 64)
                 if isinstance(got, int):
                     raise TransportError(f"DDS take on {topic} failed with code {got}")
@@ -215,7 +216,7 @@ class DdsContext:
                         continue
                     if filt is not None and filt.foreign(topic, reader, info.publication_handle):
                         continue  # another graph's sample (see _DomainWatch)
-                    batch.append((info.source_timestamp, topic != CLOCK_TOPIC, topic, typename, data))
+                    batch.append((info.source_timestamp, topic != CLOCK_TOPIC, topic, decode, data))
             worked = bool(batch)
             timer_due = deadline is not None and time.time_ns() >= deadline
             if (worked or timer_due) and (not dirty or time.monotonic() - said > heartbeat):
@@ -228,14 +229,14 @@ class DdsContext:
             if batch:
                 # Within one wake-up, deliver in publication sim-time order, /clock first on ties.
                 batch.sort(key=lambda item: item[:2])
-                for _, _, topic, typename, data in batch:
+                for _, _, topic, decode, data in batch:
                     recv[topic] += 1
                     if clock_only and topic == CLOCK_TOPIC:
                         now = clock_ns(data)
                         if now > clock.now().nanoseconds:
                             clock._set(now)
                         continue
-                    slot.deliver(topic, msgs.deserialize(unpad_payload(data), typename), current)
+                    slot.deliver(topic, decode(data), current)
             if timer_due:
                 slot.fire_wall_timers(time.time_ns(), current)
                 worked = True
