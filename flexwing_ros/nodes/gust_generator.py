@@ -4,6 +4,8 @@ On every /clock tick it advances the servo to that time and publishes the blade 
 (/gust/servo) and the gust field reaching the wing (/gust/field): the velocity at the wing's
 leading edge and, because the field is frozen and convects with the stream, its profile over the
 chord at that instant (w(y, t) = w_ref(t - (y - y_LE) / U)), so the aero node needs nothing else.
+Both go out one step ahead: /clock t_n brings the messages of t_(n+1) (and those of t_0 first
+on the first tick), since they depend on sim time alone; see :meth:`GustGeneratorNode.on_tick`.
 
 Cost: the servo's sub-steps are one compiled kernel, the gust transfer is kept per speed and the
 two messages are built from their dataclasses; :meth:`GustGeneratorNode.use_reference` switches

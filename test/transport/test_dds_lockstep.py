@@ -118,3 +118,21 @@ def test_the_clock_read_from_its_cdr_bytes_is_the_message_time(t: float) -> None
     assert clock_ns(data) == msgs.time_to_ns(msg.clock)
     big_endian = b"\x00\x00\x00\x00" + struct.pack(">iI", msg.clock.sec, msg.clock.nanosec)
     assert clock_ns(big_endian) == msgs.time_to_ns(msg.clock)
+
+
+@pytest.mark.slow
+def test_a_clock_after_the_last_waking_sample_is_still_taken() -> None:
+    """A clock-only node is not woken by /clock while it works, but is once idle: with the gust
+    published a step ahead, the run's last /clock can come after the last sample that wakes
+    such a node (the structure, the rig), and the graph must still settle (not stall on a count
+    it never takes)."""
+    from flexwing_ros.transport.dds import DdsSettings
+    from flexwing_ros.transport.runner import run_graph
+
+    from late_clock_graph import ClockOnly, LateClock
+
+    result = run_graph((LateClock, ClockOnly), "dds", recorder=lambda *r: None,
+                       parameters={"late_clock": {"use_sim_time": False}},
+                       dds_settings=DdsSettings(node_timeout=5.0, stall_timeout=5.0), timeout=30)
+    assert result.reason == "quiescent"
+    assert result.delivered == 2  # /toy/state, then the late /clock
