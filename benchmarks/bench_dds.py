@@ -1,6 +1,7 @@
 """The dds transport's own cost per lock step: the tunnel graph with trivial callbacks.
 
     .venv/bin/python benchmarks/bench_dds.py [--duration 2] [--no-rig] [--repeat 3] [--profile DIR]
+        [--no-ahead] [--physics]
 
 Runs the tunnel graph's topology (docs/graph.md) with every node but the tunnel replaced by one
 that republishes a real message of the default tunnel test (taken from a short inproc run of
@@ -9,6 +10,11 @@ step time is then the transport's floor: /clock -> gust -> aero -> structure -> 
 tunnel over DDS, with the launcher recording everything to a bag, and (unless ``--no-rig``) the
 rig's three nodes beside it. Prints ms per 2 ms step and the real-time factor (set-up excluded),
 best and median of ``--repeat`` runs, with the load. Prints figures; asserts nothing.
+
+The gust echo publishes step n+1 with /clock t_n, as the gust generator does (the chain each
+step waits for is then structure -> aero -> structure); ``--no-ahead`` gives the chain before,
+the field of t_n on /clock t_n. ``--physics`` then runs the real tunnel graph on dds too and
+prints, per node, the time of its step callback and its process's CPU per step.
 
 ``--profile DIR`` runs each node process under cProfile and writes DIR/<node>.prof (and the
 launcher's, DIR/launcher.prof): `python -m pstats DIR/aero.prof`.
@@ -197,7 +203,8 @@ def floor_factories(cfg: Any, templates: dict[str, tuple[str, bytes]], types: di
         for name, (trig, outs) in nodes.items()]
 
 
-def run_floor(cfg: Any, factories: list[Any], out: Path, profile: str | None = None) -> Any:
+def run_floor(cfg: Any, factories: list[Any], out: Path, profile: str | None = None,
+              start_timeout: float | None = None) -> Any:
     """One recorded dds run of the floor graph (as run_tunnel records: every message to a bag)."""
     from flexwing_ros.assembly import dds_settings
     from flexwing_ros.bag import BagRecorder
@@ -226,7 +233,12 @@ def run_floor(cfg: Any, factories: list[Any], out: Path, profile: str | None = N
         prof = cProfile.Profile()
         prof.enable()
     try:
-        result = run_graph(factories, "dds", recorder=record, until=cfg.run.duration, dds_settings=dds_settings(cfg))
+        settings = dds_settings(cfg)
+        if start_timeout is not None:
+            import dataclasses
+
+            settings = dataclasses.replace(settings, start_timeout=start_timeout)
+        result = run_graph(factories, "dds", recorder=record, until=cfg.run.duration, dds_settings=settings)
     finally:
         if prof is not None:
             prof.disable()
@@ -234,6 +246,84 @@ def run_floor(cfg: Any, factories: list[Any], out: Path, profile: str | None = N
         bag.close()
     steps = counts.get(WING_STATE, 1) - 1
     return result, steps, counts, cpu_span[1] - cpu_span[0]
+
+
+#: node name -> (module, class, the callback that does its step's work), as bench_graph.py times them
+CALLBACKS = {
+    "tunnel": ("flexwing_ros.nodes.tunnel", "TunnelNode", "on_state"),
+    "gust_generator": ("flexwing_ros.nodes.gust_generator", "GustGeneratorNode", "on_tick"),
+    "aero": ("flexwing_ros.nodes.aero", "AeroNode", "on_pair"),
+    "structure": ("flexwing_ros.nodes.structure", "StructureNode", "on_loads"),
+    "fbg_interrogator": ("flexwing_ros.nodes.fbg_interrogator", "FbgInterrogatorNode", "on_state"),
+    "adxl345": ("flexwing_ros.nodes.adxl345", "Adxl345Node", "on_state"),
+    "sdt": ("flexwing_ros.nodes.sdt", "SdtNode", "on_scan"),
+}
+
+
+def timed_node(context: Any, cls: type, cfg: Any, cpu_dir: str) -> Any:
+    """Build the real node ``cls`` in its dds process with its step callback timed (the class is
+    patched in this process only: one node per process); its callback time, CPU and wake-ups
+    since start() go to cpu_dir/<node>.cpu when the node is destroyed."""
+    name = next((n for n, (_, c, _) in CALLBACKS.items() if c == cls.__name__), None)
+    spent = [0.0]
+    if name is not None:
+        method = CALLBACKS[name][2]
+        original = getattr(cls, method)
+
+        def timed(self: Any, *args: Any) -> Any:
+            t0 = time.perf_counter()
+            try:
+                return original(self, *args)
+            finally:
+                spent[0] += time.perf_counter() - t0
+
+        setattr(cls, method, functools.wraps(original)(timed))
+    node = cls(context, cfg=cfg)
+    start, destroy = node.start, node.destroy_node
+    marks = [(0.0, 0, 0)]
+
+    def started() -> None:
+        marks[0] = _mark()
+        start()
+
+    def destroyed() -> None:
+        now = _mark()
+        Path(cpu_dir, f"{node.get_name()}.cpu").write_text(
+            repr((spent[0],) + tuple(b - a for a, b in zip(marks[0], now))))
+        destroy()
+
+    node.start, node.destroy_node = started, destroyed
+    return node
+
+
+def physics(cfg: Any, repeat: int, tmp: Path) -> None:
+    """The real tunnel graph on dds: ms per step, and per node its step callback's time and its
+    process's CPU per step (what the floor adds to is the transport)."""
+    from flexwing_ros.tunnel_graph import node_classes
+
+    print(f"dds, the default tunnel graph (real nodes), {cfg.run.duration:g} s simulated at dt {cfg.run.dt:g} s, "
+          f"{repeat} runs:")
+    per_step = []
+    for rep in range(repeat):
+        cpu_dir = tmp / f"phys-{rep}"
+        cpu_dir.mkdir()
+        factories = [functools.partial(timed_node, cls=cls, cfg=cfg, cpu_dir=str(cpu_dir)) for cls in node_classes(cfg)]
+        # the real nodes build their models before they say hello: minutes on a host loaded far
+        # beyond its cores (the step figures start after the set-up)
+        result, steps, counts, launcher_cpu = run_floor(cfg, factories, tmp / f"phys-bag-{rep}", start_timeout=600)
+        steps = max(steps, 1)
+        ms = 1e3 * result.wall_time / steps
+        per_step.append(ms)
+        marks = {f.stem: ast.literal_eval(f.read_text()) for f in cpu_dir.glob("*.cpu")}
+        print(f"  run {rep}: {steps} steps, {ms:.3f} ms/step, RTF {cfg.run.dt * 1e3 / ms:.2f}  "
+              f"(load {os.getloadavg()[0]:.2f})")
+        print(f"    {'node':18s} {'callback':>9s} {'process CPU':>12s}  ms/step")
+        for name, m in sorted(marks.items(), key=lambda kv: -kv[1][1]):
+            print(f"    {name:18s} {1e3 * m[0] / steps:9.3f} {1e3 * m[1] / steps:12.3f}")
+        print(f"    {'launcher (bag)':18s} {'':9s} {1e3 * launcher_cpu / steps:12.3f}")
+    best, median = min(per_step), statistics.median(per_step)
+    print(f"dds tunnel graph: best {best:.3f} ms/step (RTF {cfg.run.dt * 1e3 / best:.2f}), "
+          f"median {median:.3f} ms/step (RTF {cfg.run.dt * 1e3 / median:.2f})")
 
 
 def main() -> None:
@@ -247,6 +337,8 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--no-rig", action="store_true", help="the coupled chain only (no FBG, SDT, ADXL345)")
     ap.add_argument("--profile", metavar="DIR", help="cProfile every node process into DIR/<node>.prof")
+    ap.add_argument("--physics", action="store_true",
+                    help="also the real tunnel graph: per node, its step callback and its process's CPU per step")
     ap.add_argument("--no-ahead", action="store_true",
                     help="the gust echo publishes step n on /clock t_n (the chain before the pipelined gust)")
     args = ap.parse_args()
@@ -293,6 +385,8 @@ def main() -> None:
         print(f"dds floor: best {best:.3f} ms/step (RTF {cfg.run.dt * 1e3 / best:.2f}), "
               f"median {median:.3f} ms/step (RTF {cfg.run.dt * 1e3 / median:.2f}); "
               f"CPU of all processes, median {statistics.median(cpu_per_step):.3f} ms/step")
+        if args.physics:
+            physics(cfg, args.repeat, tmp)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
