@@ -10,15 +10,17 @@ from __future__ import annotations
 
 import argparse
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from flexwing_ros.commands.common import Progress, add_output_args
 from flexwing_ros.outputs import plots_dir, write_json
 from flexwing_ros.config import Config, load_config, tunnel_speed
-from flexwing_ros.core.aero import SteadyVLM, UnsteadyVLM, UVLMConfig, rectangular_grid
 from flexwing_ros.errors import ConfigError, UsageError
+
+if TYPE_CHECKING:  # the solver loads when the analysis runs: `flexwing run` does not pay for it
+    from flexwing_ros.core.aero import UVLMConfig
 
 
 def register(analyses: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -35,6 +37,8 @@ def register(analyses: argparse._SubParsersAction) -> None:  # type: ignore[type
 
 def build_case(cfg: Config, speed: float, alpha_deg: float) -> tuple[np.ndarray, np.ndarray, UVLMConfig]:
     """Grid (M+1, N+1, 3), free stream (3,) and solver settings of the rigid wing in frame B."""
+    from flexwing_ros.core.aero import rectangular_grid
+
     if cfg.aero is None:
         raise ConfigError("analyze aero needs an 'aero' section", "aero")
     wing, aero = cfg.wing, cfg.aero
@@ -47,6 +51,8 @@ def build_case(cfg: Config, speed: float, alpha_deg: float) -> tuple[np.ndarray,
 
 def run(args: argparse.Namespace) -> int:
     """Solve, print a summary, write the JSON and the figures."""
+    from flexwing_ros.core.aero import SteadyVLM
+
     cfg = load_config(args.config)
     if cfg.aero is None:
         raise ConfigError(f"{args.config}: analyze aero needs an 'aero' section", "aero")
@@ -102,6 +108,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _impulsive_start(grid: np.ndarray, v_inf: np.ndarray, cfg: UVLMConfig, duration: float, dt: float | None) -> dict[str, Any]:
+    from flexwing_ros.core.aero import UnsteadyVLM
+
     sol = UnsteadyVLM(cfg)
     st = sol.initialize(grid, v_inf, dt=dt, steady=False)
     steps = max(1, int(round(duration / st.dt)))
@@ -122,6 +130,8 @@ def _plots(directory, grid, v_inf, cfg, stations, spanwise_cl, history) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from flexwing_ros.core.aero import UnsteadyVLM
 
     sol = UnsteadyVLM(cfg)
     wake = sol.initialize(grid, v_inf, steady=False).wake_grid

@@ -17,10 +17,7 @@ import os
 import sys
 import time
 
-from flexwing_ros.analysis.aeroelastic import flutter_search, gust_campaign, static_sweep
-from flexwing_ros.assembly import build_model
 from flexwing_ros.config import load_config
-from flexwing_ros.core.aeroelastic.flutter import FlutterSettings
 from flexwing_ros.errors import UsageError
 
 from flexwing_ros.commands.common import Progress, add_output_args
@@ -100,11 +97,15 @@ def _model(args: argparse.Namespace):  # type: ignore[no-untyped-def]
         slowest = min(args.frequencies)
         if args.duration < 2.0 / slowest:
             raise UsageError(f"--duration {args.duration:g} s is shorter than two periods of the {slowest:g} Hz gust")
+    from flexwing_ros.assembly import build_model  # the solvers load when an analysis runs
+
     cfg = load_config(args.config)
     return cfg, build_model(cfg, root_alpha_deg=getattr(args, "alpha_deg", None))
 
 
 def _static(args: argparse.Namespace) -> int:
+    from flexwing_ros.analysis.aeroelastic import static_sweep
+
     cfg, model = _model(args)
     prog = Progress("static-aero", len(args.speeds))
     doc, res = static_sweep(cfg, args.speeds, linear=args.linear, model=model,
@@ -135,6 +136,9 @@ def _static(args: argparse.Namespace) -> int:
 
 
 def _flutter(args: argparse.Namespace) -> int:
+    from flexwing_ros.analysis.aeroelastic import flutter_search
+    from flexwing_ros.core.aeroelastic.flutter import FlutterSettings
+
     cfg, model = _model(args)
     try:
         st = FlutterSettings(duration=args.duration, dt=cfg.run.dt if args.dt is None else args.dt, disturbance=args.disturbance,
@@ -182,6 +186,8 @@ def _flutter(args: argparse.Namespace) -> int:
 
 
 def _gust(args: argparse.Namespace) -> int:
+    from flexwing_ros.analysis.aeroelastic import gust_campaign
+
     cfg, model = _model(args)
     duration = cfg.run.duration if args.duration is None else args.duration
     dt = cfg.run.dt if args.dt is None else args.dt

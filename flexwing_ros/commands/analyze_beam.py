@@ -11,17 +11,17 @@ from __future__ import annotations
 import argparse
 import logging
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from flexwing_ros.assembly import Structure, build_structure
 from flexwing_ros.commands.common import Progress, add_output_args
 from flexwing_ros.outputs import plots_dir, write_json
 from flexwing_ros.config import load_config
-from flexwing_ros.core.beam import MODE_KINDS, BeamLoads, NewmarkIntegrator, StaticSolver, modal_analysis
-from flexwing_ros.core.beam.so3 import rotation_vector
 from flexwing_ros.errors import UsageError
+
+if TYPE_CHECKING:  # the solvers load when an analysis runs: `flexwing run` does not pay for them
+    from flexwing_ros.assembly import Structure
 
 log = logging.getLogger(__name__)
 
@@ -65,6 +65,8 @@ def register(analyses: argparse._SubParsersAction) -> None:  # type: ignore[type
 
 
 def _structure(path: str) -> Structure:
+    from flexwing_ros.assembly import build_structure
+
     cfg = load_config(path)
     if cfg.wing.rigid:
         raise UsageError(f"{path}: wing.rigid is true, there is no structure to analyse")
@@ -72,6 +74,8 @@ def _structure(path: str) -> Structure:
 
 
 def _equilibrium(st: Structure) -> np.ndarray:
+    from flexwing_ros.core.beam import StaticSolver
+
     q = np.zeros(st.beam.n_dof)
     if st.gravity is not None:
         q = StaticSolver(st.beam).solve(st.gravity, steps=4).q
@@ -80,6 +84,8 @@ def _equilibrium(st: Structure) -> np.ndarray:
 
 # ------------------------------------------------------------------------------------ modal
 def _modal(args: argparse.Namespace) -> int:
+    from flexwing_ros.core.beam import MODE_KINDS, modal_analysis
+
     if args.modes < 1:
         raise UsageError("--modes must be >= 1")
     st = _structure(args.config)
@@ -130,6 +136,9 @@ def _plot_modes(out: Path, st: Structure, q0: np.ndarray, res: Any) -> None:
 
 # ------------------------------------------------------------------------------------ static
 def _static(args: argparse.Namespace) -> int:
+    from flexwing_ros.core.beam import BeamLoads, StaticSolver
+    from flexwing_ros.core.beam.so3 import rotation_vector
+
     if args.steps < 1:
         raise UsageError("--steps must be >= 1")
     st = _structure(args.config)
@@ -209,6 +218,8 @@ def _plot_static(out: Path, levels: np.ndarray, history: np.ndarray, shapes: lis
 
 # ------------------------------------------------------------------------------------ transient
 def _transient(args: argparse.Namespace) -> int:
+    from flexwing_ros.core.beam import BeamLoads, NewmarkIntegrator
+
     cfg = load_config(args.config)
     dt = cfg.run.dt if args.dt is None else args.dt
     if not dt > 0 or not args.duration > 0 or not args.frequency >= 0:

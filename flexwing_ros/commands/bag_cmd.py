@@ -6,7 +6,6 @@ import argparse
 import dataclasses
 from pathlib import Path
 
-from flexwing_ros.bag import bag_info, format_bag_info, reindex, verify_bag
 from flexwing_ros.outputs import write_json
 
 
@@ -27,6 +26,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
 
 def _info(args: argparse.Namespace) -> int:
+    from flexwing_ros.bag import bag_info, format_bag_info, verify_bag  # the bag reader loads when used
+
     info = bag_info(args.bag)
     data = dataclasses.asdict(info)
     if args.verify:
@@ -44,6 +45,8 @@ def _info(args: argparse.Namespace) -> int:
 
 
 def _reindex(args: argparse.Namespace) -> int:
+    from flexwing_ros.bag import reindex
+
     report = reindex(args.bag)
     what = "rewrote the MCAP with a fresh summary" if report.rewrote_mcap else "MCAP intact"
     print(
