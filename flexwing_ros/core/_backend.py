@@ -12,6 +12,7 @@ The variable is read once, at import: set it before the first ``import flexwing_
 from __future__ import annotations
 
 import os
+import sys
 from typing import Any, Callable
 
 #: The environment variable that selects the numpy references.
@@ -24,7 +25,16 @@ numba: Any
 try:  # pragma: no cover - exercised by whichever environment runs the tests
     if DISABLED:
         raise ImportError(f"disabled by {ENV_VAR}")
-    import numba
+    # numba imports `coverage` (a tenth of a second) only to report jitted lines to a running
+    # coverage measurement (NUMBA_JIT_COVERAGE); with none running, it is kept out of the import.
+    _hide_coverage = "coverage" not in sys.modules and not os.environ.get("NUMBA_JIT_COVERAGE")
+    if _hide_coverage:
+        sys.modules["coverage"] = None  # type: ignore[assignment]  # `import coverage` raises ImportError
+    try:
+        import numba
+    finally:
+        if _hide_coverage and sys.modules.get("coverage", 0) is None:
+            del sys.modules["coverage"]  # a later `import coverage` (pytest-cov) imports it as usual
 
     HAVE_NUMBA = True
 except ImportError:  # pragma: no cover - numba is a dependency; the numpy path is the reference

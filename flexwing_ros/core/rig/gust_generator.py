@@ -45,9 +45,7 @@ from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.integrate import quad
 from scipy.linalg import expm
-from scipy.special import hankel2
 
 from flexwing_ros.core import _backend
 from flexwing_ros.core.rig.settings import GustSettings, ServoSettings
@@ -99,11 +97,15 @@ def circulation_ratio(k: float) -> complex:
     """
     if k <= 0.0:
         return 1.0 + 0.0j
+    from scipy.special import hankel2  # here: the vortex model and a given coefficient never load scipy.special
+
     return complex(2j * np.exp(-1j * k) / (np.pi * k * (hankel2(1, k) + 1j * hankel2(0, k))))
 
 
 def _sheet_integral(kappa: float, y_te: float, y_w: float, z_b: float) -> complex:
     """``int_{y_te}^inf e^{-i kappa (y - y_te)} (y_w - y) / ((y_w - y)^2 + z_b^2) dy`` (QAWF for the tail)."""
+    from scipy.integrate import quad  # here: scipy.integrate takes longer to import than a run's set-up
+
     f = lambda y: (y_w - y) / ((y_w - y) ** 2 + z_b**2)  # noqa: E731
     # Near part by adaptive quadrature with the oscillatory weight, far part by Fourier quadrature.
     y_mid = max(y_w + 20.0 * abs(z_b), y_te)
