@@ -20,6 +20,7 @@ from typing import Any, Callable
 
 import numpy as np
 from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+from rosbags.typesys.store import Typestore
 
 PACKAGE = "flexwing_msgs"
 
@@ -59,8 +60,76 @@ CUSTOM_TYPES: tuple[str, ...] = tuple(
 )
 
 
+class _OnDemand(dict):  # type: ignore[type-arg]
+    """A typestore table whose misses (a lookup, an ``in``) first load the full Jazzy store."""
+
+    def __init__(self, complete: Callable[[], bool]) -> None:
+        super().__init__()
+        self._complete = complete
+
+    def __missing__(self, key: str) -> Any:
+        if self._complete():
+            return self[key]
+        raise KeyError(key)
+
+    def __contains__(self, key: object) -> bool:
+        return dict.__contains__(self, key) or (self._complete() and dict.__contains__(self, key))
+
+
+class _Typestore(Typestore):
+    """rosbags' typestore holding the graph's standard types (:mod:`flexwing_ros._std_types`) and
+    ours; a standard type outside them loads rosbags' whole ROS 2 Jazzy store on first use, so the
+    store answers as ``get_typestore(Stores.ROS2_JAZZY)`` would, without paying for it at start-up."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._full = False
+        self.types = _OnDemand(self._complete)
+        self.fielddefs = _OnDemand(self._complete)
+
+    def _complete(self) -> bool:
+        """Add the Jazzy types not held yet; False when that was done already."""
+        if self._full:
+            return False
+        self._full = True
+        full = get_typestore(Stores.ROS2_JAZZY)
+        for name, fdef in full.fielddefs.items():
+            if not dict.__contains__(self.fielddefs, name):
+                dict.__setitem__(self.fielddefs, name, fdef)
+                dict.__setitem__(self.types, name, full.types[name])
+        return True
+
+
+def std_fielddefs(store: Any, roots: tuple[str, ...]) -> dict[str, Any]:
+    """The field definitions in ``store`` of ``roots`` and of every type they contain, sorted by
+    name, node types as plain ints (the table :mod:`flexwing_ros._std_types` holds)."""
+
+    def nested(desc: Any) -> Any:
+        if desc[0] == 2:
+            yield desc[1]
+        elif desc[0] in (3, 4):
+            yield from nested(desc[1][0])
+
+    def plain(x: Any) -> Any:
+        if isinstance(x, (tuple, list)):
+            return type(x)(plain(v) for v in x)
+        return int(x) if isinstance(x, int) and not isinstance(x, bool) else x
+
+    seen: set[str] = set()
+    todo = list(roots)
+    while todo:
+        name = todo.pop()
+        if name not in seen:
+            seen.add(name)
+            todo.extend(t for _, desc in store.fielddefs[name][1] for t in nested(desc))
+    return {name: plain(store.fielddefs[name]) for name in sorted(seen)}
+
+
 def _build_typestore() -> Any:
-    store = get_typestore(Stores.ROS2_JAZZY)
+    from flexwing_ros import _std_types
+
+    store = _Typestore()
+    store.register(_std_types.FIELDDEFS)
     types: dict[str, Any] = {}
     for name in CUSTOM_TYPES:
         text = (MSG_DIR / f"{name.rsplit('/', 1)[1]}.msg").read_text()
@@ -397,6 +466,28 @@ def msgdef_text(typename: str) -> str:
     """The full ROS 2 message definition (with dependencies) as embedded in MCAP schemas."""
     text, _ = TYPESTORE.generate_msgdef(typename, ros_version=2)
     return text
+
+
+def _write_std_types(path: Path) -> None:
+    """Regenerate :mod:`flexwing_ros._std_types` from rosbags' Jazzy store (after a rosbags
+    upgrade that changes a standard type, which test/test_msgs.py reports)."""
+    import pprint
+
+    from flexwing_ros import _std_types
+
+    table = pprint.pformat(std_fielddefs(get_typestore(Stores.ROS2_JAZZY), _std_types.ROOTS), width=110,
+                           sort_dicts=False)
+    head = (_std_types.__doc__ or "").strip()
+    path.write_text(f'"""{head}\n"""\n\n#: The types the graph publishes (all else here is what they contain).\n'
+                    f"ROOTS: tuple[str, ...] = {_std_types.ROOTS!r}\n\n"
+                    f"#: ``{{typename: (constants, fields)}}``, as rosbags' ``FIELDDEFS``.\n"
+                    f"FIELDDEFS = {table}\n")
+
+
+if __name__ == "__main__":  # python -m flexwing_ros.msgs --write-std-types
+    if sys.argv[1:] != ["--write-std-types"]:
+        sys.exit("usage: python -m flexwing_ros.msgs --write-std-types")
+    _write_std_types(Path(__file__).with_name("_std_types.py"))
 
 
 __all__ = [

@@ -117,3 +117,43 @@ def test_time_conversions_are_exact_in_nanoseconds():
 def test_embedded_definition_names_dependencies():
     text = msgs.msgdef_text("flexwing_msgs/msg/BeamState")
     assert "MSG: std_msgs/Header" in text and "MSG: builtin_interfaces/Time" in text
+
+
+def _jazzy_with_ours():
+    """rosbags' whole ROS 2 Jazzy store plus our types: what TYPESTORE must answer as."""
+    from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    for name in msgs.CUSTOM_TYPES:
+        store.register(get_types_from_msg((msgs.MSG_DIR / f"{name.rsplit('/', 1)[1]}.msg").read_text(), name))
+    return store
+
+
+def test_the_standard_types_table_is_rosbags_jazzy_store():
+    # regenerate with `python -m flexwing_ros.msgs --write-std-types` when a rosbags upgrade fails this
+    from rosbags.typesys import Stores, get_typestore
+
+    from flexwing_ros import _std_types
+
+    assert set(STANDARD) <= set(_std_types.ROOTS)
+    assert _std_types.FIELDDEFS == msgs.std_fielddefs(get_typestore(Stores.ROS2_JAZZY), _std_types.ROOTS)
+
+
+@pytest.mark.parametrize("typename", STANDARD + [f"flexwing_msgs/msg/{n}" for n in sorted(EXPECTED_CUSTOM)])
+def test_typestore_answers_as_the_full_jazzy_store(typename):
+    ref = _jazzy_with_ours()
+    assert TYPESTORE.generate_msgdef(typename, ros_version=2) == ref.generate_msgdef(typename, ros_version=2)
+    assert TYPESTORE.hash_rihs01(typename) == ref.hash_rihs01(typename)
+    assert TYPESTORE.get_msgdef(typename).fields == ref.get_msgdef(typename).fields
+
+
+def test_the_graph_starts_without_the_full_jazzy_store_and_loads_it_for_other_types():
+    import subprocess
+    import sys
+
+    code = ("import sys; from flexwing_ros import msgs; from flexwing_ros.tunnel_graph import node_classes; "
+            "s = msgs.TYPESTORE; "
+            "print('rosbags.typesys.stores.ros2_jazzy' in sys.modules, 'nav_msgs/msg/Odometry' in s.types, "
+            "s.types['nav_msgs/msg/Path'].__msgtype__, s.get_msgdef('geometry_msgs/msg/Twist').fields[0][0])")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["False", "True", "nav_msgs/msg/Path", "linear"]
