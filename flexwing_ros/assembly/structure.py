@@ -138,7 +138,17 @@ class Structure:
 def build_structure(wing: WingConfig, *, root_alpha_deg: float | None = None, elements: int | None = None) -> Structure:
     """Beam, damping and gravity of a config's ``wing:`` section (overrides as in :func:`beam_sections`)."""
     beam = StrainBeam(beam_sections(wing, root_alpha_deg=root_alpha_deg, elements=elements))
-    return Structure(beam, damping_matrix(wing, beam), np.asarray(wing.gravity, dtype=float))
+    key = (wing, root_alpha_deg, elements)
+    if key not in _DAMPING:  # a run builds the structure once per node: the modal damping's solve once
+        if len(_DAMPING) >= 16:
+            _DAMPING.clear()
+        _DAMPING[key] = damping_matrix(wing, beam)
+    damping = _DAMPING[key]
+    return Structure(beam, None if damping is None else damping.copy(), np.asarray(wing.gravity, dtype=float))
+
+
+#: The damping matrix of each (wing, root angle, elements) built so far (a pure function of them).
+_DAMPING: dict[tuple[WingConfig, float | None, int | None], FloatArray | None] = {}
 
 
 def structural_model(cfg: Config) -> Structure:

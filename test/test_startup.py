@@ -1,0 +1,47 @@
+"""What `flexwing run` loads before its first step: only what the run uses (start-up time is
+measured by benchmarks/bench_startup.py, never asserted here)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+
+from flexwing_ros import assembly
+from flexwing_ros.assembly import structure as structure_module
+from flexwing_ros.config import load_config
+
+# Loaded by none of the default run's nodes: the analyses, scipy.integrate (only the Theodorsen
+# gust model's sheet integral), rosbags' whole Jazzy store, coverage (numba loads
+# it only for a coverage run).
+NOT_LOADED = ("flexwing_ros.analysis.aeroelastic", "flexwing_ros.core.aeroelastic.linear", "scipy.integrate",
+              "rosbags.typesys.stores.ros2_jazzy", "coverage")
+
+
+def test_the_run_path_loads_only_what_the_default_run_uses():
+    code = ("import sys; from flexwing_ros import cli, assembly; from flexwing_ros.config import load_config; "
+            "from flexwing_ros.tunnel_graph import node_classes, preflight; cli.build_parser(); "
+            "cfg = load_config('config/meng2021.yaml'); preflight(cfg); node_classes(cfg); "
+            f"print(' '.join(m for m in {NOT_LOADED!r} if m in sys.modules))")
+    env = {k: v for k, v in os.environ.items() if not k.startswith("COV_CORE")}  # no pytest-cov in the child
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=root, env=env)
+    assert out.stdout.split() == []
+
+
+def test_each_node_building_the_structure_solves_the_modal_damping_once(monkeypatch):
+    cfg = load_config("config/meng2021.yaml")
+    assert cfg.wing.damping.modal_ratio is not None
+    calls = []
+    real = structure_module.damping_matrix
+    monkeypatch.setattr(structure_module, "damping_matrix", lambda *a, **k: calls.append(1) or real(*a, **k))
+    monkeypatch.setattr(structure_module, "_DAMPING", {})
+    first = assembly.build_structure(cfg.wing)
+    second = assembly.build_structure(cfg.wing)
+    assert len(calls) == 1
+    np.testing.assert_array_equal(first.damping, second.damping)  # the same matrix, bit for bit
+    assert first.damping is not second.damping  # each structure owns its copy
+    assembly.build_structure(cfg.wing, root_alpha_deg=cfg.wing.root_alpha_deg + 1.0)  # another beam: solved again
+    assert len(calls) == 2
