@@ -19,15 +19,20 @@ from flexwing_ros.config import load_config
 NOT_LOADED = ("flexwing_ros.analysis.aeroelastic", "flexwing_ros.core.aeroelastic.linear", "scipy.integrate",
               "rosbags.typesys.stores.ros2_jazzy", "coverage")
 
+_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def _env() -> dict[str, str]:
+    return {k: v for k, v in os.environ.items() if not k.startswith("COV_CORE")}  # no pytest-cov in the child
+
 
 def test_the_run_path_loads_only_what_the_default_run_uses():
     code = ("import sys; from flexwing_ros import cli, assembly; from flexwing_ros.config import load_config; "
             "from flexwing_ros.tunnel_graph import node_classes, preflight; cli.build_parser(); "
             "cfg = load_config('config/meng2021.yaml'); preflight(cfg); node_classes(cfg); "
             f"print(' '.join(m for m in {NOT_LOADED!r} if m in sys.modules))")
-    env = {k: v for k, v in os.environ.items() if not k.startswith("COV_CORE")}  # no pytest-cov in the child
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=root, env=env)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=_ROOT,
+                         env=_env())
     assert out.stdout.split() == []
 
 
@@ -45,3 +50,17 @@ def test_each_node_building_the_structure_solves_the_modal_damping_once(monkeypa
     assert first.damping is not second.damping  # each structure owns its copy
     assembly.build_structure(cfg.wing, root_alpha_deg=cfg.wing.root_alpha_deg + 1.0)  # another beam: solved again
     assert len(calls) == 2
+
+
+def test_a_run_loads_one_signature_of_the_load_transfer_kernel(tmp_path):
+    # the initial static equilibrium and the time steps pass it the same array types: one cached
+    # kernel to load on every start, one to compile on a fresh clone (in a fresh process: a
+    # kernel's signatures accumulate over whatever else a test process ran)
+    code = ("import sys; from flexwing_ros.core import _backend; from flexwing_ros.config import load_config; "
+            "from flexwing_ros.tunnel_graph import run_tunnel; from flexwing_ros.core.aeroelastic import mapping; "
+            "cfg = load_config('config/meng2021.yaml'); "
+            f"run_tunnel(cfg, {str(tmp_path / 'bag')!r}, duration=2 * cfg.run.dt); "
+            "print(len(mapping.transfer_loads_kernel.signatures) if _backend.HAVE_NUMBA else 1)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=_ROOT,
+                         env=_env())
+    assert out.stdout.split()[-1] == "1"

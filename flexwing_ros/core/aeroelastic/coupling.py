@@ -157,7 +157,8 @@ class AeroPart:
         if self.compiled:
             out = transfer_loads_kernel(
                 res.panel_forces, res.panel_points, np.ascontiguousarray(kin.positions, dtype=np.float64),
-                self.transfer.element, self.transfer.weight, res.panel_moments,
+                # the steady solve's couples are a strided view: contiguous, the kernel has one signature
+                self.transfer.element, self.transfer.weight, np.ascontiguousarray(res.panel_moments),
             )
             f, m = out[0], out[1]
         else:
