@@ -7,7 +7,9 @@ new directory (``NUMBA_CACHE_DIR``): the first run compiles every kernel (a fres
 runs (best and median of ``--repeat``) load them from that cache. Two figures per run: the set-up
 the run reports (``setup_time`` of ``--json``: from the graph's construction to its first step,
 the initial static equilibrium included) and the whole command's wall time less the graph's
-running time (the interpreter's start, the imports, the set-up and the bag's closing). Printed,
+running time (the interpreter's start, the imports, the set-up and the bag's closing). Beside them,
+the command's CPU time (user + system of the child): on a loaded machine the wall times stretch
+with the load, the CPU time much less, so it is the figure to compare between runs there. Printed,
 never asserted.
 """
 
@@ -17,6 +19,7 @@ import argparse
 import json
 import os
 import platform
+import resource
 import statistics
 import subprocess
 import sys
@@ -39,15 +42,19 @@ def one_run(config: str, cache: Path, tmp: Path, k: int) -> dict:
     dt = load_config(config).run.dt
     out, js = tmp / f"bag-{k}", tmp / f"run-{k}.json"
     env = {**os.environ, "PYTHONPATH": str(ROOT), "NUMBA_CACHE_DIR": str(cache)}
+    c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     r = subprocess.run([sys.executable, "-m", "flexwing_ros.cli", "run", config, "--duration", f"{10 * dt:.12g}",
                         "--out", str(out), "--json", str(js), "--quiet"], cwd=ROOT, env=env, capture_output=True,
                        text=True)
     total = time.perf_counter() - t0
+    c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
     if r.returncode != 0:
         raise RuntimeError(f"flexwing run failed: {r.stderr.strip()[-800:]}")
     doc = json.loads(js.read_text())
-    return {"setup_s": doc["setup_time"], "outside_graph_s": total - doc["wall_time"], "command_s": total}
+    return {"setup_s": doc["setup_time"], "outside_graph_s": total - doc["wall_time"], "command_s": total,
+            "command_cpu_s": cpu}
 
 
 def main() -> int:
@@ -64,15 +71,18 @@ def main() -> int:
         first = one_run(args.config, cache, Path(tmp), 0)
         later = [one_run(args.config, cache, Path(tmp), k + 1) for k in range(args.repeat)]
     print(f"  first run (kernels compiled): set-up {first['setup_s']:.2f} s, "
-          f"command less the graph's run {first['outside_graph_s']:.2f} s")
+          f"command less the graph's run {first['outside_graph_s']:.2f} s, command CPU {first['command_cpu_s']:.2f} s")
     ls = [r["setup_s"] for r in later]
     lt = [r["outside_graph_s"] for r in later]
+    lc = [r["command_cpu_s"] for r in later]
     print(f"  later runs (cached), best / median of {len(later)}: set-up {min(ls):.2f} / {statistics.median(ls):.2f} s, "
-          f"command less the graph's run {min(lt):.2f} / {statistics.median(lt):.2f} s")
+          f"command less the graph's run {min(lt):.2f} / {statistics.median(lt):.2f} s, "
+          f"command CPU {min(lc):.2f} / {statistics.median(lc):.2f} s")
     print("  " + machine_line())
     if args.json is not None:
         args.json.write_text(json.dumps({"first": first, "later": later, "later_setup_median_s": statistics.median(ls),
                                          "later_outside_graph_median_s": statistics.median(lt),
+                                         "later_command_cpu_median_s": statistics.median(lc),
                                          "machine": machine_line()}, indent=1))
     return 0
 
