@@ -96,16 +96,16 @@ def test_every_dds_node_process_has_one_blas_thread(tmp_path, dds_domain):
 
 def test_analyses_run_with_one_blas_thread(run_cli, tmp_path, monkeypatch):
     """`flexwing analyze ...` limits its process before it solves anything."""
-    from flexwing_ros.commands import analyze_beam
+    from flexwing_ros.core import beam  # the analysis imports its solver from here when it runs
 
     seen: list[dict[str, int]] = []
-    original = analyze_beam.modal_analysis
+    original = beam.modal_analysis
 
     def spy(*args, **kwargs):
         seen.append(blas_thread_counts())
         return original(*args, **kwargs)
 
-    monkeypatch.setattr(analyze_beam, "modal_analysis", spy)
+    monkeypatch.setattr(beam, "modal_analysis", spy)
     with threadpool_limits(limits=2):
         code, _, err = run_cli("analyze", "modal", SMALL, "--json", tmp_path / "m.json")
     assert code == 0, err

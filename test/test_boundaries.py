@@ -33,7 +33,7 @@ LAYERS = {
     "commands": 6, "cli": 6,
 }
 INFRASTRUCTURE = {
-    "transport", "msgs", "convert", "bag", "errors", "blas", "stopping", "outputs", "names", "__init__",
+    "transport", "msgs", "_std_types", "convert", "bag", "errors", "blas", "stopping", "outputs", "names", "__init__",
 }
 
 #: the core raises the package's error types: ``errors`` is a leaf (it imports nothing of the
