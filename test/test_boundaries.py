@@ -33,7 +33,8 @@ LAYERS = {
     "commands": 6, "cli": 7,
 }
 INFRASTRUCTURE = {
-    "transport", "msgs", "convert", "bag", "errors", "blas", "stopping", "outputs", "names", "cluster", "__init__",
+    "transport", "msgs", "_std_types", "convert", "bag", "errors", "blas", "stopping", "outputs", "names", "cluster",
+    "__init__",
 }
 
 #: the core raises the package's error types: ``errors`` is a leaf (it imports nothing of the
