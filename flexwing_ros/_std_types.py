@@ -9,7 +9,7 @@ Node types: 1 base, 2 name (a nested message), 3 array, 4 sequence.
 """
 
 #: The types the graph publishes (all else here is what they contain).
-ROOTS: tuple[str, ...] = ('rosgraph_msgs/msg/Clock', 'sensor_msgs/msg/Imu', 'geometry_msgs/msg/PointStamped', 'visualization_msgs/msg/MarkerArray', 'std_msgs/msg/Header')
+ROOTS: tuple[str, ...] = ('rosgraph_msgs/msg/Clock', 'sensor_msgs/msg/Imu', 'geometry_msgs/msg/PointStamped', 'visualization_msgs/msg/MarkerArray', 'tf2_msgs/msg/TFMessage', 'std_msgs/msg/Header')
 
 #: ``{typename: (constants, fields)}``, as rosbags' ``FIELDDEFS``.
 FIELDDEFS = {'builtin_interfaces/msg/Duration': ([], [('sec', (1, ('int32', 0))), ('nanosec', (1, ('uint32', 0)))]),
@@ -29,6 +29,13 @@ FIELDDEFS = {'builtin_interfaces/msg/Duration': ([], [('sec', (1, ('int32', 0)))
                                    ('y', (1, ('float64', 0))),
                                    ('z', (1, ('float64', 0))),
                                    ('w', (1, ('float64', 0)))]),
+ 'geometry_msgs/msg/Transform': ([],
+                                 [('translation', (2, 'geometry_msgs/msg/Vector3')),
+                                  ('rotation', (2, 'geometry_msgs/msg/Quaternion'))]),
+ 'geometry_msgs/msg/TransformStamped': ([],
+                                        [('header', (2, 'std_msgs/msg/Header')),
+                                         ('child_frame_id', (1, ('string', 0))),
+                                         ('transform', (2, 'geometry_msgs/msg/Transform'))]),
  'geometry_msgs/msg/Vector3': ([],
                                [('x', (1, ('float64', 0))),
                                 ('y', (1, ('float64', 0))),
@@ -53,6 +60,7 @@ FIELDDEFS = {'builtin_interfaces/msg/Duration': ([], [('sec', (1, ('int32', 0)))
                              ('a', (1, ('float32', 0)))]),
  'std_msgs/msg/Header': ([],
                          [('stamp', (2, 'builtin_interfaces/msg/Time')), ('frame_id', (1, ('string', 0)))]),
+ 'tf2_msgs/msg/TFMessage': ([], [('transforms', (4, ((2, 'geometry_msgs/msg/TransformStamped'), 0)))]),
  'visualization_msgs/msg/Marker': ([('ARROW', 'int32', 0),
                                     ('CUBE', 'int32', 1),
                                     ('SPHERE', 'int32', 2),

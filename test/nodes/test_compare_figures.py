@@ -82,7 +82,9 @@ def test_replay_without_out_says_what_it_did(small_run, run_cli):
     bag, _ = small_run
     code, out, err = run_cli("replay", bag, "--rate", "0")
     assert code == 0, err
-    assert "done: 201 messages on" in out
+    from flexwing_ros.bag import bag_info
+
+    assert f"done: {bag_info(bag).message_count} messages on" in out  # every recorded message, replayed
     assert "nothing was recorded" in out and "--out BAG2" in out and "--transport dds" in out
 
 

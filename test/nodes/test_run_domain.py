@@ -35,7 +35,7 @@ def test_run_prints_the_domain_first_and_hands_the_launcher_that_one(monkeypatch
     seen = {}
     real = tg.run_tunnel
 
-    def fake(cfg, out, *, transport, progress, dds_settings):
+    def fake(cfg, out, *, transport, progress, dds_settings, live=None):
         seen["domain"] = dds_settings.domain_id
         return tg.RunSummary(bag=str(out), sim_time=0.0, wall_time=1.0, realtime_factor=0.0, steps=0,
                              transport=transport, messages=0, topics={}, stopped_by="duration", dds_domain_id=57)
