@@ -469,7 +469,7 @@ class RunConfig:
     transport: str = opt("inproc", "node transport", one_of(*TRANSPORTS))
     realtime_factor: float = opt(0.0, "pace the run at this real-time factor; 0 = as fast as possible", non_negative)
     blas_threads: int = opt(1, "BLAS/OpenMP threads per solver process (1: small dense solves thrash with more on a shared machine)", at_least(1), at_most(BLAS_THREADS_MAX, "threads per process"))
-    inproc_threads: int | None = opt(None, "threads of the inproc executor: 1, or 2 to run the instruments (FBG, ADXL345, SDT) on a second thread beside the coupled step (the same bag); null = 2 when this process may use 2 or more cores, else 1", between(1, 2))
+    inproc_threads: int | None = opt(None, "threads of the inproc executor: 1, or 2 to run the instruments (FBG, ADXL345, SDT) on a second thread beside the coupled step (the same bag); null = 1 (on the default tunnel test a second thread costs more than it saves: docs/transports.md)", between(1, 2))
     dds: DdsConfig = opt(DdsConfig(), "dds transport settings")
 
 

@@ -209,12 +209,8 @@ def run_tunnel(
 
         domain_id = run_domain(transport, dds_settings)
     factories = node_factories(cfg) + list(extra_factories or [])
-    if transport == "inproc":
-        from flexwing_ros.transport.inproc import auto_threads
-
-        threads = inproc_threads or cfg.run.inproc_threads or auto_threads()
-    else:
-        threads = 1
+    # one executor thread unless asked: on the tunnel graph a second costs more than it saves
+    threads = (inproc_threads or cfg.run.inproc_threads or 1) if transport == "inproc" else 1
     custom = {"config": cfg.name, "seed": str(cfg.run.seed), "transport": transport, "dt": repr(cfg.run.dt),
               CONFIG_KEY: dump_yaml(cfg)}
     bag = BagRecorder(out, custom_data=custom)

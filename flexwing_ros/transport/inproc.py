@@ -304,15 +304,6 @@ SWITCH_INTERVAL = 5e-5
 MAX_BATCHES = 6
 
 
-def auto_threads() -> int:
-    """``run.inproc_threads`` when not set: 2 on a machine (or CPU set) with at least two cores."""
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        cores = os.cpu_count() or 1
-    return 2 if cores >= 2 else 1
-
-
 class _Batch:
     """A run of deliveries to sink nodes, as the serial executor would have run them in a row.
 

@@ -199,7 +199,7 @@ def test_the_toy_graph_fails_on_the_worker_as_on_one_thread():
 
 def test_inproc_threads_is_a_config_key(tmp_path):
     data = to_dict(load_config(SMALL))
-    assert data["run"]["inproc_threads"] is None  # auto
+    assert data["run"]["inproc_threads"] is None  # one thread: the faster on the tunnel graph
     data["run"]["inproc_threads"] = 3
     with pytest.raises(ConfigError, match="run.inproc_threads"):
         config_from_dict(data)
