@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import collections
 import functools
-import os
 import sys
 import threading
 import time
