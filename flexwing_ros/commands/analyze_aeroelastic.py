@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
 import time
 
@@ -49,8 +48,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     f.add_argument("--subiterations", type=int, default=0, help="predictor-corrector passes per step (default 0)")
     f.add_argument("--alpha-deg", type=float, default=None, help="root angle of attack, deg (default: the config's)")
     f.add_argument("--workers", type=int, default=None,
-                   help="Dask workers for the scan's transients (default: the cores available, at most 2; "
-                        "1 = serial in this process; the result is the same)")
+                   help="Dask workers for the scan's transients (default 1: serial in this process, the fastest on "
+                        "meng2021, where starting the cluster costs more than it saves; the result is the same)")
     f.add_argument("--scheduler", metavar="ADDRESS",
                    help="run the scan's transients on this Dask scheduler's workers (tcp://host:8786)")
     add_output_args(f)
@@ -70,16 +69,6 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     g.add_argument("--scheduler", metavar="ADDRESS", help="run the frequencies on this Dask scheduler's workers")
     add_output_args(g)
     g.set_defaults(func=_gust)
-
-
-def default_workers() -> int:
-    """The flutter scan's processes: one per available core, at most 2 (each probe is one core's
-    work; beyond 2 the speeds run ahead of the first unstable one are mostly wasted)."""
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not on Linux
-        cores = os.cpu_count() or 1
-    return max(1, min(2, cores))
 
 
 def _positive(name: str, value: float | None) -> None:
@@ -152,7 +141,7 @@ def _flutter(args: argparse.Namespace) -> int:
                              skip=args.skip, subiterations=args.subiterations)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    workers = default_workers() if args.workers is None else args.workers
+    workers = 1 if args.workers is None else args.workers
     if workers < 1:
         raise UsageError(f"--workers must be >= 1, got {workers}")
     if args.scheduler and args.workers is not None:
