@@ -1,10 +1,11 @@
 """The campaign engine's speed (printed, never asserted).
 
-    .venv/bin/python benchmarks/bench_campaign.py [--runs 16] [--duration 0.5] [--trivial 1000]
+    .venv/bin/python benchmarks/bench_campaign.py [--runs 16] [--duration 2] [--trivial 1000]
 
 1. Speed-up from 1 to 2 workers on ``--runs`` independent short tunnel runs (``flexwing run`` of
    config/meng2021.yaml for ``--duration`` simulated seconds, a different seed each); each
-   campaign's wall time counts from the first submission to the last result, and the cluster's
+   campaign's wall time counts from the cluster being up to the last result (so it includes each
+   worker's first import of the package and load of its compiled kernels), and the cluster's
    start-up is printed apart.
 2. The engine's overhead per case: ``--trivial`` cases of a runner that returns at once, on one
    worker (case expansion and validation, submission, the result files, the table).
@@ -38,30 +39,32 @@ def campaign_file(tmp: Path, name: str, body: str) -> Path:
 
 
 def timed_campaign(path: Path, out: Path, runner, workers: int) -> tuple[float, float, dict]:
-    """(cluster start-up s, first submission to last result s, summary)."""
+    """(cluster start-up s, cluster up to the last result s, summary)."""
+    import contextlib
+
     marks: dict[str, float] = {}
     t0 = time.perf_counter()
-    original = engine._drive
+    original = engine.dask_client
 
-    def drive(run, on_progress, inner):  # note when the cases start, after the cluster is up
-        def timed_inner(todo, done):
+    @contextlib.contextmanager
+    def timed_client(*args, **kwargs):  # note when the cluster is up, and when the last case is in
+        with original(*args, **kwargs) as pair:
             marks["start"] = time.perf_counter()
-            inner(todo, done)
+            yield pair
             marks["end"] = time.perf_counter()
-        return original(run, on_progress, timed_inner)
 
-    engine._drive = drive
+    engine.dask_client = timed_client
     try:
         summary = run_on_cluster(CampaignRun(load_campaign(path), out), runner, workers=workers)
     finally:
-        engine._drive = original
+        engine.dask_client = original
     return marks["start"] - t0, marks["end"] - marks["start"], summary
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--runs", type=int, default=16)
-    ap.add_argument("--duration", type=float, default=0.5)
+    ap.add_argument("--duration", type=float, default=2.0)
     ap.add_argument("--trivial", type=int, default=1000)
     args = ap.parse_args()
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, load {os.getloadavg()[0]:.2f}, "
