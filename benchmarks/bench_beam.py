@@ -1,11 +1,11 @@
-"""Speed of the strain-based beam (issue 3). Prints figures; asserts nothing.
+"""Speed of the strain-based beam. Prints figures; asserts nothing.
 
 * static tip-load sweep: 25 elements, 16 load levels to PL^2/EI = 1.2 (the paper's Fig. 13 case),
   time per level and iterations;
 * one dynamic step (Newmark + Newton) at 16 and 25 elements: iterations and time;
 * scaling of one model evaluation and one dynamic step with the element count 8..128, with the
   fitted exponent t ~ N^p;
-* the structure node's half of a coupled step (issue 12): ``StructurePart.step`` on the
+* the structure node's half of a coupled step: ``StructurePart.step`` on the
   config/meng2021.yaml beam (64 DOFs) and on SHARPy's flexible wing (32 elements, six strains,
   192 DOFs) under held follower loads and gravity, the whole step compiled (``core/beam/_step.py``)
   against the numpy reference, with the nodal kinematics the node publishes, and one evaluation
@@ -160,7 +160,7 @@ def structure_step() -> None:
     """StructurePart.step (+ the nodal kinematics to publish) compiled whole vs the numpy reference."""
     from flexwing_ros.core.aeroelastic.coupling import AeroLoads
 
-    print("structure node's half of a coupled step, held follower loads + gravity (issue 12, target <= 0.30 ms on meng2021):")
+    print("structure node's half of a coupled step, held follower loads + gravity (target <= 0.30 ms on meng2021):")
     flags = (True, False) if kin._kernels.AVAILABLE else (False,)
     for name, make, dt in (("meng2021 (16 el, 64 DOFs)", _meng_part, 0.002),
                            ("SHARPy wing (32 el, 192 DOFs)", _sharpy_part, 0.9 / 32 / 14.0)):
@@ -224,7 +224,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--numpy", action="store_true", help="use the numpy reference kernels, not numba")
     ap.add_argument("--wall", action="store_true", help="wall-clock instead of process CPU time")
-    ap.add_argument("--structure", action="store_true", help="only the structure step figures (issue 12)")
+    ap.add_argument("--structure", action="store_true", help="only the structure step figures")
     args = ap.parse_args()
     global clock
     if args.wall:

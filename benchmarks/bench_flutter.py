@@ -1,4 +1,4 @@
-"""Wall time of ``flexwing analyze flutter config/meng2021.yaml --speeds 14 30`` (issue 12: <= 20 s on 2 cores).
+"""Wall time of ``flexwing analyze flutter config/meng2021.yaml --speeds 14 30`` (target: <= 20 s on 2 cores).
 
 Usage: ``python benchmarks/bench_flutter.py [CONFIG] [--speeds LO HI] [--workers N ...] [--duration S] [--no-warm] [--json FILE]``
 

@@ -3,7 +3,7 @@
 Usage: ``python benchmarks/bench_pacing.py [CONFIG] [--duration 60] [--json FILE]``
 
 Runs ``flexwing run`` on a copy of CONFIG with ``run.realtime_factor: 1`` (the graph paced to the
-wall clock) and prints the ``overruns`` and ``worst_lag_s`` of its ``--json`` summary (issue 12:
+wall clock) and prints the ``overruns`` and ``worst_lag_s`` of its ``--json`` summary (target:
 no step later than 2 ms on an idle machine). When the summary has no such keys (a revision
 before the paced-run report), says so and prints the real-time factor alone. Printed, never asserted.
 """

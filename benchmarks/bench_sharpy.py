@@ -5,7 +5,7 @@ Usage::
     python benchmarks/bench_sharpy.py [--steps N] [--sharpy-steps N] [--panels 4 8]
         [--sharpy-python PATH | --no-sharpy] [--baseline REV] [--json FILE]
 
-The wing (benchmarks/sharpy_wing.yaml, issue 12): 0.9 m span, 0.10 m chord, 32 elements, EA
+The wing (benchmarks/sharpy_wing.yaml): 0.9 m span, 0.10 m chord, 32 elements, EA
 1.1025e7, GA 3.544e6 (both shear directions), GJ 3.103, EI 2.067 / 1125.5, 0.5569 kg/m, a 62 g
 tip mass, a 10-chord wake, 14 m/s, 3 deg, gravity along the span, dt = (c / M) / V for M = 4 and
 8 chordwise panels (4x32 and 8x32 lattices, 40 and 80 wake rows).

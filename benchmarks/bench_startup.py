@@ -1,4 +1,4 @@
-"""Start-up before step 0 of ``flexwing run`` (issue 12: later runs <= 0.5 s with every kernel cached).
+"""Start-up before step 0 of ``flexwing run`` (target: later runs <= 0.5 s with every kernel cached).
 
 Usage: ``python benchmarks/bench_startup.py [CONFIG] [--repeat N] [--json FILE]``
 
