@@ -326,16 +326,19 @@ class _Unsupported(Exception):
     """A type the generator does not handle: rosbags serializes it."""
 
 
-class _CdrGen:
-    """Generates the source of one type's serializer (the nested types inlined)."""
+class CdrCodeWriter:
+    """What the generated CDR serializers (here) and decoders (transport/dds/decode.py) share: the
+    source lines, the names they bind, fresh local names, and the scalar run pending as one
+    struct."""
 
-    def __init__(self) -> None:
+    #: the struct character of each ROS scalar type (little-endian CDR)
+    SCALAR_FMT = _SCALAR_FMT
+
+    def __init__(self, env: dict[str, Any]) -> None:
         self.lines: list[str] = []
-        self.env: dict[str, Any] = {"_PAD": _PAD, "_contiguous": _contiguous, "_ndarray": np.ndarray,
-                                    "_pack_records": _pack_records}
-        self.run: list[tuple[str, str]] = []  # pending scalar run: (expression, struct char)
+        self.env = env
+        self.run: list[tuple[str, str]] = []  # pending scalar run: (expression or local name, struct char)
         self.n = 0
-        self.helpers: dict[str, str] = {}
 
     def var(self, prefix: str) -> str:
         self.n += 1
@@ -344,23 +347,38 @@ class _CdrGen:
     def emit(self, line: str, indent: int) -> None:
         self.lines.append("    " * indent + line)
 
-    def flush(self, indent: int) -> None:
-        """Emit the pending scalar run as one pack, its padding chosen by the buffer's phase."""
-        if not self.run:
-            return
-        exprs = [e for e, _ in self.run]
+    def phase_structs(self) -> list[struct.Struct]:
+        """The pending run's struct for each phase (byte offset & 7) of the stream: the stream holds
+        the 4-byte encapsulation header first, so the CDR position is the offset - 4, and each
+        scalar is aligned to its size from there."""
         chars = [c for _, c in self.run]
-        formats = []
+        structs = []
         for phase in range(8):
-            pos, fmt = phase - 4, "<"  # phase = len(buf) & 7; the CDR position is len(buf) - 4
+            pos, fmt = phase - 4, "<"
             for c in chars:
                 size = _FMT_SIZE[c]
                 pad = -pos % size
                 fmt += "x" * pad + c
                 pos += pad + size
-            formats.append(struct.Struct(fmt).pack)
+            structs.append(struct.Struct(fmt))
+        return structs
+
+
+class _CdrGen(CdrCodeWriter):
+    """Generates the source of one type's serializer (the nested types inlined)."""
+
+    def __init__(self) -> None:
+        super().__init__({"_PAD": _PAD, "_contiguous": _contiguous, "_ndarray": np.ndarray,
+                          "_pack_records": _pack_records})
+        self.helpers: dict[str, str] = {}
+
+    def flush(self, indent: int) -> None:
+        """Emit the pending scalar run as one pack, its padding chosen by the buffer's phase."""
+        if not self.run:
+            return
+        exprs = [e for e, _ in self.run]
         name = self.var("_S")
-        self.env[name] = tuple(formats)
+        self.env[name] = tuple(st.pack for st in self.phase_structs())
         self.emit(f"buf += {name}[len(buf) & 7]({', '.join(exprs)})", indent)
         self.run = []
 

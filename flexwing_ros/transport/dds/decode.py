@@ -29,22 +29,20 @@ import numpy as np
 from flexwing_ros import msgs
 from flexwing_ros.transport.dds.settings import unpad_payload
 
-_SCALAR_FMT = {"bool": "?", "byte": "b", "char": "B", "int8": "b", "uint8": "B", "int16": "h", "uint16": "H",
-               "int32": "i", "uint32": "I", "int64": "q", "uint64": "Q", "float32": "f", "float64": "d"}
+_SCALAR_FMT = msgs.CdrCodeWriter.SCALAR_FMT
 #: the dtypes of the arrays rosbags gives (byte arrays are int8 there)
 _NP_DTYPES = {
     "bool": np.bool_, "byte": np.int8, "char": np.uint8, "int8": np.int8, "uint8": np.uint8,
     "int16": np.int16, "uint16": np.uint16, "int32": np.int32, "uint32": np.uint32,
     "int64": np.int64, "uint64": np.uint64, "float32": np.float32, "float64": np.float64,
 }
-_SIZE = {c: struct.calcsize(c) for c in set(_SCALAR_FMT.values())}
 
 
 class _Unsupported(Exception):
     """A type the generator does not handle: rosbags decodes it."""
 
 
-class _Gen:
+class _Gen(msgs.CdrCodeWriter):
     """Generates the source of one type's decoder (nested types inlined).
 
     The generated function reads ``data`` (bytes, the 4-byte encapsulation header first) from
@@ -52,37 +50,17 @@ class _Gen:
     """
 
     def __init__(self) -> None:
-        self.lines: list[str] = []
-        self.env: dict[str, Any] = {"_frombuffer": np.frombuffer}
-        self.run: list[tuple[str, str]] = []  # pending scalar run: (local name, struct char)
-        self.n = 0
-
-    def var(self, prefix: str) -> str:
-        self.n += 1
-        return f"{prefix}{self.n}"
-
-    def emit(self, line: str, indent: int) -> None:
-        self.lines.append("    " * indent + line)
+        super().__init__({"_frombuffer": np.frombuffer})
 
     def flush(self, indent: int) -> None:
         """Read the pending scalar run with one unpack, its padding chosen by the phase of off."""
         if not self.run:
             return
         names = [v for v, _ in self.run]
-        chars = [c for _, c in self.run]
-        structs, sizes = [], []
-        for phase in range(8):  # phase = off & 7; the CDR position is off - 4
-            pos, fmt = phase - 4, "<"
-            for c in chars:
-                pad = -pos % _SIZE[c]
-                fmt += "x" * pad + c
-                pos += pad + _SIZE[c]
-            packed = struct.Struct(fmt)
-            structs.append(packed.unpack_from)
-            sizes.append(packed.size)
+        structs = self.phase_structs()
         name = self.var("_U")
-        self.env[name] = tuple(structs)
-        self.env[name + "n"] = tuple(sizes)
+        self.env[name] = tuple(st.unpack_from for st in structs)
+        self.env[name + "n"] = tuple(st.size for st in structs)
         self.emit("ph = off & 7", indent)
         target = ", ".join(names) + ("," if len(names) == 1 else "")
         self.emit(f"{target} = {name}[ph](data, off)", indent)
