@@ -129,10 +129,11 @@ class Progress:
 class CampaignRun:
     """One run of a campaign into ``out`` (the cases, the results on disk, the summary)."""
 
-    def __init__(self, camp: Campaign, out: Path, *, resume: bool = False) -> None:
+    def __init__(self, camp: Campaign, out: Path, *, resume: bool = False, cases: list[Case] | None = None) -> None:
+        """``cases``: ``expand(camp)`` when the caller has it already (expanding validates every case)."""
         self.camp = camp
         self.out = Path(out)
-        self.cases = expand(camp)
+        self.cases = expand(camp) if cases is None else cases
         ids = [c.case_id for c in self.cases]
         if len(set(ids)) != len(ids):
             dup = next(i for i in ids if ids.count(i) > 1)

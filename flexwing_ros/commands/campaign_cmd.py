@@ -48,7 +48,7 @@ def _campaign(args: argparse.Namespace) -> int:
     if args.status_dir is not None:
         raise UsageError(f"unexpected argument {args.status_dir} (did you mean --out {args.status_dir}?)")
     from flexwing_ros.campaign.engine import CampaignRun, run_on_cluster, run_serial
-    from flexwing_ros.campaign.spec import load_campaign
+    from flexwing_ros.campaign.spec import expand, load_campaign
     from flexwing_ros.outputs import write_json
 
     if args.workers is not None and args.workers < 0:
@@ -56,9 +56,10 @@ def _campaign(args: argparse.Namespace) -> int:
     if args.workers is not None and args.scheduler:
         raise UsageError("--workers sizes the embedded cluster; with --scheduler the cluster has its own workers")
     camp = load_campaign(args.target)
-    check_args(camp)
+    cases = expand(camp)
+    check_args(camp, cases)
     out = args.out or Path("campaigns") / camp.name
-    run = CampaignRun(camp, out, resume=args.resume)
+    run = CampaignRun(camp, out, resume=args.resume, cases=cases)
     say = (lambda *a: None) if args.quiet else (lambda text: print(text, file=sys.stderr, flush=True))
     n_invalid = sum(not c.valid for c in run.cases)
     say(f"campaign {camp.name}: {len(run.cases)} cases of `{camp.analysis}` ({n_invalid} invalid, "
@@ -181,17 +182,15 @@ def _parse(argv: list[str]) -> argparse.Namespace:
         raise UsageError(f"{message} (for `flexwing {' '.join(argv[:2] if argv[0] == 'analyze' else argv[:1])}`)") from None
 
 
-def check_args(camp: Any) -> None:
+def check_args(camp: Any, cases: list[Any]) -> None:
     """Parse the first valid case's command line now, so a bad option fails the file, not every case."""
-    from flexwing_ros.campaign.spec import expand
-
-    for case in expand(camp)[:1]:
-        if case.valid:
-            args = _defaults(camp.analysis, case.config, case.args)
-            try:
-                _parse(_argv(camp.analysis, "CONFIG.yaml", args))
-            except UsageError as exc:
-                raise ConfigError(f"{camp.source}: args: {exc}") from None
+    case = next((c for c in cases if c.valid), None)
+    if case is not None:
+        args = _defaults(camp.analysis, case.config, case.args)
+        try:
+            _parse(_argv(camp.analysis, "CONFIG.yaml", args))
+        except UsageError as exc:
+            raise ConfigError(f"{camp.source}: args: {exc}") from None
 
 
 def _lookup(doc: Any, key: str) -> Any:
