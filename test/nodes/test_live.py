@@ -28,7 +28,14 @@ class Viewer(threading.Thread):
         self.received: dict[str, list[tuple[int, bytes]]] = {}
         self.connected = threading.Event()
         self.stop = threading.Event()
+        self.got = threading.Condition()  # notified on every message received
         self.error: BaseException | None = None
+
+    def wait_for(self, topic: str, log_time: int, timeout: float) -> bool:
+        """Wait until a message of ``topic`` stamped ``log_time`` has arrived (or an error)."""
+        with self.got:
+            return self.got.wait_for(lambda: self.error is not None or any(
+                t == log_time for t, _ in self.received.get(topic, ())), timeout)
 
     def run(self) -> None:
         from websockets.exceptions import ConnectionClosed
@@ -58,11 +65,15 @@ class Viewer(threading.Thread):
                             ws.send(json.dumps({"op": "subscribe", "subscriptions": new}))
                     elif frame[0] == MESSAGE_DATA:
                         sub, log_time = struct.unpack_from("<IQ", frame, 1)
-                        self.received.setdefault(subs[sub], []).append((log_time, bytes(frame[13:])))
+                        with self.got:
+                            self.received.setdefault(subs[sub], []).append((log_time, bytes(frame[13:])))
+                            self.got.notify_all()
         except ConnectionClosed:
             return  # the server stopped after the run
         except BaseException as exc:  # noqa: BLE001 - reported by the test
-            self.error = exc
+            with self.got:
+                self.error = exc
+                self.got.notify_all()
             self.connected.set()
 
 
@@ -90,16 +101,22 @@ def test_a_viewer_gets_every_topic_with_its_schema_and_the_bag_payloads(small_cf
     viewer = Viewer(live.port)
     viewer.start()
     assert viewer.connected.wait(10) and viewer.error is None, viewer.error
+    bag: dict[str, list[tuple[int, bytes]]] = {}
     try:
         summary = run_tunnel(_cfg(small_cfg), tmp_path / "bag", transport=transport, live=live)
+        for m in read_messages(tmp_path / "bag"):
+            bag.setdefault(m.topic, []).append((m.timestamp_ns, bytes(m.data)))
+        # The viewer reads on its own thread, which a loaded machine may starve for seconds: wait
+        # for the run's last state to arrive (the server sends everything it was given) rather
+        # than for a fixed time, so that the test sees the whole stream, not a timing-dependent
+        # prefix of it.
+        assert viewer.wait_for("/wing/state", bag["/wing/state"][-1][0], timeout=60.0), \
+            "the viewer never received the run's last /wing/state"
     finally:
-        live.close(linger=1.0)
+        live.close()
         viewer.stop.set()
-        viewer.join(5)
+        viewer.join(10)
     assert viewer.error is None, viewer.error
-    bag = {}
-    for m in read_messages(tmp_path / "bag"):
-        bag.setdefault(m.topic, []).append((m.timestamp_ns, bytes(m.data)))
     advertised = {ch["topic"]: ch for ch in viewer.channels.values()}
     assert set(advertised) == set(bag) == set(summary.topics)
     for topic, ch in advertised.items():
