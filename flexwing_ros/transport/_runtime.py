@@ -170,6 +170,38 @@ def pacing_report(nodes: Any) -> dict[str, Any] | None:
     return None
 
 
+class FrozenHeap:
+    """Keep the set-up's objects out of the garbage collector's way while the graph runs.
+
+    A run's set-up leaves a large heap (the kernels' dispatchers, the models, the imported
+    modules: 1e5 objects and more) that lives for the whole run. Without this, every full
+    collection walks all of it, about 25-50 ms on the default tunnel test, which a paced run sees
+    as steps tens of ms late. ``freeze()`` (at the end of the set-up) collects once, then moves
+    every live object to the collector's permanent generation (``gc.freeze``), so later
+    collections only look at what the steps allocate; ``release()`` undoes it. Nothing is kept
+    alive that would otherwise be freed: only objects already alive at set-up are frozen, and
+    garbage cycles made during the run are still collected.
+    """
+
+    def __init__(self) -> None:
+        self.frozen = False
+
+    def freeze(self) -> None:
+        import gc
+
+        if not self.frozen and gc.isenabled():
+            gc.collect()
+            gc.freeze()
+            self.frozen = True
+
+    def release(self) -> None:
+        import gc
+
+        if self.frozen:
+            gc.unfreeze()
+            self.frozen = False
+
+
 def timed_out(timeout: float | None, sim_ns: int) -> TransportError:
     return TransportError(
         f"the graph did not finish within {timeout:g} s of wall time (at sim time {sim_ns * 1e-9:.6f} s)"

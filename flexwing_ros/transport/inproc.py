@@ -190,10 +190,12 @@ class InprocGraph:
         reason = "quiescent"
         lane: _Lane | None = None
         interval = sys.getswitchinterval()
+        heap = rt.FrozenHeap()
         try:
             self.started = True
             for slot in self.slots:
                 rt.call(slot.node, current, slot.node.start)
+            heap.freeze()  # the set-up is done: full collections need not walk its heap again
             sinks = self._worker_slots() if self.threads > 1 and self.until is None else frozenset()
             if sinks:
                 lane = self.lane = _Lane(self, sinks)
@@ -252,6 +254,7 @@ class InprocGraph:
                 f"interrupted ({rt.signal_name(exc)}) {who}at sim time {self.sim_ns * 1e-9:.6f} s"
             ) from None
         finally:
+            heap.release()
             if lane is not None:
                 lane.stop()
                 sys.setswitchinterval(interval)

@@ -168,10 +168,12 @@ class RosGraph:
         give_up = None if timeout is None else wall0 + timeout
         meter = ProgressMeter(progress, wall0)
         reason = "quiescent"
+        heap = rt.FrozenHeap()
         try:
             self.started = True
             for slot in self.slots:
                 rt.call(slot.node, self.current, slot.node.start)
+            heap.freeze()  # the set-up is done: full collections need not walk its heap again
             while True:
                 if self.failure is not None:
                     raise self.failure
@@ -197,6 +199,7 @@ class RosGraph:
                 f"interrupted ({rt.signal_name(exc)}) {who}at sim time {self.sim_ns * 1e-9:.6f} s"
             ) from None
         finally:
+            heap.release()
             self.close()
         if self.end_reached and reason == "quiescent":
             reason = "duration"
