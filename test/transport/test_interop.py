@@ -116,8 +116,12 @@ def test_real_rclpy_reads_the_tunnel_graph(ros_python: Path, dds_domain: int, ro
             imu.append([msgs.time_to_ns(m.header.stamp), m.header.frame_id, a.x, a.y, a.z,
                         m.linear_acceleration_covariance.tolist()])
     assert got["imu"] == imu and len(imu) == n_imu
-    # and the dds run recorded what inproc did
-    assert sorted(rows, key=lambda r: (r[0], r[2])) == sorted(expected, key=lambda r: (r[0], r[2]))
+    # and the dds run recorded what inproc did: the same messages at the same stamps. Ordered by
+    # the whole row, as test_tunnel_graph's dds test does: the viz node publishes /wing/markers
+    # from /wing/state and from /aero/lattice, two messages at one stamp, and on dds which of the
+    # two inputs reaches it first is arrival order (docs/transports.md), so a sort on the stamp
+    # alone kept that order and compared a timing.
+    assert sorted(rows) == sorted(expected)
     assert got["topics"]["/wing/state"] == ["flexwing_msgs/msg/BeamState"]
     assert got["topics"]["/aero/loads"] == ["flexwing_msgs/msg/AeroLoads"]
     assert got["topics"][imu_topic] == ["sensor_msgs/msg/Imu"]
