@@ -1,7 +1,9 @@
 """The viz node: the wing in 3-D for Foxglove and RViz (/tf_static, /tf, /wing/markers).
 
-Every output is drawn from one input message and carries that message's stamp, so bags stay
-deterministic on every transport:
+Every output is drawn from one input message and carries that message's stamp, so a bag holds
+the same /wing/markers messages at the same stamps on every transport. Three inputs feed the one
+topic, so on dds the order of its messages is the order those inputs reach the node (a state's and
+a lattice's markers share a stamp; bag readers order by stamp):
 
 - at start, /tf_static: ``tunnel`` (the viewer's frame: Z up against gravity, the stream along
   +X) -> ``wing`` (frame B, the frame of every message) -> ``wing_root`` (the root section, pitched
