@@ -25,6 +25,23 @@ ALLOWED_WORKER_DEATHS = 1
 #: gives up on a worker that cannot start, e.g. on a machine too loaded to import in time) rather
 #: than waiting for ever.
 NO_WORKERS_TIMEOUT = "600s"
+#: Dask settings of the embedded cluster, whose defaults are for interactive use with a dashboard:
+#: - no statistical profiler in the workers (it samples the case's stack every 10 ms, holding the
+#:   GIL the case needs; only the dashboard shows it, and it needs bokeh);
+#: - the event-loop health tick every second instead of every 20 ms (it only logs a stall);
+#: - the memory monitors (worker and nanny) every second instead of every 100 ms: a worker above
+#:   its memory limit is still restarted, a second later;
+#: - the system monitor (the dashboard's CPU and I/O plots) every 5 s instead of 0.5 s;
+#: - no work stealing: with a saturation of 1 a worker holds only the case it runs, so no worker
+#:   has queued cases for another to steal.
+#: A scheduler the user started keeps its own settings.
+QUIET = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.scheduler.work-stealing": False,
+}
 ONE_THREAD_ENV = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")}
 
 
@@ -52,9 +69,12 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     from distributed import Client, LocalCluster
 
     logging.getLogger("distributed").setLevel(logging.ERROR)
-    with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_WORKER_DEATHS,
-                          "distributed.scheduler.worker-saturation": 1.0,
-                          "distributed.scheduler.no-workers-timeout": NO_WORKERS_TIMEOUT}):
+    settings = {"distributed.scheduler.allowed-failures": ALLOWED_WORKER_DEATHS,
+                "distributed.scheduler.worker-saturation": 1.0,
+                "distributed.scheduler.no-workers-timeout": NO_WORKERS_TIMEOUT}
+    # read as the scheduler, nannies and workers start (a nanny passes its settings on to the
+    # worker it restarts), so they hold after the block
+    with dask.config.set({**settings, **(QUIET if scheduler is None else {})}):
         if scheduler is None:
             n = workers or default_workers()
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
