@@ -127,7 +127,7 @@ class RunSummary:
     process cannot see the pacer (dds).
     """
 
-    bag: str | None  # None when the run failed before anything was recorded (no bag is left)
+    bag: str | None  # None when the run failed before anything was recorded (no bag is left), or recorded none
     sim_time: float
     wall_time: float
     realtime_factor: float
@@ -169,7 +169,7 @@ def _stopped_by(result: Any, steps: int, cfg: Config) -> str:
 
 def run_tunnel(
     cfg: Config,
-    out: str | Path,
+    out: str | Path | None,
     *,
     transport: str | None = None,
     duration: float | None = None,
@@ -179,7 +179,8 @@ def run_tunnel(
     inproc_threads: int | None = None,
     live: Any = None,
 ) -> RunSummary:
-    """Run the tunnel test of ``cfg`` and record every topic to the bag directory ``out``.
+    """Run the tunnel test of ``cfg`` and record every topic to the bag directory ``out``
+    (``None``: no bag, only the summary's counts; the messages are built and serialized as ever).
 
     ``inproc_threads`` overrides ``run.inproc_threads`` (the bag is the same either way).
     ``live``: a :class:`~flexwing_ros.transport.live.LiveServer` (or anything with ``tap``, the
@@ -211,9 +212,11 @@ def run_tunnel(
     factories = node_factories(cfg) + list(extra_factories or [])
     # one executor thread unless asked: on the tunnel graph a second costs more than it saves
     threads = (inproc_threads or cfg.run.inproc_threads or 1) if transport == "inproc" else 1
-    custom = {"config": cfg.name, "seed": str(cfg.run.seed), "transport": transport, "dt": repr(cfg.run.dt),
-              CONFIG_KEY: dump_yaml(cfg)}
-    bag = BagRecorder(out, custom_data=custom)
+    bag = None
+    if out is not None:
+        custom = {"config": cfg.name, "seed": str(cfg.run.seed), "transport": transport, "dt": repr(cfg.run.dt),
+                  CONFIG_KEY: dump_yaml(cfg)}
+        bag = BagRecorder(out, custom_data=custom)
     counts: dict[str, int] = {}
     kept = True
     tap = live.tap if live is not None else None
@@ -229,12 +232,18 @@ def run_tunnel(
         if tap is not None:
             tap(topic, typename, stamp_ns, data)  # never blocks: the live view queues or drops
 
+    def count(topic: str, typename: str, stamp_ns: int, data: bytes) -> None:
+        counts[topic] = counts.get(topic, 0) + 1
+        if tap is not None:
+            tap(topic, typename, stamp_ns, data)
+
     wall0 = time.perf_counter()
     error: FlexwingError | None = None
     result = None
     try:
         with blas_threads(cfg.run.blas_threads):  # the inproc graph (and the launcher) in this process
-            result = run_graph(factories, transport, recorder=record, until=cfg.run.duration, progress=progress,
+            result = run_graph(factories, transport, recorder=record if bag is not None else count,
+                               until=cfg.run.duration, progress=progress,
                                dds_settings=dds_settings, threads=threads)
     except FlexwingError as exc:
         error = exc
@@ -242,10 +251,13 @@ def run_tunnel(
         error = TransportError(f"interrupted ({getattr(exc, 'signame', 'SIGINT')})")
     finally:
         try:
-            bag.close()
+            if bag is not None:
+                bag.close()
         except FlexwingError as exc:  # e.g. a full disk at the summary: still report the run, and
             error = exc  # say what the bag holds and how to recover it, whatever stopped the run
-        if error is not None and not counts:
+        if bag is None:
+            kept = False
+        elif error is not None and not counts:
             shutil.rmtree(bag.path, ignore_errors=True)  # nothing was recorded: leave no empty bag behind
             kept = False
     total = time.perf_counter() - wall0

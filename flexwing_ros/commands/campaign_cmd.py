@@ -255,7 +255,9 @@ def run_case(task: Any) -> dict[str, Any]:
             if task.analysis in ("run", "compare"):
                 shutil.rmtree(bag, ignore_errors=True)
                 run_json = case_dir / "run.json"
-                _call(_argv(task.analysis, str(config_path), args) + ["--out", str(bag), "--json", str(run_json), "--quiet"])
+                # a bag nobody keeps or reads is not written at all (a tenth of a short run's CPU)
+                record = ["--out", str(bag)] if task.keep_bags or task.analysis == "compare" else ["--no-bag"]
+                _call(_argv(task.analysis, str(config_path), args) + [*record, "--json", str(run_json), "--quiet"])
                 if task.analysis == "compare":
                     _call(["compare", str(bag), "--json", str(analysis_json)])
                     doc = json.loads(analysis_json.read_text())

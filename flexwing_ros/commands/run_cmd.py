@@ -29,6 +29,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     run.add_argument("--duration", type=float, metavar="S", help="override run.duration (simulated seconds)")
     run.add_argument("--out", type=Path, metavar="DIR", help="bag directory (default bags/<name>-<time>)")
     run.add_argument("--json", type=Path, metavar="FILE", help="write the run summary as JSON")
+    run.add_argument("--no-bag", action="store_true",
+                     help="record no bag: only the summary (--json), e.g. for a campaign that keeps no bags")
     run.add_argument("--quiet", "-q", action="store_true", help="no progress line")
     run.add_argument("--live", nargs="?", type=int, const=DEFAULT_PORT, metavar="PORT",
                      help=f"serve every topic live to Foxglove (WebSocket) while the run goes, on PORT "
@@ -85,9 +87,11 @@ def _check_out(out: Path, what: str) -> None:
         raise UsageError(f"{what} {out}: {hint.get(exc.errno or 0, exc.strerror or str(exc))}") from None
 
 
-def _stopped_line(partial: RunSummary, exc: FlexwingError, out: Path) -> str:
+def _stopped_line(partial: RunSummary, exc: FlexwingError, out: Path | None) -> str:
     """The summary of a run that did not finish: how far it went and what the bag holds."""
     head = f"stopped after {partial.steps} steps ({partial.sim_time:.3f} s)"
+    if out is None:
+        return f"{head} (no bag recorded: --no-bag)"
     if partial.bag is None:
         return f"{head}; nothing was recorded, so no bag is left at {out}"
     written = getattr(exc, "messages_written", None)
@@ -112,8 +116,11 @@ def _run(args: argparse.Namespace) -> int:
     cfg = load_config(args.config)
     if args.duration is not None:
         cfg = with_duration(cfg, args.duration)
-    out = args.out or _default_out(cfg.name)
-    _check_out(out, "--out" if args.out else "the bag directory")
+    if args.no_bag and args.out:
+        raise UsageError("--out names the bag that --no-bag does not record: give one of them")
+    out = None if args.no_bag else args.out or _default_out(cfg.name)
+    if out is not None:
+        _check_out(out, "--out" if args.out else "the bag directory")
     duration = cfg.run.duration
     line = _ProgressLine(duration, not args.quiet)
     transport = args.transport or cfg.run.transport
@@ -121,7 +128,8 @@ def _run(args: argparse.Namespace) -> int:
 
     check_transport(transport)
     live = _live_server(args)
-    print(f"running {cfg.name} on {transport} for {duration:g} s (dt {cfg.run.dt:g} s), recording to {out}")
+    print(f"running {cfg.name} on {transport} for {duration:g} s (dt {cfg.run.dt:g} s), "
+          + (f"recording to {out}" if out is not None else "recording no bag"))
     settings = None
     if transport != "inproc":
         from flexwing_ros.assembly import dds_settings
@@ -156,8 +164,9 @@ def _run(args: argparse.Namespace) -> int:
           f"{summary.messages} messages{pacing_note(summary, cfg.run.realtime_factor)}")
     if summary.live_sent is not None:
         print(f"live view: {summary.live_sent} messages served, {summary.live_dropped} dropped")
-    print(f"bag: {summary.bag}")
-    print(f"compare SDT with the truth: flexwing compare {summary.bag}")
+    if summary.bag is not None:
+        print(f"bag: {summary.bag}")
+        print(f"compare SDT with the truth: flexwing compare {summary.bag}")
     write_json(args.json, summary.as_json())
     return 0
 

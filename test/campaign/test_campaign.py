@@ -236,3 +236,60 @@ def test_an_unreachable_scheduler_is_one_line(tmp_path, capsys):
     assert main(["campaign", str(path), "--out", str(tmp_path / "o"), "--scheduler", "tcp://127.0.0.1:9", "-q"]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("flexwing: error: cannot reach the Dask scheduler at tcp://127.0.0.1:9") and "\n" not in err
+
+
+RUNS = """\
+name: runs
+base: small.yaml
+analysis: run
+grid:
+  run.seed: [1, 2]
+outputs: [steps, messages]
+"""
+
+
+def test_a_run_case_that_keeps_no_bag_records_none_and_reports_what_the_bagged_run_does(tmp_path, monkeypatch):
+    camp = load_campaign(write(tmp_path, RUNS))
+    bagged = load_campaign(write(tmp_path, RUNS + "keep_bags: true\n", "kept.yaml"))
+    run_serial(CampaignRun(bagged, tmp_path / "kept"), run_case)
+    assert len(list((tmp_path / "kept" / "cases").glob("*/bag/metadata.yaml"))) == 2
+
+    import flexwing_ros.tunnel_graph as tunnel_graph
+
+    def no_bag(*args, **kwargs):
+        raise AssertionError("a campaign that keeps no bag opened one")
+
+    monkeypatch.setattr(tunnel_graph, "BagRecorder", no_bag)
+    run_serial(CampaignRun(camp, tmp_path / "out"), run_case)
+    rows = table(tmp_path / "out")
+    assert [r["status"] for r in rows] == ["ok", "ok"], [r["error"] for r in rows]
+    assert not list((tmp_path / "out" / "cases").glob("*/bag"))
+    # the same steps and messages as the runs that recorded their bag
+    assert [(r["steps"], r["messages"]) for r in rows] == [(r["steps"], r["messages"]) for r in table(tmp_path / "kept")]
+    assert rows[0]["steps"] == 20
+
+
+def test_run_no_bag_records_nothing_and_refuses_out(tmp_path, capsys, monkeypatch):
+    shutil.copy(SMALL, tmp_path / "small.yaml")
+    monkeypatch.chdir(tmp_path)  # where the default bag directory would be
+    assert main(["run", "small.yaml", "--no-bag", "--json", "run.json", "-q"]) == 0
+    doc = json.loads((tmp_path / "run.json").read_text())
+    assert doc["bag"] is None and doc["steps"] == 20 and doc["messages"] > 0
+    assert "bag:" not in capsys.readouterr().out
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.json", "small.yaml"]
+    assert main(["run", str(tmp_path / "small.yaml"), "--no-bag", "--out", str(tmp_path / "b")]) == 2
+    assert "--no-bag" in capsys.readouterr().err and not (tmp_path / "b").exists()
+
+
+def test_the_embedded_cluster_runs_without_dasks_interactive_bookkeeping():
+    from flexwing_ros.cluster import dask_client
+
+    def worker_side(dask_worker):
+        return ("profile" in dask_worker.periodic_callbacks, dask_worker.periodic_callbacks["tick"].callback_time)
+
+    def scheduler_side(dask_scheduler):
+        return "stealing" in dask_scheduler.extensions, dask_scheduler.periodic_callbacks["tick"].callback_time
+
+    with dask_client(1) as (client, _):
+        assert list(client.run(worker_side).values()) == [(False, 1000)]
+        assert client.run_on_scheduler(scheduler_side) == (False, 1000)
