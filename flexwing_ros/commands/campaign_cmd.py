@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import functools
 import io
 import json
 import math
@@ -169,13 +170,19 @@ def _defaults(analysis: str, config: dict[str, Any], args: dict[str, Any]) -> di
     return args
 
 
-def _parse(argv: list[str]) -> argparse.Namespace:
+@functools.lru_cache(maxsize=1)
+def _parser() -> argparse.ArgumentParser:
+    """The command line's parser, built once per process (a worker parses every case it runs)."""
     from flexwing_ros.commands import build_parser
 
+    return build_parser()
+
+
+def _parse(argv: list[str]) -> argparse.Namespace:
     err = io.StringIO()
     try:
         with contextlib.redirect_stderr(err):
-            return build_parser().parse_args(argv)
+            return _parser().parse_args(argv)
     except SystemExit:
         lines = err.getvalue().strip().splitlines()
         message = lines[-1].split("error: ", 1)[-1] if lines else "bad options"
