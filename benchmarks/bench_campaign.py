@@ -149,7 +149,8 @@ def main() -> None:
         two = min(cpus[2], key=lambda f: max(f["busiest_worker"], f["all"] / 2))
         bound = one["busiest_worker"] / max(two["busiest_worker"], two["all"] / 2)
         per = args.runs / 2
-        print(f"CPU-bound speed-up (the idle machine's): {bound:.2f}x; a case takes {one['case']:.3f} s CPU on "
+        print(f"CPU-bound speed-up (what these CPU times allow on an idle machine): {bound:.2f}x; "
+              f"a case takes {one['case']:.3f} s CPU on "
               f"1 worker, {two['case']:.3f} s on 2, and each worker's first one {two['warm_up']:.2f} s more "
               f"(imports, compiled kernels loaded): that alone caps it at "
               f"{(one['warm_up'] + args.runs * one['case']) / (one['warm_up'] + per * one['case']):.2f}x")
