@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import functools
 import io
 import json
 import math
@@ -169,13 +170,19 @@ def _defaults(analysis: str, config: dict[str, Any], args: dict[str, Any]) -> di
     return args
 
 
-def _parse(argv: list[str]) -> argparse.Namespace:
+@functools.lru_cache(maxsize=1)
+def _parser() -> argparse.ArgumentParser:
+    """The command line's parser, built once per process (a worker parses every case it runs)."""
     from flexwing_ros.commands import build_parser
 
+    return build_parser()
+
+
+def _parse(argv: list[str]) -> argparse.Namespace:
     err = io.StringIO()
     try:
         with contextlib.redirect_stderr(err):
-            return build_parser().parse_args(argv)
+            return _parser().parse_args(argv)
     except SystemExit:
         lines = err.getvalue().strip().splitlines()
         message = lines[-1].split("error: ", 1)[-1] if lines else "bad options"
@@ -255,7 +262,9 @@ def run_case(task: Any) -> dict[str, Any]:
             if task.analysis in ("run", "compare"):
                 shutil.rmtree(bag, ignore_errors=True)
                 run_json = case_dir / "run.json"
-                _call(_argv(task.analysis, str(config_path), args) + ["--out", str(bag), "--json", str(run_json), "--quiet"])
+                # a bag nobody keeps or reads is not written at all (a tenth of a short run's CPU)
+                record = ["--out", str(bag)] if task.keep_bags or task.analysis == "compare" else ["--no-bag"]
+                _call(_argv(task.analysis, str(config_path), args) + [*record, "--json", str(run_json), "--quiet"])
                 if task.analysis == "compare":
                     _call(["compare", str(bag), "--json", str(analysis_json)])
                     doc = json.loads(analysis_json.read_text())
