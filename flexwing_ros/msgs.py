@@ -15,6 +15,7 @@ import functools
 import keyword
 import struct
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
@@ -493,12 +494,160 @@ def serialize(msg: Any, typename: str) -> bytes:
     """CDR (little endian, with encapsulation header) of ``msg``, as rosbag2 and DDS carry it.
 
     Byte for byte what rosbags' ``serialize_cdr`` gives, generated per type (see above); a type
-    the generator cannot handle goes to rosbags.
+    the generator cannot handle goes to rosbags. A message built by :meth:`CdrLayout.message`
+    carries its bytes already (they are the ones the generated serializer gives).
     """
+    held = getattr(msg, PREPARED_ATTR, None)
+    if held is not None:
+        return held.tobytes()
     ser = _cdr_serializer(typename)
     if ser is None:
         return bytes(TYPESTORE.serialize_cdr(msg, typename, little_endian=True))
     return ser(msg)
+
+
+def serialize_generated(msg: Any, typename: str) -> bytes:
+    """:func:`serialize` ignoring any bytes a prepared message carries (what the tests hold them to)."""
+    ser = _cdr_serializer(typename)
+    if ser is None:
+        return bytes(TYPESTORE.serialize_cdr(msg, typename, little_endian=True))
+    return ser(msg)
+
+
+# --- Prepared layouts ----------------------------------------------------------------------
+#
+# A node publishing the same message type every step with the same strings and array lengths
+# (the beam state of N elements, a scan of G gratings) pays for building the message object and
+# then for serializing it field by field. A CdrLayout serializes one prototype once and records
+# where each field lies in those bytes; a message is then a copy of the template with the
+# changing scalars packed in place and its arrays written into the buffer, and the message's
+# array fields are views of that buffer, so its bytes are ready when the transport asks for them
+# (serialize returns them). The buffer is float64 words with the CDR stream starting at byte 8
+# (the 4-byte encapsulation header at bytes 4..7): every float64 array of the stream is then an
+# aligned float64 view, which compiled kernels take as they take any array.
+
+#: The attribute of a message holding its prepared CDR bytes (a uint8 view of its buffer).
+PREPARED_ATTR = "_flexwing_cdr"
+
+
+@dataclass(frozen=True)
+class CdrSlot:
+    """Where one field lies in a :class:`CdrLayout`'s buffer.
+
+    Attributes:
+        offset: byte offset in the buffer (the CDR position + 8).
+        fmt: struct character of a scalar, or the numpy dtype character of an array's items.
+        count: items of an array (None for a scalar).
+    """
+
+    offset: int
+    fmt: str
+    count: int | None
+
+
+class CdrLayout:
+    """The CDR of ``typename`` with the strings and sequence lengths of ``prototype`` fixed.
+
+    ``slots`` maps each numeric field (dotted path, e.g. ``header.stamp.sec``, ``strains``) to
+    its :class:`CdrSlot`; strings and sequences of strings or messages keep the prototype's
+    values. :meth:`buffer` gives a fresh buffer holding the prototype's bytes, :meth:`words` and
+    :meth:`items` views of its numeric fields to write, :meth:`message` the message of a filled
+    buffer. The bytes are the generated serializer's for the same field values (the layout is
+    computed by the same rules and checked against it: test/test_msgs_cdr.py).
+    """
+
+    def __init__(self, typename: str, prototype: Any) -> None:
+        self.typename = typename
+        data = serialize_generated(prototype, typename)
+        self.size = len(data)
+        self.slots: dict[str, CdrSlot] = {}
+        end = self._walk(typename, prototype, "", 4)
+        if end != self.size:  # a type the walk does not model (the generator's fallback)
+            raise ValueError(f"{typename}: the layout ends at {end}, the CDR at {self.size}")
+        words = np.zeros((self.size + 4 + 7) // 8, dtype=np.float64)
+        words.view(np.uint8)[4:4 + self.size] = np.frombuffer(data, dtype=np.uint8)
+        self._template = words
+        self._words = words.size
+
+    def _walk(self, typename: str, obj: Any, prefix: str, pos: int) -> int:
+        """Record the slots of ``obj``'s fields from byte ``pos`` of the serialized stream (the
+        4-byte header included, as the generator counts); returns the end."""
+        for fname, ftype in TYPESTORE.get_msgdef(typename).fields:
+            pos = self._field(f"{prefix}{fname}", ftype, getattr(obj, fname), pos)
+        return pos
+
+    @staticmethod
+    def _align(pos: int, size: int) -> int:
+        return pos + (-(pos - 4) % size)
+
+    def _field(self, path: str, ftype: Any, value: Any, pos: int) -> int:
+        kind = ftype[0]
+        if kind == 1:
+            name = ftype[1][0]
+            if name == "string":
+                pos = self._align(pos, 4)
+                return pos + 4 + len(value.encode()) + 1
+            char = _SCALAR_FMT[name]
+            pos = self._align(pos, _FMT_SIZE[char])
+            self.slots[path] = CdrSlot(pos + 4, char, None)
+            return pos + _FMT_SIZE[char]
+        if kind == 2:
+            return self._walk(ftype[1], value, f"{path}.", pos)
+        sub, count = ftype[1]
+        n = len(value)
+        if kind == 4:
+            pos = self._align(pos, 4) + 4
+        if sub[0] == 1 and sub[1][0] in _SCALAR_FMT:
+            dtype = np.dtype(_NP_DTYPES[sub[1][0]])
+            if n or kind == 3:
+                pos = self._align(pos, dtype.itemsize)
+            self.slots[path] = CdrSlot(pos + 4, dtype.char, n)
+            return pos + n * dtype.itemsize
+        for i, item in enumerate(value):  # strings, messages: the prototype's, not slots
+            pos = self._field(f"{path}[{i}]", sub, item, pos)
+        return pos
+
+    def buffer(self) -> np.ndarray:
+        """A fresh buffer holding the prototype's bytes."""
+        return self._template.copy()
+
+    def words(self, path: str) -> slice:
+        """The float64 words of array field ``path`` in a buffer (``buf[slice]`` is its view)."""
+        slot = self.slots[path]
+        if slot.fmt != "d" or slot.offset % 8:
+            raise ValueError(f"{self.typename}.{path} is not an aligned float64 array")
+        start = slot.offset // 8
+        return slice(start, start + (slot.count or 0))
+
+    def items(self, buf: np.ndarray, path: str) -> np.ndarray:
+        """The view of array field ``path`` (any item type) in ``buf``."""
+        slot = self.slots[path]
+        size = np.dtype(slot.fmt).itemsize
+        return buf.view(np.uint8)[slot.offset:slot.offset + size * (slot.count or 0)].view(slot.fmt)
+
+    def scalars(self, *paths: str) -> tuple[int, struct.Struct]:
+        """(byte offset, struct) packing the scalar fields ``paths`` in one call: they must follow
+        one another in the stream (padding between them is packed as zeros)."""
+        slots = [self.slots[p] for p in paths]
+        if any(s.count is not None for s in slots):
+            raise ValueError(f"{self.typename}: {paths} are not all scalars")
+        fmt, pos = "<", slots[0].offset
+        for s in slots:
+            if s.offset < pos:
+                raise ValueError(f"{self.typename}: {paths} are not in stream order")
+            fmt += "x" * (s.offset - pos) + s.fmt
+            pos = s.offset + _FMT_SIZE[s.fmt]
+        return slots[0].offset, struct.Struct(fmt)
+
+    def payload(self, buf: np.ndarray) -> np.ndarray:
+        """The CDR bytes of ``buf`` (a uint8 view: the message's serialization)."""
+        return buf.view(np.uint8)[4:4 + self.size]
+
+    def message(self, buf: np.ndarray, msg: Any) -> Any:
+        """``msg`` (built by the caller with the views of ``buf`` as its arrays and the values
+        packed into it as its scalars) carrying the bytes of ``buf``."""
+        msg.__dict__[PREPARED_ATTR] = buf.view(np.uint8)[4:4 + self.size]
+        return msg
 
 
 def serialize_reference(msg: Any, typename: str) -> bytes:
@@ -555,6 +704,9 @@ __all__ = [
     "T_STATE",
     "T_TF",
     "CUSTOM_TYPES",
+    "CdrLayout",
+    "CdrSlot",
+    "PREPARED_ATTR",
     "MSG_DIR",
     "PACKAGE",
     "TYPESTORE",
@@ -565,6 +717,7 @@ __all__ = [
     "msg_class",
     "msgdef_text",
     "serialize",
+    "serialize_generated",
     "serialize_reference",
     "stamp_seconds",
     "time_msg",
