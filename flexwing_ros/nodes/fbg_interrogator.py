@@ -52,6 +52,20 @@ class FbgInterrogatorNode(Node):
             self.interrogator.scan_between(0, z, z, 0.0, self._W)
             z.flags.writeable = False  # and its variant for read-only arrays (messages decoded on dds)
             self.interrogator.scan_between(0, z, z, 0.0, self._W)
+        # the scan's CDR prepared once (its strings and lengths are the layout's): each scan is a
+        # copy of it with the stamp and counter packed in and the readings written by the kernel
+        self._layout = msgs.CdrLayout(T_FBG, self._cls(
+            header=self._header(stamp=self._time(sec=0, nanosec=0), frame_id="wing"), scan=0, grating_ids=self._ids,
+            stations=self._stations, faces=self._faces, nominal_wavelengths=self._lam0,
+            wavelengths=np.zeros(self._lam0.size), strains=np.zeros(self._lam0.size),
+            valid=np.zeros(self._lam0.size, dtype=np.bool_), temperature=self._temperature,
+        ))
+        lay = self._layout
+        self._stamp_at, self._stamp = lay.scalars("header.stamp.sec", "header.stamp.nanosec")
+        self._scan_at, self._scan = lay.scalars("scan")
+        self._lam_words, self._eps_words = lay.words("wavelengths"), lay.words("strains")
+        slot = lay.slots["valid"]
+        self._valid_bytes = slice(slot.offset, slot.offset + (slot.count or 0))
         self.pub = self.create_publisher(T_FBG, FBG, SENSOR_QOS)
         self.create_subscription(T_STATE, WING_STATE, self.on_state, COUPLING_QOS)
 
@@ -73,12 +87,14 @@ class FbgInterrogatorNode(Node):
         while state.next_time <= t + 1e-12:
             tk = state.next_time
             w = 0.0 if t <= t0 else (tk - t0) / (t - t0)
-            got = self.interrogator.scan_between(state.scan, e0, strains, w, self._W)
+            buf = self._layout.buffer()
+            out = (buf[self._lam_words], buf[self._eps_words], buf.view(np.uint8)[self._valid_bytes].view(np.bool_))
+            got = self.interrogator.scan_between(state.scan, e0, strains, w, self._W, out)
             if got is None:  # a scan index the kernel does not draw for: the step path
                 self.state = state
                 self.on_state_steps(msg)
                 return
-            self._publish_scan(state.scan, tk, *got)
+            self._publish_prepared(buf, state.scan, tk, *got)
             state = FbgState(scan=state.scan + 1, next_time=state.next_time + period)  # step's k = 1 at tk
         self.state = state
         self.previous = (t, strains)
@@ -111,13 +127,19 @@ class FbgInterrogatorNode(Node):
         self.reference = True
         self._W = None
 
-    def _publish_scan(self, scan: int, stamp: float, lam: np.ndarray, eps: np.ndarray, valid: np.ndarray) -> None:
+    def _publish_prepared(self, buf: np.ndarray, scan: int, stamp: float, lam: np.ndarray, eps: np.ndarray,
+                          valid: np.ndarray) -> None:
+        """The scan whose readings the kernel wrote into the prepared buffer ``buf`` (the message's
+        arrays are its views, its bytes the buffer's)."""
         ns = round(stamp * 1e9)  # msgs.time_msg's rounding
-        self.pub.publish(self._cls(
-            header=self._header(stamp=self._time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), frame_id="wing"),
+        sec, nsec = ns // 1_000_000_000, ns % 1_000_000_000
+        self._stamp.pack_into(buf, self._stamp_at, sec, nsec)
+        self._scan.pack_into(buf, self._scan_at, scan)
+        self.pub.publish(self._layout.message(buf, self._cls(
+            header=self._header(stamp=self._time(sec=sec, nanosec=nsec), frame_id="wing"),
             scan=scan, grating_ids=self._ids, stations=self._stations, faces=self._faces,
             nominal_wavelengths=self._lam0, wavelengths=lam, strains=eps, valid=valid, temperature=self._temperature,
-        ))
+        )))
 
     def _publish(self, sample: object) -> None:
         if self.reference:

@@ -350,14 +350,17 @@ class FbgInterrogator:
             W = self._maps[key] = np.ascontiguousarray(self.surface_strain_map(s_edges))
         return W
 
-    def scan_between(self, scan: int, e0: FloatArray, e1: FloatArray, w: float,
-                     W: FloatArray) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]] | None:
+    def scan_between(self, scan: int, e0: FloatArray, e1: FloatArray, w: float, W: FloatArray,
+                     out: tuple[FloatArray, FloatArray, NDArray[np.bool_]] | None = None,
+                     ) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]] | None:
         """The readings of scan ``scan`` of the strains ``e0 + w (e1 - e0)`` in one compiled call.
 
         Args:
             scan: the scan index (its draws are those of ``default_rng([seed, scan])``).
             e0, e1: (6N,) float64 flat element strains of two structural states. w: the weight.
             W: :meth:`strain_map` of the element edges.
+            out: (G,) float64, float64 and bool C-contiguous arrays to write the readings into
+                (views of a prepared message's buffer), instead of fresh ones.
 
         Returns:
             (wavelengths nm, strains, valid), each (G,) and fresh, as :meth:`measure` gives them
@@ -370,7 +373,7 @@ class FbgInterrogator:
             return None
         st, g = self.settings, W.shape[0]
         self._entropy[-1] = scan
-        lam, eps, valid = np.empty(g), np.empty(g), np.empty(g, dtype=np.bool_)
+        lam, eps, valid = (np.empty(g), np.empty(g), np.empty(g, dtype=np.bool_)) if out is None else out
         noise, uniform, true = self._scratch
         _scan_nb(e0, e1, float(w), W, self._entropy, self._words, self._pcg, tab[0], tab[1], tab[2], tab[3], tab[4],
                  noise, uniform, true, self.layout.nominal_wavelengths, st.photoelastic, st.thermal_sensitivity,
