@@ -65,6 +65,7 @@ class GustGeneratorNode(Node):
         self._stream_direction = np.array(GustSample.__dataclass_fields__["direction"].default, dtype=np.float64)
         st = self.generator.settings
         self._two_pi_f, self._start, self._ref_y = 2.0 * np.pi * st.frequency_hz, st.start_time, float(st.reference_y)
+        self._prepare_stream()
         self.servo_pub = self.create_publisher(T_SERVO, GUST_SERVO, COUPLING_QOS)
         self.field_pub = self.create_publisher(T_FIELD, GUST_FIELD, COUPLING_QOS)
         # The gust depends on sim time alone, so the field of step n+1 goes out with /clock t_n:
@@ -74,6 +75,24 @@ class GustGeneratorNode(Node):
         self._steps = int(round(self.cfg.run.duration / self.cfg.run.dt))  # the tunnel's last /clock is step steps-1
         self._sent_ns = -1  # the newest stamp published
         self.create_subscription(T_CLOCK, CLOCK, self.on_tick, COUPLING_QOS)
+
+    def _prepare_stream(self) -> None:
+        """The CDR layouts of the stream's two messages (msgs.CdrLayout): each step is a copy of
+        them with the changing scalars packed in and the profile written by the kernel."""
+        head = self._header(stamp=self._time(sec=0, nanosec=0), frame_id="wing")
+        servo = msgs.CdrLayout(T_SERVO, msgs.make(T_SERVO, header=head))
+        field = msgs.CdrLayout(T_FIELD, msgs.make(T_FIELD,
+            header=head, kind="sinusoidal", direction=self._stream_direction, profile_y=self._profile_y,
+            profile_w=np.zeros(self._profile_y.size),
+        ))
+        self._servo_layout, self._field_layout = servo, field
+        self._servo_stamp = servo.scalars("header.stamp.sec", "header.stamp.nanosec")
+        self._servo_values = servo.scalars("commanded_angle", "blade_angle", "blade_rate", "position_limited",
+                                           "rate_limited")
+        self._field_stamp = field.scalars("header.stamp.sec", "header.stamp.nanosec")
+        self._field_ref = field.scalars("w_ref", "reference_y", "convection_speed")
+        self._field_wave = field.scalars("frequency", "amplitude", "phase")
+        self._profile_words = field.words("profile_w")
 
     def use_reference(self) -> None:
         """The generator's numpy reference and ``msgs.make`` (for benchmarks/bench_rig.py)."""
@@ -114,9 +133,10 @@ class GustGeneratorNode(Node):
         t = (int(clock.sec) * 1_000_000_000 + int(clock.nanosec)) * 1e-9  # msgs.time_to_ns(...) * 1e-9
         speed = max(tunnel_speed(self.cfg.tunnel, t) if self.cfg.tunnel is not None else 0.0, 1e-6)
         if self.stream is not None:
-            got = self.stream.advance(t, speed)
+            field = self._field_layout.buffer()
+            got = self.stream.advance(t, speed, field[self._profile_words])
             if got is not None:
-                self._publish_stream(t, speed, *got)
+                self._publish_stream(t, speed, field, *got)
                 return
             self.state = self.stream.state()  # a clock not after the last: the step path, then back
         self.state, sample = self.generator.step(self.state, t, speed=speed)
@@ -140,22 +160,38 @@ class GustGeneratorNode(Node):
             profile_w=np.ascontiguousarray(profile, dtype=np.float64),
         ))
 
-    def _publish_stream(self, t: float, speed: float, blade: float, pos_lim: bool, rate_lim: bool, blade_rate: float,
-                        w_ref: float, delay: float, profile: np.ndarray) -> None:
-        """The two messages of one GustStream step, with the sample fields GustGenerator.step computes."""
+    def _publish_stream(self, t: float, speed: float, field: np.ndarray, blade: float, pos_lim: bool, rate_lim: bool,
+                        blade_rate: float, w_ref: float, delay: float, profile: np.ndarray) -> None:
+        """The two messages of one GustStream step, with the sample fields GustGenerator.step computes:
+        prepared messages (``field`` the /gust/field buffer the kernel wrote ``profile`` into)."""
         g = self.generator
         gain, _ = g.transfer(speed)
         ns = round(t * 1e9)  # msgs.header(t)'s stamp
-        head = self._header(stamp=self._time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), frame_id="wing")
-        self.servo_pub.publish(self._servo_cls(
-            header=head, commanded_angle=float(g.command(t)), blade_angle=blade, blade_rate=blade_rate,
+        sec, nsec = ns // 1_000_000_000, ns % 1_000_000_000
+        head = self._header(stamp=self._time(sec=sec, nanosec=nsec), frame_id="wing")
+        commanded, speed = float(g.command(t)), float(speed)
+        frequency, amplitude = float(g.settings.frequency_hz), float(gain * g._amp_rad)
+        phase = float(self._two_pi_f * (t - delay - self._start))
+        servo = self._servo_layout.buffer()
+        at, st = self._servo_stamp
+        st.pack_into(servo, at, sec, nsec)
+        at, st = self._servo_values
+        st.pack_into(servo, at, commanded, blade, blade_rate, pos_lim, rate_lim)
+        self.servo_pub.publish(self._servo_layout.message(servo, self._servo_cls(
+            header=head, commanded_angle=commanded, blade_angle=blade, blade_rate=blade_rate,
             position_limited=pos_lim, rate_limited=rate_lim,
-        ))
-        self.field_pub.publish(self._field_cls(
-            header=head, kind="sinusoidal", w_ref=w_ref, reference_y=self._ref_y, convection_speed=float(speed),
-            direction=self._stream_direction, frequency=float(g.settings.frequency_hz), amplitude=float(gain * g._amp_rad),
-            phase=float(self._two_pi_f * (t - delay - self._start)), profile_y=self._profile_y, profile_w=profile,
-        ))
+        )))
+        at, st = self._field_stamp
+        st.pack_into(field, at, sec, nsec)
+        at, st = self._field_ref
+        st.pack_into(field, at, w_ref, self._ref_y, speed)
+        at, st = self._field_wave
+        st.pack_into(field, at, frequency, amplitude, phase)
+        self.field_pub.publish(self._field_layout.message(field, self._field_cls(
+            header=head, kind="sinusoidal", w_ref=w_ref, reference_y=self._ref_y, convection_speed=speed,
+            direction=self._stream_direction, frequency=frequency, amplitude=amplitude, phase=phase,
+            profile_y=self._profile_y, profile_w=profile,
+        )))
 
     def on_clock_reference(self, msg: object) -> None:
         """:meth:`on_clock` with ``msgs.make``."""

@@ -14,6 +14,8 @@ from flexwing_ros.config import load_config
 from flexwing_ros.tunnel_graph import run_tunnel
 
 ROOT = Path(__file__).resolve().parents[2]
+#: the types the default config's nodes publish prepared
+PREPARED = (msgs.T_FBG, msgs.T_FIELD, msgs.T_SERVO)
 
 
 @pytest.mark.parametrize("config", ["small", "default"])
@@ -31,4 +33,5 @@ def test_every_prepared_message_is_its_fields_serialization(config, small_cfg, t
 
     monkeypatch.setattr(msgs, "serialize", checked)
     run_tunnel(cfg, tmp_path / "run", duration=min(cfg.run.duration, 0.03))
-    assert prepared.get(msgs.T_FBG, 0) > 5, prepared
+    want = {msgs.T_FBG} if config == "small" else set(PREPARED)
+    assert {t for t, n in prepared.items() if n > 5} >= want, prepared

@@ -610,8 +610,11 @@ class GustStream:
         return GustState(t=self.t, servo_angle=float(self._servo[0]), servo_rate=float(self._servo[1]),
                          blade_angle=float(self._servo[2]), history_t=self._ht[lo:hi].copy(), history_a=self._ha[lo:hi].copy())
 
-    def advance(self, t: float, u: float) -> tuple[float, bool, bool, float, float, float, FloatArray] | None:
-        """To time ``t`` (s, later than the last) at tunnel speed ``u`` (m/s).
+    def advance(self, t: float, u: float, out: FloatArray | None = None,
+                ) -> tuple[float, bool, bool, float, float, float, FloatArray] | None:
+        """To time ``t`` (s, later than the last) at tunnel speed ``u`` (m/s); ``out``: a (M,)
+        C-contiguous float64 array to write the profile into (a prepared message's view) instead
+        of a fresh one.
 
         Returns:
             (blade angle rad, position limited, rate limited, blade rate rad/s, w_ref m/s,
@@ -628,7 +631,7 @@ class GustStream:
         gain, delay = g.transfer(u)
         st = g.settings
         cut = t - (delay + st.profile_extent / u + 2.0 * max(span, 1e-6)) - 1e-9
-        profile = np.empty(self.profile_y.size)
+        profile = np.empty(self.profile_y.size) if out is None else out
         out, flags = self._out, self._flags
         while not _gust_stream_nb(self.t, t, h, n, self._servo, Phi, Gam, g._servo_params, flags, self._ht, self._ha,
                                   self._ix, cut, gain, delay, self.profile_y, st.reference_y, u, profile, out):
