@@ -15,7 +15,7 @@ from flexwing_ros.tunnel_graph import run_tunnel
 
 ROOT = Path(__file__).resolve().parents[2]
 #: the types the default config's nodes publish prepared
-PREPARED = (msgs.T_FBG, msgs.T_FIELD, msgs.T_SERVO)
+PREPARED = (msgs.T_FBG, msgs.T_FIELD, msgs.T_SERVO, msgs.T_ADXL, msgs.T_IMU)
 
 
 @pytest.mark.parametrize("config", ["small", "default"])
