@@ -42,6 +42,18 @@ class SdtNode(Node):
         self.sensing.reconstruct_flat(z)
         z.flags.writeable = False  # and the variant for read-only arrays (messages decoded on dds)
         self.sensing.reconstruct_flat(z)
+        # the two messages' CDR prepared once (msgs.CdrLayout): the kernel writes the shape into
+        # a copy of the first, the stamp and tip are packed into copies of both
+        head = self._header(stamp=self._time(sec=0, nanosec=0), frame_id="wing")
+        k = self._stations.size
+        self._shape_layout = msgs.CdrLayout(T_SHAPE, msgs.make(
+            T_SHAPE, header=head, method=self._method, stations=self._stations, displacements=np.zeros(3 * k),
+            slopes=np.zeros(2 * k), curvatures=np.zeros(2 * k)))
+        self._tip_layout = msgs.CdrLayout(T_POINT, msgs.make(T_POINT, header=head))
+        self._shape_stamp = self._shape_layout.scalars("header.stamp.sec", "header.stamp.nanosec")
+        self._shape_words = tuple(self._shape_layout.words(f) for f in ("displacements", "slopes", "curvatures"))
+        self._tip_stamp = self._tip_layout.scalars("header.stamp.sec", "header.stamp.nanosec")
+        self._tip_point = self._tip_layout.scalars("point.x", "point.y", "point.z")
         self.shape_pub = self.create_publisher(T_SHAPE, SDT_SHAPE, SENSOR_QOS)
         self.tip_pub = self.create_publisher(T_POINT, SDT_TIP, SENSOR_QOS)
         self.create_subscription(T_FBG, FBG, self.on_scan, SENSOR_QOS)
@@ -58,19 +70,29 @@ class SdtNode(Node):
         strains = msg.strains  # type: ignore[attr-defined]
         if type(strains) is not np.ndarray or strains.dtype != np.float64:
             strains = np.asarray(strains, dtype=np.float64)  # e.g. rclpy's array.array
-        got = self.sensing.reconstruct_flat(strains)  # one compiled call
+        shape = self._shape_layout.buffer()
+        words = self._shape_words
+        got = self.sensing.reconstruct_flat(strains, (shape[words[0]], shape[words[1]], shape[words[2]]))  # one compiled call
         if got is None:
             self.on_scan_reference(msg)  # dropouts: the fit is rebuilt for the gratings present
             return
         disp, slopes, curv, tip = got
         stamp = msg.header.stamp  # type: ignore[attr-defined]
-        head = self._header(stamp=self._time(sec=stamp.sec, nanosec=stamp.nanosec), frame_id="wing")
-        self.shape_pub.publish(self._shape_cls(
+        sec, nsec = int(stamp.sec), int(stamp.nanosec)
+        head = self._header(stamp=self._time(sec=sec, nanosec=nsec), frame_id="wing")
+        at, st = self._shape_stamp
+        st.pack_into(shape, at, sec, nsec)
+        self.shape_pub.publish(self._shape_layout.message(shape, self._shape_cls(
             header=head, method=self._method, stations=self._stations, displacements=disp, slopes=slopes,
             curvatures=curv,
-        ))
+        )))
         x, y, z = tip.tolist()
-        self.tip_pub.publish(self._point_msg(header=head, point=self._point(x=x, y=y, z=z)))
+        point = self._tip_layout.buffer()
+        at, st = self._tip_stamp
+        st.pack_into(point, at, sec, nsec)
+        at, st = self._tip_point
+        st.pack_into(point, at, x, y, z)
+        self.tip_pub.publish(self._tip_layout.message(point, self._point_msg(header=head, point=self._point(x=x, y=y, z=z))))
 
     def on_scan_reference(self, msg: object) -> None:
         """:meth:`on_scan` with ``msgs.make`` (and the reconstruction the sensing object runs)."""

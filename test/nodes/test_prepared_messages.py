@@ -15,7 +15,7 @@ from flexwing_ros.tunnel_graph import run_tunnel
 
 ROOT = Path(__file__).resolve().parents[2]
 #: the types the default config's nodes publish prepared
-PREPARED = (msgs.T_FBG, msgs.T_FIELD, msgs.T_SERVO, msgs.T_ADXL, msgs.T_IMU)
+PREPARED = (msgs.T_FBG, msgs.T_FIELD, msgs.T_SERVO, msgs.T_ADXL, msgs.T_IMU, msgs.T_SHAPE, msgs.T_POINT)
 
 
 @pytest.mark.parametrize("config", ["small", "default"])

@@ -442,11 +442,15 @@ class ShapeSensing:
             funcs.append(None if knots is None else _interpolant(knots[0], knots[1], cubic))
         return funcs[0], funcs[1]
 
-    def reconstruct_flat(self, strains: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None:
+    def reconstruct_flat(self, strains: FloatArray, out: tuple[FloatArray, FloatArray, FloatArray] | None = None,
+                         ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None:
         """:meth:`reconstruct`'s shape as the WingShape message carries it, in one compiled call.
 
         Args:
             strains: (G,) float64 grating strains.
+            out: (3K,), (2K,), (2K,) C-contiguous float64 arrays to write the displacements,
+                slopes and curvatures into (views of a prepared message's buffer), instead of
+                views of a fresh one.
 
         Returns:
             (displacements (3K,), slopes (2K,), curvatures (2K,), tip position (3,)), views of
@@ -456,8 +460,12 @@ class ShapeSensing:
         if self.reference or self._maps is None or strains.shape != self.stations.shape:
             return None
         K = self.out.size
-        pos, flat = np.empty((K, 3)), np.empty(7 * K)
-        disp, slopes, curv = flat[:3 * K], flat[3 * K:5 * K], flat[5 * K:]
+        pos = np.empty((K, 3))
+        if out is None:
+            flat = np.empty(7 * K)
+            disp, slopes, curv = flat[:3 * K], flat[3 * K:5 * K], flat[5 * K:]
+        else:
+            disp, slopes, curv = out
         if not _scan_kernel(strains, *self._kernel_args, pos, disp, slopes, curv):
             return None
         return disp, slopes, curv, pos[K - 1]
