@@ -375,33 +375,52 @@ class BagRecorder:
 
     def write(self, topic: str, typename: str, timestamp_ns: int, data: bytes | memoryview) -> None:
         """Record one CDR-serialized message received at ``timestamp_ns`` (simulated time)."""
-        if self.error is not None or self.closed:
-            self._check_open()
         cid = self._connections.get(topic)
-        if cid is None:
-            self.add_topic(topic, typename)
-            cid = self._connections[topic]
+        if cid is None or self.error is not None or self.closed:
+            if self.error is not None or self.closed:
+                self._check_open()
+            if cid is None:
+                self.add_topic(topic, typename)
+                cid = self._connections[topic]
         stamp = timestamp_ns if type(timestamp_ns) is int else int(timestamp_ns)
         if type(data) is not bytes:
             data = bytes(data)
-        if self._pending and stamp >= self._boundary:
+        pending = self._pending
+        if pending and stamp >= self._boundary:
             self._end_chunk()
-        if not self._pending:
+            pending = 0
+        if not pending:
             self._boundary = (stamp // self.chunk_period_ns + 1) * self.chunk_period_ns
-        writer = self._writer
-        writer.add_message(cid, stamp, data)
+            self._pending_last = stamp
+        elif stamp > self._pending_last:  # type: ignore[operator]
+            self._pending_last = stamp
+        self._pending = pending + 1
+        # the MCAP writer's add_message, inline: one Python call less for every message
+        w = self._writer
+        chunk = w._chunk
+        if not w.pending:
+            w._chunk_start = w._chunk_end = stamp
+        elif stamp < w._chunk_start:
+            w._chunk_start = stamp
+        elif stamp > w._chunk_end:
+            w._chunk_end = stamp
+        index = w._index.get(cid)
+        if index is None:
+            index = w._index[cid] = bytearray()
+        index += _INDEX_ENTRY.pack(stamp, len(chunk))
+        chunk += _MSG_HEAD.pack(_OP_MESSAGE, 22 + len(data), cid, 0, stamp, stamp)
+        chunk += data
+        w._counts[cid] += 1
+        w.pending += 1
         self.message_count += 1
         self._counts[topic] += 1
-        self._pending += 1
         # comparisons, not min()/max(): a few microseconds of every message
-        last = self._pending_last
-        if last is None or stamp > last:
-            self._pending_last = stamp
-        if self._start_ns is None or stamp < self._start_ns:
+        start = self._start_ns
+        if start is None or stamp < start:
             self._start_ns = stamp
         if stamp > self._end_ns:
             self._end_ns = stamp
-        if len(writer._chunk) >= CHUNK_BYTES:
+        if len(chunk) >= CHUNK_BYTES:
             self._end_chunk()
 
     def write_msg(self, topic: str, typename: str, timestamp_ns: int, msg: Any) -> None:
