@@ -128,15 +128,24 @@ def wing_kinematics_of(msg: Any) -> Any:
     """The nodal kinematics a BeamState message carries (positions, C_BG, velocities, angular
     velocities, frame B) as the aerodynamics' :class:`WingKinematics`: what the structure computed
     for the state, so a reader need not run the beam recursion again."""
-    from flexwing_ros.core.aeroelastic.coupling import WingKinematics
-
-    return WingKinematics(
-        msgs.stamp_seconds(msg.header.stamp),
-        np.asarray(msg.positions, dtype=float).reshape(-1, 3),
-        rotation_matrices(msg.orientations),
-        np.asarray(msg.velocities, dtype=float).reshape(-1, 3),
-        np.asarray(msg.angular_velocities, dtype=float).reshape(-1, 3),
+    global _WingKinematics
+    if _WingKinematics is None:  # imported on first use (convert is imported before the core is needed)
+        from flexwing_ros.core.aeroelastic.coupling import WingKinematics as _WingKinematics
+    stamp = msg.header.stamp
+    pos, quat, vel, om = msg.positions, msg.orientations, msg.velocities, msg.angular_velocities
+    if _kernels.AVAILABLE and type(quat) is np.ndarray and quat.dtype == np.float64 and quat.flags.c_contiguous:
+        rot = np.empty((quat.size // 4, 3, 3))
+        _kernels.rotations_kernel(quat.reshape(-1, 4), rot)  # rotation_matrices, without its conversions
+    else:
+        rot = rotation_matrices(quat)
+    return _WingKinematics(
+        (int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)) / 1e9,  # msgs.stamp_seconds
+        np.asarray(pos, dtype=float).reshape(-1, 3), rot, np.asarray(vel, dtype=float).reshape(-1, 3),
+        np.asarray(om, dtype=float).reshape(-1, 3),
     )
+
+
+_WingKinematics: Any = None
 
 
 def beam_state_of(beam: Any, msg: Any) -> Any:
@@ -163,6 +172,17 @@ def aero_loads_msg(loads: Any, step: int, gust_velocity: float = 0.0) -> Any:
         drag = float(getattr(res, "induced_drag", 0.0) or 0.0)
         cdi = float(getattr(res, "CDi", 0.0) or 0.0)
         cm = float(getattr(res, "CM", 0.0) or 0.0)
+    f, m = loads.forces, loads.moments
+    if (type(f) is np.ndarray and type(m) is np.ndarray and type(spanwise) is np.ndarray and f.dtype == np.float64
+            and m.dtype == np.float64 and spanwise.dtype == np.float64 and f.flags.c_contiguous
+            and m.flags.c_contiguous and spanwise.ndim == 1 and spanwise.flags.c_contiguous):
+        # what the builder makes of these (flat float64 views), built directly
+        ns = round(loads.t * 1e9)  # msgs.header's rounding
+        return _LOADS_CLS(
+            header=_HEADER(_TIME(ns // 1_000_000_000, ns % 1_000_000_000), "wing"), step=int(step),
+            node_forces=f.reshape(-1), node_moments=m.reshape(-1), spanwise_cl=spanwise, lift=float(loads.lift),
+            induced_drag=drag, cl=float(loads.CL), cdi=cdi, cm=cm, gust_velocity=float(gust_velocity),
+        )
     return _LOADS(
         header=msgs.header(loads.t, "wing"), step=step, node_forces=loads.forces, node_moments=loads.moments,
         spanwise_cl=spanwise, lift=loads.lift, induced_drag=drag, cl=loads.CL, cdi=cdi, cm=cm,
@@ -172,6 +192,8 @@ def aero_loads_msg(loads: Any, step: int, gust_velocity: float = 0.0) -> Any:
 
 _EMPTY = np.zeros(0)
 _LOADS = msgs.builder(T_LOADS)
+_LOADS_CLS = msgs.msg_class(T_LOADS)
+_HEADER, _TIME = msgs.msg_class("std_msgs/msg/Header"), msgs.msg_class("builtin_interfaces/msg/Time")
 _STATE = msgs.builder(T_STATE)
 
 
@@ -189,10 +211,12 @@ class ProfileGust:
     """A gust field callable from one /gust/field message: w(y) interpolated in its profile."""
 
     def __init__(self, msg: Any) -> None:
-        self.y = np.asarray(msg.profile_y, dtype=float)
-        self.w = np.asarray(msg.profile_w, dtype=float)
-        self.direction = np.asarray(msg.direction, dtype=float)
-        self.active = self.y.size > 0 and bool(self.w.any())  # any non-zero sample (the method: cheaper than np.any)
+        y, w, d = msg.profile_y, msg.profile_w, msg.direction
+        nd = np.ndarray
+        if not (type(y) is nd and type(w) is nd and type(d) is nd and y.dtype == w.dtype == d.dtype == np.float64):
+            y, w, d = np.asarray(y, dtype=float), np.asarray(w, dtype=float), np.asarray(d, dtype=float)
+        self.y, self.w, self.direction = y, w, d
+        self.active = y.size > 0 and bool(w.any())  # any non-zero sample (the method: cheaper than np.any)
 
     def __call__(self, points: np.ndarray, t: float) -> np.ndarray:
         w = np.interp(points[:, 1], self.y, self.w) if self.y.size else np.zeros(points.shape[0])

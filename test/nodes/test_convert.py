@@ -116,3 +116,29 @@ def test_wing_kinematics_of_a_state_message_are_the_beams():
     np.testing.assert_array_equal(kin.velocities, ref.velocities)
     np.testing.assert_array_equal(kin.angular_velocities, ref.angular_velocities)
     np.testing.assert_allclose(kin.rotations, ref.rotations, rtol=0, atol=1e-14)
+
+
+def test_direct_aero_loads_message_is_the_builders():
+    """aero_loads_msg builds the dataclass directly for float64 arrays: the builder's message."""
+    from flexwing_ros.core.aeroelastic.coupling import AeroLoads
+
+    rng = np.random.default_rng(3)
+    f, m = rng.normal(size=(9, 3)), rng.normal(size=(9, 3))
+    rot = np.broadcast_to(np.eye(3), (9, 3, 3)).copy()
+
+    class Result:
+        spanwise_cl, induced_drag, CDi, CM = rng.normal(size=8), 0.25, 0.01, -0.2
+
+    loads = AeroLoads(0.123456789, f, m, rot, 12.5, 0.4, f.sum(0), Result())  # type: ignore[arg-type]
+    msg = aero_loads_msg(loads, np.uint32(7), gust_velocity=np.float64(0.2))
+    ref = msgs.make(msgs.T_LOADS, header=msgs.header(loads.t, "wing"), step=7, node_forces=f, node_moments=m,
+                    spanwise_cl=Result.spanwise_cl, lift=12.5, induced_drag=0.25, cl=0.4, cdi=0.01, cm=-0.2,
+                    gust_velocity=0.2)
+    assert msgs.serialize(msg, msgs.T_LOADS) == msgs.serialize(ref, msgs.T_LOADS)
+    for name in ref.__dataclass_fields__:
+        a, b = getattr(msg, name), getattr(ref, name)
+        if isinstance(b, np.ndarray):
+            assert a.dtype == b.dtype and a.shape == b.shape and np.array_equal(a, b)
+        elif name != "header":
+            assert type(a) is type(b) and a == b, name
+    assert msg.header == ref.header
