@@ -76,6 +76,34 @@ def beam_state_msg(beam: Any, state: Any, step: int, *, iterations: int = 0, res
         strains = (beam.full_strains(state.q), beam.full_strains(state.qd), beam.full_strains(state.qdd))
     if energies is None:
         energies = (beam.kinetic_energy(state.q, state.qd), beam.strain_energy(state.q))
+    arrays = (strains[0], strains[1], strains[2], kin.positions, quat, kin.velocities, kin.angular_velocities,
+              kin.accelerations, kin.angular_accelerations)
+    nd, f8 = np.ndarray, np.float64
+    if all(type(a) is nd and a.dtype == f8 and a.flags.c_contiguous for a in arrays):
+        # what the builder makes of them (flat float64 views), built directly
+        a = [x.reshape(-1) for x in arrays]
+        ns = round(state.t * 1e9)  # msgs.header's rounding
+        return _STATE_CLS(
+            header=_HEADER(_TIME(ns // 1_000_000_000, ns % 1_000_000_000), "wing"), step=int(step),
+            num_elements=int(beam.n_elements), span=_span(beam), strains=a[0], strain_rates=a[1],
+            strain_accelerations=a[2], positions=a[3], orientations=a[4], velocities=a[5], angular_velocities=a[6],
+            accelerations=a[7], angular_accelerations=a[8], kinetic_energy=float(energies[0]),
+            strain_energy=float(energies[1]), newton_iterations=int(iterations), residual=float(residual),
+        )
+    return beam_state_msg_reference(beam, state, step, iterations=iterations, residual=residual, kinematics=kin,
+                                    strains=strains, energies=energies)
+
+
+def beam_state_msg_reference(beam: Any, state: Any, step: int, *, iterations: int = 0, residual: float = 0.0,
+                             kinematics: Any = None, strains: Any = None, energies: Any = None) -> Any:
+    """:func:`beam_state_msg` through ``msgs.builder`` (its conversions of every field), the
+    message the direct construction is held equal to (test/nodes/test_convert.py)."""
+    kin = beam.kinematics(state.q, state.qd, state.qdd) if kinematics is None else kinematics
+    quat = quaternions(kin.rotations)
+    if strains is None:
+        strains = (beam.full_strains(state.q), beam.full_strains(state.qd), beam.full_strains(state.qdd))
+    if energies is None:
+        energies = (beam.kinetic_energy(state.q, state.qd), beam.strain_energy(state.q))
     return _STATE(
         header=msgs.header(state.t, "wing"), step=step, num_elements=beam.n_elements,
         span=_span(beam), strains=strains[0], strain_rates=strains[1], strain_accelerations=strains[2],
@@ -195,16 +223,22 @@ _LOADS = msgs.builder(T_LOADS)
 _LOADS_CLS = msgs.msg_class(T_LOADS)
 _HEADER, _TIME = msgs.msg_class("std_msgs/msg/Header"), msgs.msg_class("builtin_interfaces/msg/Time")
 _STATE = msgs.builder(T_STATE)
+_STATE_CLS = msgs.msg_class(T_STATE)
 
 
 def aero_loads_of(msg: Any, rotations: np.ndarray) -> Any:
     """Core AeroLoads from a message; ``rotations`` (N+1, 3, 3) are the nodes' C_BG at the solve."""
-    from flexwing_ros.core.aeroelastic.coupling import AeroLoads
-
+    global _AeroLoads
+    if _AeroLoads is None:  # imported on first use, as the kinematics
+        from flexwing_ros.core.aeroelastic.coupling import AeroLoads as _AeroLoads
+    stamp = msg.header.stamp
     forces = np.asarray(msg.node_forces, dtype=float).reshape(-1, 3)
     moments = np.asarray(msg.node_moments, dtype=float).reshape(-1, 3)
-    return AeroLoads(msgs.stamp_seconds(msg.header.stamp), forces, moments, rotations, float(msg.lift),
-                     float(msg.cl), forces.sum(axis=0))
+    return _AeroLoads((int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)) / 1e9,  # msgs.stamp_seconds
+                      forces, moments, rotations, float(msg.lift), float(msg.cl), forces.sum(axis=0))
+
+
+_AeroLoads: Any = None
 
 
 class ProfileGust:

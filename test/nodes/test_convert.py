@@ -142,3 +142,35 @@ def test_direct_aero_loads_message_is_the_builders():
         elif name != "header":
             assert type(a) is type(b) and a == b, name
     assert msg.header == ref.header
+
+
+def _fields_equal(a, b) -> None:
+    for name in a.__dataclass_fields__:
+        x, y = getattr(a, name), getattr(b, name)
+        if isinstance(x, np.ndarray):
+            assert isinstance(y, np.ndarray) and x.dtype == y.dtype and x.shape == y.shape and np.array_equal(x, y), name
+        elif hasattr(x, "__dataclass_fields__"):
+            _fields_equal(x, y)
+        else:
+            assert type(x) is type(y) and x == y, name
+
+
+def test_direct_beam_state_message_is_the_builders(small_cfg):
+    """beam_state_msg builds the dataclass directly from float64 arrays: the builder's message,
+    field for field and byte for byte, with and without the step's kinematics, strains, energies."""
+    from flexwing_ros.convert import beam_state_msg_reference
+
+    beam = structural_model(small_cfg).beam
+    rng = np.random.default_rng(5)
+    for k in range(4):
+        st = BeamState(q=rng.normal(0, 0.3, beam.n_dof), qd=rng.normal(0, 1, beam.n_dof),
+                       qdd=rng.normal(0, 5, beam.n_dof), t=0.002 * k + 1e-10 * k)
+        extra = {}
+        if k % 2:
+            extra = dict(kinematics=beam.kinematics(st.q, st.qd, st.qdd),
+                         strains=np.stack([beam.full_strains(x) for x in (st.q, st.qd, st.qdd)]),
+                         energies=(np.float64(rng.normal()), float(rng.normal())))
+        msg = beam_state_msg(beam, st, np.uint32(k), iterations=k, residual=1e-9 * k, **extra)
+        ref = beam_state_msg_reference(beam, st, k, iterations=k, residual=1e-9 * k, **extra)
+        assert msgs.serialize(msg, msgs.T_STATE) == msgs.serialize(ref, msgs.T_STATE)
+        _fields_equal(msg, ref)
