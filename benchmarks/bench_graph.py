@@ -55,21 +55,29 @@ CALLBACKS = {
 NESTED = {"aero_lattice"}
 
 
+#: the callbacks' CPU time (thread clock), filled by the wrappers of :func:`instrument` beside
+#: their wall time: on a loaded machine the wall time counts the other jobs' turns, this does not
+CPU_SPENT: dict[str, float] = collections.defaultdict(float)
+
+
 def instrument() -> dict[str, float]:
-    """Wrap each node's main callback with a timer (inproc only: same process)."""
+    """Wrap each node's main callback with a timer (inproc only: same process): wall time in
+    the dict returned, CPU time of the calling thread in :data:`CPU_SPENT`."""
     import importlib
 
     spent: dict[str, float] = collections.defaultdict(float)
+    cpu = CPU_SPENT
     for name, (mod, cls, meths) in CALLBACKS.items():
         klass = getattr(importlib.import_module(mod), cls)
         for meth in (meths,) if isinstance(meths, str) else meths:
             original = getattr(klass, meth)
 
             def timed(self, *args, _orig=original, _name=name):
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.thread_time()
                 try:
                     return _orig(self, *args)
                 finally:
+                    cpu[_name] += time.thread_time() - c0
                     spent[_name] += time.perf_counter() - t0
 
             setattr(klass, meth, functools.wraps(original)(timed))
@@ -333,14 +341,21 @@ def main() -> None:
         spent = instrument()
         cpu = thread_clocks()
         runs = {}
+        cpu_runs: dict[int, dict[str, float]] = {}
         for rep in range(args.repeat):  # interleaved, best of N per thread count
             for threads in args.threads:
                 spent.clear()
+                CPU_SPENT.clear()
                 cpu.update(main=0.0, worker=0.0)
                 name = f"inproc-{threads}-{rep}"
                 r = run_tunnel(cfg, tmp / name, duration=args.duration, inproc_threads=threads)
                 if threads not in runs or r.wall_time < runs[threads][0].wall_time:
                     runs[threads] = (r, dict(spent), name, dict(cpu))
+                # the least CPU time of each callback over the repeats (per thread count)
+                best = cpu_runs.setdefault(threads, {})
+                for key, value in CPU_SPENT.items():
+                    per_step = value / max(r.steps, 1)
+                    best[key] = min(best.get(key, per_step), per_step)
         s, _, last, _ = runs[args.threads[-1]]
         for old in tmp.glob("inproc-*"):
             if old.name != last:
@@ -370,6 +385,10 @@ def main() -> None:
             view = sp.get("viz", 0.0) + sp.get("aero_lattice", 0.0)
             print(f"  the 3-D view on {t} thread{'s' if t > 1 else ''} (viz node + aero's lattice, viz.rate_hz "
                   f"{cfg.viz.rate_hz:g}): {1e3 * view / r.steps:.3f} ms/step, {100 * view / r.wall_time:.2f} % of the step")
+        print("\n  CPU ms per step, callbacks (thread clock, least of the repeats)")
+        for name in names:
+            cells = "".join(f"  {1e3 * cpu_runs[t].get(name, 0.0):9.3f}" for t in args.threads)
+            print(f"  {name:22s}{cells}")
         print("\n  CPU time per step (thread clocks; the machine's load changes these far less than the wall time):")
         for t in args.threads:
             r, _, _, c = runs[t]
