@@ -499,7 +499,7 @@ def serialize(msg: Any, typename: str) -> bytes:
     """
     held = getattr(msg, PREPARED_ATTR, None)
     if held is not None:
-        return held.tobytes()
+        return held if type(held) is bytes else held.tobytes()
     ser = _cdr_serializer(typename)
     if ser is None:
         return bytes(TYPESTORE.serialize_cdr(msg, typename, little_endian=True))
@@ -526,8 +526,10 @@ def serialize_generated(msg: Any, typename: str) -> bytes:
 # (the 4-byte encapsulation header at bytes 4..7): every float64 array of the stream is then an
 # aligned float64 view, which compiled kernels take as they take any array.
 
-#: The attribute of a message holding its prepared CDR bytes (a uint8 view of its buffer).
+#: The attribute of a message holding its prepared CDR bytes (bytes, or a uint8 view of its buffer).
 PREPARED_ATTR = "_flexwing_cdr"
+#: struct character of each numpy item type of a numeric array (numpy's own characters differ: int64)
+_STRUCT_OF_DTYPE = {np.dtype(_NP_DTYPES[name]).char: char for name, char in _SCALAR_FMT.items()}
 
 
 @dataclass(frozen=True)
@@ -561,6 +563,7 @@ class CdrLayout:
         data = serialize_generated(prototype, typename)
         self.size = len(data)
         self.slots: dict[str, CdrSlot] = {}
+        self._fixed: dict[str, bool] = {}  # array fields of a fixed size (float64[3]: no count)
         end = self._walk(typename, prototype, "", 4)
         if end != self.size:  # a type the walk does not model (the generator's fallback)
             raise ValueError(f"{typename}: the layout ends at {end}, the CDR at {self.size}")
@@ -602,6 +605,7 @@ class CdrLayout:
             if n or kind == 3:
                 pos = self._align(pos, dtype.itemsize)
             self.slots[path] = CdrSlot(pos + 4, dtype.char, n)
+            self._fixed[path] = kind == 3
             return pos + n * dtype.itemsize
         for i, item in enumerate(value):  # strings, messages: the prototype's, not slots
             pos = self._field(f"{path}[{i}]", sub, item, pos)
@@ -629,24 +633,45 @@ class CdrLayout:
         """(byte offset, struct) packing the scalar fields ``paths`` in one call: they must follow
         one another in the stream (padding between them is packed as zeros)."""
         slots = [self.slots[p] for p in paths]
-        if any(s.count is not None for s in slots):
-            raise ValueError(f"{self.typename}: {paths} are not all scalars")
         fmt, pos = "<", slots[0].offset
-        for s in slots:
-            if s.offset < pos:
-                raise ValueError(f"{self.typename}: {paths} are not in stream order")
-            fmt += "x" * (s.offset - pos) + s.fmt
-            pos = s.offset + _FMT_SIZE[s.fmt]
+        for path, s in zip(paths, slots):
+            # a scalar, or the items of a fixed-size array (no count before them)
+            char = _STRUCT_OF_DTYPE.get(s.fmt) if s.count is not None else s.fmt
+            if char is None or (s.count is not None and not self._fixed.get(path)):
+                raise ValueError(f"{self.typename}.{path} is neither a scalar nor a fixed-size numeric array")
+            size = _FMT_SIZE[char]
+            if s.offset != pos + (-(pos - 8) % size):  # only alignment padding may lie between them
+                raise ValueError(f"{self.typename}: {paths} do not follow one another in the stream")
+            fmt += "x" * (s.offset - pos) + (char if s.count is None else char * s.count)
+            pos = s.offset + size * (1 if s.count is None else s.count)
         return slots[0].offset, struct.Struct(fmt)
+
+    def splice(self, *runs: tuple[str, ...]) -> tuple[tuple[bytes, ...], tuple[Callable[..., bytes], ...]]:
+        """The constant pieces of the stream around the scalar ``runs`` (each as :meth:`scalars`
+        takes it, the runs in stream order) and each run's pack: the CDR bytes of a message are
+        ``pieces[0] + packs[0](...) + pieces[1] + ... + pieces[-1]`` (one join, no buffer)."""
+        data = self.payload(self._template).tobytes()
+        pieces, packs, pos = [], [], 0
+        for run in runs:
+            at, st = self.scalars(*run)
+            at -= 4  # buffer offset -> offset in the CDR bytes (which start at byte 4)
+            if at < pos:
+                raise ValueError(f"{self.typename}: the runs {runs} overlap or are out of order")
+            pieces.append(data[pos:at])
+            packs.append(st.pack)
+            pos = at + st.size
+        pieces.append(data[pos:])
+        return tuple(pieces), tuple(packs)
 
     def payload(self, buf: np.ndarray) -> np.ndarray:
         """The CDR bytes of ``buf`` (a uint8 view: the message's serialization)."""
         return buf.view(np.uint8)[4:4 + self.size]
 
-    def message(self, buf: np.ndarray, msg: Any) -> Any:
+    def message(self, buf: np.ndarray | bytes, msg: Any) -> Any:
         """``msg`` (built by the caller with the views of ``buf`` as its arrays and the values
-        packed into it as its scalars) carrying the bytes of ``buf``."""
-        msg.__dict__[PREPARED_ATTR] = buf.view(np.uint8)[4:4 + self.size]
+        packed into it as its scalars) carrying the bytes of ``buf`` (or ``buf`` itself, the
+        bytes joined from :meth:`splice`)."""
+        msg.__dict__[PREPARED_ATTR] = buf if type(buf) is bytes else buf.view(np.uint8)[4:4 + self.size]
         return msg
 
 

@@ -104,3 +104,29 @@ def test_scalar_runs_pack_in_one_call_and_refuse_disorder() -> None:
     assert layout.payload(buf).tobytes() == msgs.serialize_generated(want, msgs.T_FBG)
     with pytest.raises(ValueError):
         layout.scalars("scan", "header.stamp.sec")
+
+
+def test_scalar_runs_refuse_anything_but_padding_between():
+    """A run packs its gaps as zeros: a string or a sequence count between two fields refuses it."""
+    layout = msgs.CdrLayout(msgs.T_FBG, msgs.make(msgs.T_FBG, header=msgs.header(1.5, "wing"), scan=3))
+    with pytest.raises(ValueError):
+        layout.scalars("header.stamp.nanosec", "scan")  # the frame_id lies between
+    with pytest.raises(ValueError):
+        layout.scalars("wavelengths")  # a sequence: its count lies before its items
+
+
+def test_splice_joins_the_messages_bytes():
+    rng = np.random.default_rng(11)
+    proto = msgs.make(msgs.T_ADXL, header=msgs.header(0.0, "adxl345"), range_g=4, odr=800.0, scale=0.0383)
+    layout = msgs.CdrLayout(msgs.T_ADXL, proto)
+    pieces, packs = layout.splice(("header.stamp.sec", "header.stamp.nanosec"), ("x", "y", "z"), ("saturated",))
+    for _ in range(20):
+        sec, nsec = int(rng.integers(0, 2**31)), int(rng.integers(0, 10**9))
+        x, y, z = (int(v) for v in rng.integers(-2**15, 2**15, 3))
+        sat = [bool(v) for v in rng.integers(0, 2, 3)]
+        data = b"".join((pieces[0], packs[0](sec, nsec), pieces[1], packs[1](x, y, z), pieces[2], packs[2](*sat),
+                         pieces[3]))
+        want = msgs.make(msgs.T_ADXL, header=msgs.header(sec + nsec * 1e-9, "adxl345"), x=x, y=y, z=z, range_g=4,
+                         odr=800.0, scale=0.0383, saturated=np.array(sat))
+        want.header.stamp = msgs.msg_class("builtin_interfaces/msg/Time")(sec, nsec)
+        assert data == msgs.serialize_generated(want, msgs.T_ADXL)

@@ -78,23 +78,20 @@ class Adxl345Node(Node):
             Adxl345Stream(self.sensor, self.station).feed(0.0, ro[0], ro[0], ro[0], ro[1], ro[2], ro[1], ro[1], ro[1])
         else:
             self.stream = None
-        # the two messages' CDR prepared once (msgs.CdrLayout): a sample packs its stamp, counts,
-        # saturation flags and acceleration into copies of them
+        # the two messages' CDR prepared once (msgs.CdrLayout): a sample's bytes are the constant
+        # pieces joined with its stamp, counts, flags and acceleration packed between them
         head = self._header(stamp=self._time(sec=0, nanosec=0), frame_id="adxl345")
-        self._raw_layout = msgs.CdrLayout(T_ADXL, msgs.make(
+        raw = msgs.CdrLayout(T_ADXL, msgs.make(
             T_ADXL, header=head, range_g=self._range, full_resolution=self._full, odr=self._odr, scale=self._scale))
-        self._imu_layout = msgs.CdrLayout(T_IMU, self._imu_cls(
+        imu = msgs.CdrLayout(T_IMU, self._imu_cls(
             header=head, orientation=self._orientation, orientation_covariance=self._no_estimate,
             angular_velocity=self._angular_velocity, angular_velocity_covariance=self._no_estimate,
             linear_acceleration=self._vec3(x=0.0, y=0.0, z=0.0), linear_acceleration_covariance=self._acc_cov,
         ))
-        self._raw_stamp = self._raw_layout.scalars("header.stamp.sec", "header.stamp.nanosec")
-        self._raw_counts = self._raw_layout.scalars("x", "y", "z")
-        slot = self._raw_layout.slots["saturated"]
-        self._raw_saturated = slice(slot.offset, slot.offset + (slot.count or 0))
-        self._imu_stamp = self._imu_layout.scalars("header.stamp.sec", "header.stamp.nanosec")
-        self._imu_accel = self._imu_layout.scalars("linear_acceleration.x", "linear_acceleration.y",
-                                                   "linear_acceleration.z")
+        self._raw_layout, self._imu_layout = raw, imu
+        stamp = ("header.stamp.sec", "header.stamp.nanosec")
+        self._raw_splice = raw.splice(stamp, ("x", "y", "z"), ("saturated",))
+        self._imu_splice = imu.splice(stamp, ("linear_acceleration.x", "linear_acceleration.y", "linear_acceleration.z"))
         self.raw_pub = self.create_publisher(T_ADXL, ADXL_RAW, SENSOR_QOS)
         self.imu_pub = self.create_publisher(T_IMU, ADXL_IMU, SENSOR_QOS)
         self.create_subscription(T_STATE, WING_STATE, self.on_state, COUPLING_QOS)
@@ -175,27 +172,22 @@ class Adxl345Node(Node):
         sec, nsec = ns // 1_000_000_000, ns % 1_000_000_000
         head = self._header(stamp=self._time(sec=sec, nanosec=nsec), frame_id="adxl345")
         x, y, z = c
-        raw = self._raw_layout.buffer()
-        at, st = self._raw_stamp
-        st.pack_into(raw, at, sec, nsec)
-        at, st = self._raw_counts
-        st.pack_into(raw, at, x, y, z)
-        raw.view(np.uint8)[self._raw_saturated] = saturated
-        self.raw_pub.publish(self._raw_layout.message(raw, self._raw_cls(
-            header=head, x=x, y=y, z=z, range_g=self._range, full_resolution=self._full, odr=self._odr,
-            scale=self._scale, saturated=saturated,
-        )))
+        (p0, p1, p2, p3), (s0, s1, s2) = self._raw_splice
+        sx, sy, sz = saturated.tolist()
+        self.raw_pub.publish(self._raw_layout.message(
+            b"".join((p0, s0(sec, nsec), p1, s1(x, y, z), p2, s2(sx, sy, sz), p3)),
+            self._raw_cls(header=head, x=x, y=y, z=z, range_g=self._range, full_resolution=self._full, odr=self._odr,
+                          scale=self._scale, saturated=saturated),
+        ))
         ax, ay, az = a
-        imu = self._imu_layout.buffer()
-        at, st = self._imu_stamp
-        st.pack_into(imu, at, sec, nsec)
-        at, st = self._imu_accel
-        st.pack_into(imu, at, ax, ay, az)
-        self.imu_pub.publish(self._imu_layout.message(imu, self._imu_cls(
-            header=head, orientation=self._orientation, orientation_covariance=self._no_estimate,
-            angular_velocity=self._angular_velocity, angular_velocity_covariance=self._no_estimate,
-            linear_acceleration=self._vec3(x=ax, y=ay, z=az), linear_acceleration_covariance=self._acc_cov,
-        )))
+        (p0, p1, p2), (s0, s1) = self._imu_splice
+        self.imu_pub.publish(self._imu_layout.message(
+            b"".join((p0, s0(sec, nsec), p1, s1(ax, ay, az), p2)),
+            self._imu_cls(header=head, orientation=self._orientation, orientation_covariance=self._no_estimate,
+                          angular_velocity=self._angular_velocity, angular_velocity_covariance=self._no_estimate,
+                          linear_acceleration=self._vec3(x=ax, y=ay, z=az),
+                          linear_acceleration_covariance=self._acc_cov),
+        ))
 
     def _publish_reference(self, sample: object) -> None:
         head = msgs.header(sample.stamp, "adxl345")  # type: ignore[attr-defined]
