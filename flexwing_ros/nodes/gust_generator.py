@@ -86,9 +86,8 @@ class GustGeneratorNode(Node):
             profile_w=np.zeros(self._profile_y.size),
         ))
         self._servo_layout, self._field_layout = servo, field
-        self._servo_stamp = servo.scalars("header.stamp.sec", "header.stamp.nanosec")
-        self._servo_values = servo.scalars("commanded_angle", "blade_angle", "blade_rate", "position_limited",
-                                           "rate_limited")
+        self._servo_splice = servo.splice(("header.stamp.sec", "header.stamp.nanosec"), (
+            "commanded_angle", "blade_angle", "blade_rate", "position_limited", "rate_limited"))
         self._field_stamp = field.scalars("header.stamp.sec", "header.stamp.nanosec")
         self._field_ref = field.scalars("w_ref", "reference_y", "convection_speed")
         self._field_wave = field.scalars("frequency", "amplitude", "phase")
@@ -172,11 +171,8 @@ class GustGeneratorNode(Node):
         commanded, speed = float(g.command(t)), float(speed)
         frequency, amplitude = float(g.settings.frequency_hz), float(gain * g._amp_rad)
         phase = float(self._two_pi_f * (t - delay - self._start))
-        servo = self._servo_layout.buffer()
-        at, st = self._servo_stamp
-        st.pack_into(servo, at, sec, nsec)
-        at, st = self._servo_values
-        st.pack_into(servo, at, commanded, blade, blade_rate, pos_lim, rate_lim)
+        (p0, p1, p2), (s0, s1) = self._servo_splice
+        servo = b"".join((p0, s0(sec, nsec), p1, s1(commanded, blade, blade_rate, pos_lim, rate_lim), p2))
         self.servo_pub.publish(self._servo_layout.message(servo, self._servo_cls(
             header=head, commanded_angle=commanded, blade_angle=blade, blade_rate=blade_rate,
             position_limited=pos_lim, rate_limited=rate_lim,

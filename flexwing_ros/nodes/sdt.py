@@ -52,8 +52,8 @@ class SdtNode(Node):
         self._tip_layout = msgs.CdrLayout(T_POINT, msgs.make(T_POINT, header=head))
         self._shape_stamp = self._shape_layout.scalars("header.stamp.sec", "header.stamp.nanosec")
         self._shape_words = tuple(self._shape_layout.words(f) for f in ("displacements", "slopes", "curvatures"))
-        self._tip_stamp = self._tip_layout.scalars("header.stamp.sec", "header.stamp.nanosec")
-        self._tip_point = self._tip_layout.scalars("point.x", "point.y", "point.z")
+        self._tip_splice = self._tip_layout.splice(("header.stamp.sec", "header.stamp.nanosec"),
+                                                   ("point.x", "point.y", "point.z"))
         self.shape_pub = self.create_publisher(T_SHAPE, SDT_SHAPE, SENSOR_QOS)
         self.tip_pub = self.create_publisher(T_POINT, SDT_TIP, SENSOR_QOS)
         self.create_subscription(T_FBG, FBG, self.on_scan, SENSOR_QOS)
@@ -87,11 +87,8 @@ class SdtNode(Node):
             curvatures=curv,
         )))
         x, y, z = tip.tolist()
-        point = self._tip_layout.buffer()
-        at, st = self._tip_stamp
-        st.pack_into(point, at, sec, nsec)
-        at, st = self._tip_point
-        st.pack_into(point, at, x, y, z)
+        (p0, p1, p2), (s0, s1) = self._tip_splice
+        point = b"".join((p0, s0(sec, nsec), p1, s1(x, y, z), p2))
         self.tip_pub.publish(self._tip_layout.message(point, self._point_msg(header=head, point=self._point(x=x, y=y, z=z))))
 
     def on_scan_reference(self, msg: object) -> None:
