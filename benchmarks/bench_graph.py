@@ -13,7 +13,7 @@ and prints their ms/step and ratios to the forced case.
 Runs the default tunnel test for a short simulated time on inproc (and optionally on dds), reports
 the real-time factor of the running graph (set-up excluded), the wall time per coupled step, and,
 on inproc on 1 and 2 executor threads (``--threads``; 2 runs the instruments on a worker), the
-time each node spends in its callbacks per step (the rest is the executor, message
+time each node spends in its callbacks per step, wall and CPU (thread clock) time (the rest is the executor, message
 construction and serialization, and the bag writer), the per-message cost of serializing the run's
 messages (flexwing_ros.msgs against rosbags) and of the bag writer, and the start-up before step
 0 in a fresh process, twice: with an empty numba cache (NUMBA_CACHE_DIR a new directory: every
