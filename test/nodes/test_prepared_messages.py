@@ -33,5 +33,8 @@ def test_every_prepared_message_is_its_fields_serialization(config, small_cfg, t
 
     monkeypatch.setattr(msgs, "serialize", checked)
     run_tunnel(cfg, tmp_path / "run", duration=min(cfg.run.duration, 0.03))
-    want = {msgs.T_FBG} if config == "small" else set(PREPARED)
-    assert {t for t, n in prepared.items() if n > 5} >= want, prepared
+    from flexwing_ros.core import _backend
+
+    if _backend.HAVE_NUMBA:  # the references (FLEXWING_NO_NUMBA) publish through the builders
+        want = {msgs.T_FBG} if config == "small" else set(PREPARED)
+        assert {t for t, n in prepared.items() if n > 5} >= want, prepared
