@@ -76,6 +76,34 @@ def beam_state_msg(beam: Any, state: Any, step: int, *, iterations: int = 0, res
         strains = (beam.full_strains(state.q), beam.full_strains(state.qd), beam.full_strains(state.qdd))
     if energies is None:
         energies = (beam.kinetic_energy(state.q, state.qd), beam.strain_energy(state.q))
+    arrays = (strains[0], strains[1], strains[2], kin.positions, quat, kin.velocities, kin.angular_velocities,
+              kin.accelerations, kin.angular_accelerations)
+    nd, f8 = np.ndarray, np.float64
+    if all(type(a) is nd and a.dtype == f8 and a.flags.c_contiguous for a in arrays):
+        # what the builder makes of them (flat float64 views), built directly
+        a = [x.reshape(-1) for x in arrays]
+        ns = round(state.t * 1e9)  # msgs.header's rounding
+        return _STATE_CLS(
+            header=_HEADER(_TIME(ns // 1_000_000_000, ns % 1_000_000_000), "wing"), step=int(step),
+            num_elements=int(beam.n_elements), span=_span(beam), strains=a[0], strain_rates=a[1],
+            strain_accelerations=a[2], positions=a[3], orientations=a[4], velocities=a[5], angular_velocities=a[6],
+            accelerations=a[7], angular_accelerations=a[8], kinetic_energy=float(energies[0]),
+            strain_energy=float(energies[1]), newton_iterations=int(iterations), residual=float(residual),
+        )
+    return beam_state_msg_reference(beam, state, step, iterations=iterations, residual=residual, kinematics=kin,
+                                    strains=strains, energies=energies)
+
+
+def beam_state_msg_reference(beam: Any, state: Any, step: int, *, iterations: int = 0, residual: float = 0.0,
+                             kinematics: Any = None, strains: Any = None, energies: Any = None) -> Any:
+    """:func:`beam_state_msg` through ``msgs.builder`` (its conversions of every field), the
+    message the direct construction is held equal to (test/nodes/test_convert.py)."""
+    kin = beam.kinematics(state.q, state.qd, state.qdd) if kinematics is None else kinematics
+    quat = quaternions(kin.rotations)
+    if strains is None:
+        strains = (beam.full_strains(state.q), beam.full_strains(state.qd), beam.full_strains(state.qdd))
+    if energies is None:
+        energies = (beam.kinetic_energy(state.q, state.qd), beam.strain_energy(state.q))
     return _STATE(
         header=msgs.header(state.t, "wing"), step=step, num_elements=beam.n_elements,
         span=_span(beam), strains=strains[0], strain_rates=strains[1], strain_accelerations=strains[2],
@@ -128,15 +156,24 @@ def wing_kinematics_of(msg: Any) -> Any:
     """The nodal kinematics a BeamState message carries (positions, C_BG, velocities, angular
     velocities, frame B) as the aerodynamics' :class:`WingKinematics`: what the structure computed
     for the state, so a reader need not run the beam recursion again."""
-    from flexwing_ros.core.aeroelastic.coupling import WingKinematics
-
-    return WingKinematics(
-        msgs.stamp_seconds(msg.header.stamp),
-        np.asarray(msg.positions, dtype=float).reshape(-1, 3),
-        rotation_matrices(msg.orientations),
-        np.asarray(msg.velocities, dtype=float).reshape(-1, 3),
-        np.asarray(msg.angular_velocities, dtype=float).reshape(-1, 3),
+    global _WingKinematics
+    if _WingKinematics is None:  # imported on first use (convert is imported before the core is needed)
+        from flexwing_ros.core.aeroelastic.coupling import WingKinematics as _WingKinematics
+    stamp = msg.header.stamp
+    pos, quat, vel, om = msg.positions, msg.orientations, msg.velocities, msg.angular_velocities
+    if _kernels.AVAILABLE and type(quat) is np.ndarray and quat.dtype == np.float64 and quat.flags.c_contiguous:
+        rot = np.empty((quat.size // 4, 3, 3))
+        _kernels.rotations_kernel(quat.reshape(-1, 4), rot)  # rotation_matrices, without its conversions
+    else:
+        rot = rotation_matrices(quat)
+    return _WingKinematics(
+        (int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)) / 1e9,  # msgs.stamp_seconds
+        np.asarray(pos, dtype=float).reshape(-1, 3), rot, np.asarray(vel, dtype=float).reshape(-1, 3),
+        np.asarray(om, dtype=float).reshape(-1, 3),
     )
+
+
+_WingKinematics: Any = None
 
 
 def beam_state_of(beam: Any, msg: Any) -> Any:
@@ -163,6 +200,17 @@ def aero_loads_msg(loads: Any, step: int, gust_velocity: float = 0.0) -> Any:
         drag = float(getattr(res, "induced_drag", 0.0) or 0.0)
         cdi = float(getattr(res, "CDi", 0.0) or 0.0)
         cm = float(getattr(res, "CM", 0.0) or 0.0)
+    f, m = loads.forces, loads.moments
+    if (type(f) is np.ndarray and type(m) is np.ndarray and type(spanwise) is np.ndarray and f.dtype == np.float64
+            and m.dtype == np.float64 and spanwise.dtype == np.float64 and f.flags.c_contiguous
+            and m.flags.c_contiguous and spanwise.ndim == 1 and spanwise.flags.c_contiguous):
+        # what the builder makes of these (flat float64 views), built directly
+        ns = round(loads.t * 1e9)  # msgs.header's rounding
+        return _LOADS_CLS(
+            header=_HEADER(_TIME(ns // 1_000_000_000, ns % 1_000_000_000), "wing"), step=int(step),
+            node_forces=f.reshape(-1), node_moments=m.reshape(-1), spanwise_cl=spanwise, lift=float(loads.lift),
+            induced_drag=drag, cl=float(loads.CL), cdi=cdi, cm=cm, gust_velocity=float(gust_velocity),
+        )
     return _LOADS(
         header=msgs.header(loads.t, "wing"), step=step, node_forces=loads.forces, node_moments=loads.moments,
         spanwise_cl=spanwise, lift=loads.lift, induced_drag=drag, cl=loads.CL, cdi=cdi, cm=cm,
@@ -172,27 +220,37 @@ def aero_loads_msg(loads: Any, step: int, gust_velocity: float = 0.0) -> Any:
 
 _EMPTY = np.zeros(0)
 _LOADS = msgs.builder(T_LOADS)
+_LOADS_CLS = msgs.msg_class(T_LOADS)
+_HEADER, _TIME = msgs.msg_class("std_msgs/msg/Header"), msgs.msg_class("builtin_interfaces/msg/Time")
 _STATE = msgs.builder(T_STATE)
+_STATE_CLS = msgs.msg_class(T_STATE)
 
 
 def aero_loads_of(msg: Any, rotations: np.ndarray) -> Any:
     """Core AeroLoads from a message; ``rotations`` (N+1, 3, 3) are the nodes' C_BG at the solve."""
-    from flexwing_ros.core.aeroelastic.coupling import AeroLoads
-
+    global _AeroLoads
+    if _AeroLoads is None:  # imported on first use, as the kinematics
+        from flexwing_ros.core.aeroelastic.coupling import AeroLoads as _AeroLoads
+    stamp = msg.header.stamp
     forces = np.asarray(msg.node_forces, dtype=float).reshape(-1, 3)
     moments = np.asarray(msg.node_moments, dtype=float).reshape(-1, 3)
-    return AeroLoads(msgs.stamp_seconds(msg.header.stamp), forces, moments, rotations, float(msg.lift),
-                     float(msg.cl), forces.sum(axis=0))
+    return _AeroLoads((int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)) / 1e9,  # msgs.stamp_seconds
+                      forces, moments, rotations, float(msg.lift), float(msg.cl), forces.sum(axis=0))
+
+
+_AeroLoads: Any = None
 
 
 class ProfileGust:
     """A gust field callable from one /gust/field message: w(y) interpolated in its profile."""
 
     def __init__(self, msg: Any) -> None:
-        self.y = np.asarray(msg.profile_y, dtype=float)
-        self.w = np.asarray(msg.profile_w, dtype=float)
-        self.direction = np.asarray(msg.direction, dtype=float)
-        self.active = self.y.size > 0 and bool(self.w.any())  # any non-zero sample (the method: cheaper than np.any)
+        y, w, d = msg.profile_y, msg.profile_w, msg.direction
+        nd = np.ndarray
+        if not (type(y) is nd and type(w) is nd and type(d) is nd and y.dtype == w.dtype == d.dtype == np.float64):
+            y, w, d = np.asarray(y, dtype=float), np.asarray(w, dtype=float), np.asarray(d, dtype=float)
+        self.y, self.w, self.direction = y, w, d
+        self.active = y.size > 0 and bool(w.any())  # any non-zero sample (the method: cheaper than np.any)
 
     def __call__(self, points: np.ndarray, t: float) -> np.ndarray:
         w = np.interp(points[:, 1], self.y, self.w) if self.y.size else np.zeros(points.shape[0])

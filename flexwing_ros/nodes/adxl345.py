@@ -78,6 +78,20 @@ class Adxl345Node(Node):
             Adxl345Stream(self.sensor, self.station).feed(0.0, ro[0], ro[0], ro[0], ro[1], ro[2], ro[1], ro[1], ro[1])
         else:
             self.stream = None
+        # the two messages' CDR prepared once (msgs.CdrLayout): a sample's bytes are the constant
+        # pieces joined with its stamp, counts, flags and acceleration packed between them
+        head = self._header(stamp=self._time(sec=0, nanosec=0), frame_id="adxl345")
+        raw = msgs.CdrLayout(T_ADXL, msgs.make(
+            T_ADXL, header=head, range_g=self._range, full_resolution=self._full, odr=self._odr, scale=self._scale))
+        imu = msgs.CdrLayout(T_IMU, self._imu_cls(
+            header=head, orientation=self._orientation, orientation_covariance=self._no_estimate,
+            angular_velocity=self._angular_velocity, angular_velocity_covariance=self._no_estimate,
+            linear_acceleration=self._vec3(x=0.0, y=0.0, z=0.0), linear_acceleration_covariance=self._acc_cov,
+        ))
+        self._raw_layout, self._imu_layout = raw, imu
+        stamp = ("header.stamp.sec", "header.stamp.nanosec")
+        self._raw_splice = raw.splice(stamp, ("x", "y", "z"), ("saturated",))
+        self._imu_splice = imu.splice(stamp, ("linear_acceleration.x", "linear_acceleration.y", "linear_acceleration.z"))
         self.raw_pub = self.create_publisher(T_ADXL, ADXL_RAW, SENSOR_QOS)
         self.imu_pub = self.create_publisher(T_IMU, ADXL_IMU, SENSOR_QOS)
         self.create_subscription(T_STATE, WING_STATE, self.on_state, COUPLING_QOS)
@@ -155,15 +169,24 @@ class Adxl345Node(Node):
 
     def _publish_sample(self, stamp: float, c: list[int], a: list[float], saturated: np.ndarray) -> None:
         ns = round(stamp * 1e9)  # msgs.time_msg's rounding
-        head = self._header(stamp=self._time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), frame_id="adxl345")
-        self.raw_pub.publish(self._raw_cls(
-            header=head, x=c[0], y=c[1], z=c[2], range_g=self._range, full_resolution=self._full, odr=self._odr,
-            scale=self._scale, saturated=saturated,
+        sec, nsec = ns // 1_000_000_000, ns % 1_000_000_000
+        head = self._header(stamp=self._time(sec=sec, nanosec=nsec), frame_id="adxl345")
+        x, y, z = c
+        (p0, p1, p2, p3), (s0, s1, s2) = self._raw_splice
+        sx, sy, sz = saturated.tolist()
+        self.raw_pub.publish(self._raw_layout.message(
+            b"".join((p0, s0(sec, nsec), p1, s1(x, y, z), p2, s2(sx, sy, sz), p3)),
+            self._raw_cls(header=head, x=x, y=y, z=z, range_g=self._range, full_resolution=self._full, odr=self._odr,
+                          scale=self._scale, saturated=saturated),
         ))
-        self.imu_pub.publish(self._imu_cls(
-            header=head, orientation=self._orientation, orientation_covariance=self._no_estimate,
-            angular_velocity=self._angular_velocity, angular_velocity_covariance=self._no_estimate,
-            linear_acceleration=self._vec3(x=a[0], y=a[1], z=a[2]), linear_acceleration_covariance=self._acc_cov,
+        ax, ay, az = a
+        (p0, p1, p2), (s0, s1) = self._imu_splice
+        self.imu_pub.publish(self._imu_layout.message(
+            b"".join((p0, s0(sec, nsec), p1, s1(ax, ay, az), p2)),
+            self._imu_cls(header=head, orientation=self._orientation, orientation_covariance=self._no_estimate,
+                          angular_velocity=self._angular_velocity, angular_velocity_covariance=self._no_estimate,
+                          linear_acceleration=self._vec3(x=ax, y=ay, z=az),
+                          linear_acceleration_covariance=self._acc_cov),
         ))
 
     def _publish_reference(self, sample: object) -> None:
