@@ -12,9 +12,11 @@ message arrays.
 from __future__ import annotations
 
 import functools
+import itertools
 import keyword
 import struct
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, Callable
 
@@ -234,8 +236,13 @@ def _field_spec(ftype: Any) -> tuple[Callable[[Any], Any] | None, Callable[[], A
         if kind == 3:
             _, sub_default = _field_spec(sub)
             return list, functools.partial(_fixed_list, sub_default, count)
-        return list, list
+        return _message_sequence, list
     raise TypeError(f"unsupported field type {ftype}")
+
+
+def _message_sequence(value: Any) -> Any:
+    """Coercion of a sequence of messages: a list, or a :class:`RecordArray` kept as it is."""
+    return value if type(value) is RecordArray else list(value)
 
 
 class _Const:
@@ -369,7 +376,7 @@ class _CdrGen(CdrCodeWriter):
 
     def __init__(self) -> None:
         super().__init__({"_PAD": _PAD, "_contiguous": _contiguous, "_ndarray": np.ndarray,
-                          "_pack_records": _pack_records})
+                          "_pack_records": _pack_records, "_RecordArray": RecordArray})
         self.helpers: dict[str, str] = {}
 
     def flush(self, indent: int) -> None:
@@ -444,7 +451,12 @@ class _CdrGen(CdrCodeWriter):
                     self.emit(f"buf += _PAD[{_FMT_SIZE[char]}][len(buf) & 7]", body)
                 item = self.var("i")
                 values = ", ".join(f"{item}.{n}" for n in names)
-                self.emit(f"buf += _pack_records('{char}', [x for {item} in {local} for x in ({values},)])", body)
+                # a RecordArray of this type holds the records' bytes already (C order, native
+                # little-endian, the struct char's dtype): one copy, no objects
+                self.emit(f"if type({local}) is _RecordArray and {local}.typename == {sub[1]!r}:", body)
+                self.emit(f"    buf += {local}.array.tobytes()", body)
+                self.emit("else:", body)
+                self.emit(f"    buf += _pack_records('{char}', [x for {item} in {local} for x in ({values},)])", body)
             else:
                 self.flush(indent)
                 item = self.var("i")
@@ -467,6 +479,60 @@ def _flat_record(typename: str) -> tuple[tuple[str, ...], str] | None:
 
 def _pack_records(char: str, values: list[Any]) -> bytes:
     return struct.pack(f"<{len(values)}{char}", *values)
+
+
+_RECORD_DTYPES = {"d": np.float64, "f": np.float32}
+
+
+class RecordArray(Sequence):  # type: ignore[type-arg]
+    """A read-only sequence of messages whose fields are all floats of one type
+    (``geometry_msgs/msg/Point``, ``std_msgs/msg/ColorRGBA``), held as one (n, fields) array.
+
+    It stands for the list of messages in a message field (``Marker.points``, ``Marker.colors``):
+    iterating or indexing it gives the messages, it equals the list of the same messages, and the
+    generated serializer writes its array in one go instead of n objects' fields (the bytes are
+    the list's, see test/test_msgs_cdr.py). For the viewer's thousands of vertices per frame.
+
+    Args:
+        typename: the record type. values: anything of n * fields numbers, converted to the
+            type's dtype (float64, or float32 rounded to nearest as the CDR packing rounds).
+    """
+
+    __slots__ = ("typename", "array", "_cls")
+
+    def __init__(self, typename: str, values: Any) -> None:
+        record = _flat_record(typename)
+        if record is None or record[1] not in _RECORD_DTYPES:
+            raise TypeError(f"{typename} is not a record of floats of one type")
+        names, char = record
+        arr = np.ascontiguousarray(np.asarray(values, dtype=_RECORD_DTYPES[char]).reshape(-1, len(names))).view()
+        arr.flags.writeable = False  # messages are read-only once built (a view: the caller's array is untouched)
+        self.typename = typename
+        self.array = arr
+        self._cls = _cls(typename)
+
+    def __len__(self) -> int:
+        return self.array.shape[0]
+
+    def __getitem__(self, index: Any) -> Any:
+        if isinstance(index, slice):
+            return RecordArray(self.typename, self.array[index])
+        return self._cls(*self.array[index].tolist())
+
+    def __iter__(self) -> Any:
+        return itertools.starmap(self._cls, self.array.tolist())
+
+    def __eq__(self, other: object) -> bool:
+        if type(other) is RecordArray:
+            return self.typename == other.typename and bool(np.array_equal(self.array, other.array))
+        if isinstance(other, (list, tuple)):
+            return len(other) == len(self) and all(a == b for a, b in zip(self, other))
+        return NotImplemented
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        return f"RecordArray({self.typename!r}, {len(self)} records)"
 
 
 @functools.lru_cache(maxsize=None)
@@ -557,6 +623,7 @@ __all__ = [
     "CUSTOM_TYPES",
     "MSG_DIR",
     "PACKAGE",
+    "RecordArray",
     "TYPESTORE",
     "builder",
     "deserialize",

@@ -48,34 +48,35 @@ SDT_COLOR = (1.0, 0.55, 0.0, 1.0)
 GUST_COLOR = (0.1, 0.6, 0.1, 1.0)
 TEXT_COLOR = (1.0, 1.0, 1.0, 1.0)
 
-_POINT = msgs.msg_class("geometry_msgs/msg/Point")
 _COLOR = msgs.msg_class("std_msgs/msg/ColorRGBA")
 _MARKER = msgs.builder("visualization_msgs/msg/Marker")
 
 
-def points(xyz: np.ndarray) -> list[Any]:
+# Points and colours go into the markers as msgs.RecordArray: a sequence of the messages held as
+# one array, which the serializer writes in one go (a frame's few hundred vertices as Point
+# objects cost more than the rest of the frame; the bytes are the same).
+def points(xyz: np.ndarray) -> msgs.RecordArray:
     """geometry_msgs/Point of every row of an (n, 3) array."""
-    x, y, z = np.asarray(xyz, dtype=float).reshape(-1, 3).T.tolist()
-    return list(map(_POINT, x, y, z))
+    return msgs.RecordArray("geometry_msgs/msg/Point", xyz)
 
 
-def colors(rgba: np.ndarray) -> list[Any]:
+def colors(rgba: np.ndarray) -> msgs.RecordArray:
     """std_msgs/ColorRGBA of every row of an (n, 4) array."""
-    return [_COLOR(r, g, b, a) for r, g, b, a in np.asarray(rgba, dtype=float).reshape(-1, 4).tolist()]
+    return msgs.RecordArray("std_msgs/msg/ColorRGBA", rgba)
 
 
-#: levels of the delta-p colour scale: a frame's colours are taken from prebuilt ColorRGBA
-#: (messages are read-only once built, so they can be shared), 1/128 of the scale apart
+#: levels of the delta-p colour scale: a frame's colours are taken from a prebuilt table,
+#: 1/128 of the scale apart (float32, as ColorRGBA carries them)
 COLOR_LEVELS = 257
-_PALETTE = colors(scene.diverging_colors(np.linspace(-1.0, 1.0, COLOR_LEVELS), 1.0))
+_PALETTE = scene.diverging_colors(np.linspace(-1.0, 1.0, COLOR_LEVELS), 1.0).astype(np.float32)
 
 
-def palette_colors(values: np.ndarray, limit: float, repeat: int = 1) -> list[Any]:
+def palette_colors(values: np.ndarray, limit: float, repeat: int = 1) -> msgs.RecordArray:
     """ColorRGBA of ``values`` on the diverging scale (:func:`scene.diverging_colors`, rounded to
     one of COLOR_LEVELS), each repeated ``repeat`` times."""
     x = np.asarray(values, dtype=float).ravel() / limit if limit > 0.0 else np.zeros(np.size(values))
     index = np.rint((np.clip(x, -1.0, 1.0) + 1.0) * (0.5 * (COLOR_LEVELS - 1))).astype(np.intp)
-    return [_PALETTE[i] for i in np.repeat(index, repeat).tolist()]
+    return colors(_PALETTE[np.repeat(index, repeat)])
 
 
 def _pose(position: Any = (0.0, 0.0, 0.0), q: Any = (0.0, 0.0, 0.0, 1.0)) -> Any:
@@ -213,7 +214,7 @@ class VizNode(Node):
                                                                         direction)), axis=1))
         scale, color = _vector(GUST_ARROW_SIZE), _COLOR(*GUST_COLOR)
         arrows = [marker(wing, "gust", ARROW, mid=j, scale=scale, color=color, pts=ends[2 * j:2 * j + 2])
-                  for j in range(lead.shape[0])]
+                  for j in range(lead.shape[0])]  # slices of a RecordArray: views, no objects
         self.markers_pub.publish(msgs.make(T_MARKERS, markers=[surface, *arrows]))
 
     def on_shape(self, msg: Any) -> None:
