@@ -491,7 +491,7 @@ class RecordArray(Sequence):  # type: ignore[type-arg]
     It stands for the list of messages in a message field (``Marker.points``, ``Marker.colors``):
     iterating or indexing it gives the messages, it equals the list of the same messages, and the
     generated serializer writes its array in one go instead of n objects' fields (the bytes are
-    the list's, see test/test_msgs_cdr.py). For the viewer's thousands of vertices per frame.
+    the list's, see test/nodes/test_viz_bytes.py). For the viewer's hundreds of vertices per frame.
 
     Args:
         typename: the record type. values: anything of n * fields numbers, converted to the
