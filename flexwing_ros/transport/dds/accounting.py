@@ -25,13 +25,23 @@ class _Child:
     index: int
     proc: Any
     conn: mpc.Connection
-    name: str = ""
+    name: str = ""  # its node's name, or its nodes' joined by "+"
     endpoints: dict[str, Any] | None = None
+    nodes: tuple[str, ...] = ()  # the nodes it runs (several when composed)
     status: Idle | None = None  # its last idle report
     busy: bool = False  # working since its last idle report (a Busy came after it)
     heard: float = dataclasses.field(default_factory=time.monotonic)  # last report (monotonic s)
     owed_since: float | None = None  # since when it has had work to do (see _check_answering)
     hung: bool = False  # beyond node_timeout: killed at once on stop, not asked
+
+    def label(self) -> str:
+        """How errors name it: ``node 'aero'``, or ``nodes 'a', 'b' (one process)``."""
+        if len(self.nodes) > 1:
+            return "nodes " + ", ".join(f"'{n}'" for n in self.nodes) + " (one process)"
+        return f"node '{self.name or '#%d' % self.index}'"
+
+    def verb(self, one: str, many: str) -> str:
+        return many if len(self.nodes) > 1 else one
 
     def reader_qos(self) -> dict[str, QoSProfile]:
         """The QoS of each of the child's readers, by topic (from its hello)."""
@@ -96,7 +106,7 @@ def _check_answering(children: list[_Child], qos_of: dict[str, QoSProfile], sett
         if silent > settings.node_timeout:
             child.hung = True
             raise TransportError(
-                f"node '{child.name}' has not answered for {silent:.1f} s at sim time {sim_ns * 1e-9:.6f} s "
+                f"{child.label()} {child.verb('has', 'have')} not answered for {silent:.1f} s at sim time {sim_ns * 1e-9:.6f} s "
                 f"(run.dds.node_timeout is {settings.node_timeout:g} s): it is stuck in one callback or its "
                 f"process (pid {child.proc.pid}) is stopped; the run is abandoned")
 

@@ -10,6 +10,7 @@ comes (the module docstring of :mod:`flexwing_ros.transport.dds` tells the whole
 from __future__ import annotations
 
 import dataclasses
+import functools
 import logging
 import multiprocessing as mp
 import multiprocessing.connection as mpc
@@ -67,6 +68,7 @@ class Launcher:
         self.parameters = parameters or {}
         self.progress, self.timeout = progress, timeout
         self.children: list[_Child] = []
+        self.groups: list[list[int]] = []  # factory indices of each node process
         self.part: Participant | None = None
         self.claim: _DomainWatch | None = None
         self.sim_ns = 0  # the graph's sim time: the newest /clock recorded, or a child's clock
@@ -116,19 +118,22 @@ class Launcher:
             self.own, self.writers, self.claim, self.part = [], None, None, None
 
     def _spawn(self) -> None:
-        """One process per factory, forked from the forkserver."""
+        """One process per factory, or per group of ``settings.containers``, forked from the
+        forkserver."""
         spawn = _process_context(self.factories)
-        for index, factory in enumerate(self.factories):
+        self.groups = compose(self.factories, self.settings.containers)
+        for group in self.groups:
             parent_end, child_end = spawn.Pipe()
             proc = spawn.Process(
                 target=_child_main,
-                args=(factory, index, self.settings, self.parameters, self.end_ns, child_end),
-                name=f"flexwing-node-{index}",
+                args=([self.factories[i] for i in group], group[0], self.settings, self.parameters, self.end_ns,
+                      child_end),
+                name=f"flexwing-node-{group[0]}",
                 daemon=True,
             )
             proc.start()
             child_end.close()
-            self.children.append(_Child(index, proc, parent_end))
+            self.children.append(_Child(group[0], proc, parent_end))
 
     def _hello(self) -> dict[str, int]:
         """Every child's Hello: unique names, one type per topic, each topic's writer QoS; the
@@ -136,9 +141,20 @@ class Launcher:
         children = self.children
         _gather(children, Hello, self.settings)
         _log.debug("hello after %.3f s", time.perf_counter() - self.wall0)
-        names = [c.name for c in children]
+        names = [n for c in children for n in (c.nodes or (c.name,))]
         if len(set(names)) != len(names):
             raise TransportError(f"node names must be unique, got {names}")
+        for child, group in zip(children, self.groups):
+            for index, name in zip(group, child.nodes):
+                declared = factory_node_name(self.factories[index])
+                if declared is not None and declared != name:
+                    raise TransportError(f"the factory of node '{name}' declares node_name '{declared}'")
+        grouped = {n for g in self.settings.containers for n in g}
+        lone = [c.name for c in children if len(c.nodes) == 1 and c.name in grouped
+                and factory_node_name(self.factories[c.index]) is None]
+        if lone:
+            raise TransportError(f"node(s) {', '.join(lone)} named in the dds containers run alone: their "
+                                 "factories declare no node_name")
         readers_of: dict[str, int] = {}
         types, qos_of = self.types, self.qos_of
         for child in children:
@@ -171,7 +187,10 @@ class Launcher:
         external = dict(settings.external_readers)
         for child in children:
             assert child.endpoints is not None
-            expected = {t: readers_of.get(t, 0) + 1 + external.get(t, 0)
+            # the child's own reader of a topic it publishes ignores its writers (its nodes get
+            # those samples in the process), so it is not counted; the launcher's reader is
+            own = {t for t, _, _ in child.endpoints["subscribes"]}
+            expected = {t: readers_of.get(t, 0) - (t in own) + 1 + external.get(t, 0)
                         for t, _, _ in child.endpoints["publishes"]}
             child.conn.send(Expect(expected))
         _gather(children, Ready, settings)
@@ -248,7 +267,7 @@ class Launcher:
         self._drain()
         _stop(self.children, self.settings)
         raise TransportError(
-            f"node '{child.name}' died (exit code {child.proc.exitcode}) at sim time "
+            f"{child.label()} died (exit code {child.proc.exitcode}) at sim time "
             f"{self._children_sim_ns() * 1e-9:.6f} s"
         )
 
@@ -296,6 +315,33 @@ def _take_all(take: cyclone.RawTake, mask: int, topic: str, batch: int = 256) ->
             return out
 
 
+def factory_node_name(factory: NodeFactory) -> str | None:
+    """The node name a factory declares (``node_name`` on it, or on the class a
+    ``functools.partial`` wraps), or None."""
+    name = getattr(factory, "node_name", None)
+    if name is None and isinstance(factory, functools.partial):
+        name = getattr(factory.func, "node_name", None)
+    return name if isinstance(name, str) else None
+
+
+def compose(factories: Sequence[NodeFactory], containers: Sequence[Sequence[str]]) -> list[list[int]]:
+    """The node processes: lists of factory indices, one list per process, in graph order (a
+    container where its first node is). Each group of ``containers`` is one process of the
+    factories declaring those names (in graph order); every other factory runs alone."""
+    where: dict[str, int] = {}
+    for g, group in enumerate(containers):
+        for name in group:
+            if name in where:
+                raise TransportError(f"node '{name}' is in two dds containers")
+            where[name] = g
+    groups: dict[Any, list[int]] = {}
+    for index, factory in enumerate(factories):
+        name = factory_node_name(factory)
+        key = ("container", where[name]) if name in where else ("alone", index)
+        groups.setdefault(key, []).append(index)
+    return sorted(groups.values())
+
+
 _FORKSERVER_STARTED = False
 
 
@@ -333,10 +379,7 @@ def _gather(children: list[_Child], kind: type[Hello] | type[Ready], settings: D
                 child = sentinels[item]
                 child.proc.join(0.5)
                 _read_reports(child)
-                raise TransportError(
-                    f"node '{child.name or '#%d' % child.index}' died during start-up "
-                    f"(exit code {child.proc.exitcode})"
-                )
+                raise TransportError(f"{child.label()} died during start-up (exit code {child.proc.exitcode})")
             child = pending[item]
             try:
                 message = child.conn.recv()
@@ -347,6 +390,7 @@ def _gather(children: list[_Child], kind: type[Hello] | type[Ready], settings: D
             if isinstance(message, kind):
                 if isinstance(message, Hello):
                     child.name, child.endpoints = message.name, message.endpoints
+                    child.nodes = message.nodes or (message.name,)
                 del pending[item]
 
 

@@ -1,5 +1,12 @@
-"""A node process of the dds transport: one participant, one node, one spin loop
-(:func:`_child_main` is its entry point; the launcher is :mod:`flexwing_ros.transport.dds.launcher`)."""
+"""A node process of the dds transport: one participant, its nodes (one, or several composed in
+one process, as a ROS 2 component container), one spin loop (:func:`_child_main` is its entry
+point; the launcher is :mod:`flexwing_ros.transport.dds.launcher`).
+
+Nodes composed in one process still talk over DDS topics: every sample is written to DDS (the
+launcher's recorder and the other processes read it there), and the process's own subscribers
+get the published message itself from an in-process FIFO queue, in inproc's order (one delivery
+per subscribing node, in build order). The process's DDS readers ignore its own writers
+(``IgnoreLocal.Process``), as rclcpp's intra-process delivery does, so nothing arrives twice."""
 
 from __future__ import annotations
 
@@ -7,6 +14,7 @@ import logging
 import multiprocessing.connection as mpc
 import os
 import signal
+import collections
 import struct
 import time
 import traceback
@@ -57,7 +65,7 @@ def clock_ns(data: bytes) -> int:
 
 
 class DdsContext:
-    """Context of a node process: one participant, one node, one spin loop."""
+    """Context of a node process: one participant, its nodes, one spin loop."""
 
     def __init__(self, settings: DdsSettings, parameters: dict[str, dict[str, Any]],
                  end_ns: int | None) -> None:
@@ -65,7 +73,7 @@ class DdsContext:
         self.parameters = parameters
         self.end_ns = end_ns
         self.part = Participant(settings)
-        self.slot: rt.NodeSlot | None = None
+        self.slots: list[rt.NodeSlot] = []
         self.writers: dict[str, Any] = {}
         self.write_qos: dict[str, QoSProfile] = {}
         self.readers: dict[str, tuple[Any, str]] = {}
@@ -73,20 +81,44 @@ class DdsContext:
         self.types: dict[str, str] = {CLOCK_TOPIC: CLOCK_TYPE}
         self.pub_counts: dict[str, int] = {}
         self.recv_counts: dict[str, int] = {}
+        # topic -> the nodes of this process that read it (as inproc routes: build order; every
+        # node on sim time reads /clock); what this process publishes there is delivered locally
+        self.routes: dict[str, list[rt.NodeSlot]] = {}
+        # the in-process deliveries: (node, topic, message, clock ns or None), FIFO
+        self.queue: collections.deque[tuple[rt.NodeSlot, str, Any, int | None]] = collections.deque()
         self.started = False
         self.end_reached = False
         self.current = rt.Current()
         self.filter: _WriterFilter | None = None  # set at start: drops other graphs' samples
+
+    @property
+    def slot(self) -> rt.NodeSlot | None:
+        """The process's first node (the only one unless nodes are composed)."""
+        return self.slots[0] if self.slots else None
+
+    def names(self) -> list[str]:
+        return [s.node.get_name() for s in self.slots]
 
     # --- Context protocol ---
     def parameters_for(self, node_name: str) -> dict[str, Any]:
         return self.parameters.get(node_name, {})
 
     def create_backend(self, node: Node) -> DdsContext:
-        if self.slot is not None:
-            raise TransportError("the dds transport runs one node per process")
-        self.slot = rt.NodeSlot(node)
+        if any(s.node.get_name() == node.get_name() for s in self.slots):
+            raise TransportError(f"two nodes are named {node.get_name()!r}")
+        slot = rt.NodeSlot(node)
+        self.slots.append(slot)
+        if node.get_clock().use_sim_time:
+            self._route(CLOCK_TOPIC, slot)
         return self
+
+    def _route(self, topic: str, slot: rt.NodeSlot) -> None:
+        targets = self.routes.setdefault(topic, [])
+        if slot not in targets:
+            targets.append(slot)
+
+    def _slot_of(self, node: Node) -> rt.NodeSlot:
+        return next(s for s in self.slots if s.node is node)
 
     # --- Backend protocol ---
     def add_publisher(self, pub: Publisher) -> None:
@@ -104,7 +136,9 @@ class DdsContext:
         typename = pub.typename
         topic = pub.topic_name
         node = pub.node
-        counts = self.pub_counts
+        counts, recv = self.pub_counts, self.recv_counts
+        routes = self.routes.setdefault(topic, [])  # filled in as subscriptions are made; same list
+        queue_append = self.queue.append
 
         def send(msg: Any) -> None:
             if not self.started:
@@ -120,14 +154,19 @@ class DdsContext:
             if ret < 0:
                 raise TransportError(f"DDS write on {topic} failed with code {ret}")
             counts[topic] += 1
+            if routes:  # read in this process: the message itself, no DDS round trip
+                recv[topic] += 1
+                for slot in routes:
+                    queue_append((slot, topic, msg, None))
 
         pub._send = send
 
     def add_subscription(self, sub: Subscription) -> None:
         rt.check_not_started(self.started, sub.node, "subscription")
         rt.check_topic_type(self.types, sub.topic_name, sub.typename, sub.node.get_name())
-        assert self.slot is not None
-        self.slot.add(sub)
+        slot = self._slot_of(sub.node)
+        slot.add(sub)
+        self._route(sub.topic_name, slot)
         self._ensure_reader(sub.topic_name, sub.typename, sub.qos)
 
     def add_timer(self, timer: Timer) -> None:
@@ -135,14 +174,14 @@ class DdsContext:
 
     def _ensure_reader(self, topic: str, typename: str, qos: QoSProfile) -> None:
         if topic not in self.readers:
-            self.readers[topic] = (self.part.reader(topic, typename, qos), typename)
+            # ignore_local: this process's own samples come through its queue (see the module)
+            self.readers[topic] = (self.part.reader(topic, typename, qos, ignore_local=True), typename)
             self.read_qos[topic] = qos
             self.recv_counts[topic] = 0
 
     # --- lifecycle ---
     def endpoints(self) -> dict[str, Any]:
-        assert self.slot is not None
-        if self.slot.node.get_clock().use_sim_time:
+        if any(s.node.get_clock().use_sim_time for s in self.slots):
             self._ensure_reader(CLOCK_TOPIC, CLOCK_TYPE, LOCKSTEP)
         return {
             "publishes": [(t, self.types[t], q) for t, q in self.write_qos.items()],
@@ -161,17 +200,20 @@ class DdsContext:
                 if time.monotonic() > deadline:
                     have = writer.get_publication_matched_status().current_count
                     raise TransportError(
-                        f"node '{self.slot.node.get_name()}': {topic} matched {have} of {count} "
+                        f"node '{'+'.join(self.names())}': {topic} matched {have} of {count} "
                         f"readers within {timeout:.0f} s"
                     )
                 time.sleep(0.01)
+
+    def _next_wall_deadline(self) -> int | None:
+        deadlines = [d for d in (s.next_wall_deadline() for s in self.slots) if d is not None]
+        return min(deadlines) if deadlines else None
 
     def spin(self, conn: mpc.Connection) -> None:
         """Execute until the launcher says stop (or disappears)."""
         from cyclonedds.core import ReadCondition, WaitSet
 
-        assert self.slot is not None
-        slot, current = self.slot, self.current
+        slots, current, queue = self.slots, self.current, self.queue
         mask = cyclone.any_sample_mask()
         waitset = WaitSet(self.part.dp)
         conditions = []
@@ -182,16 +224,16 @@ class DdsContext:
             cond = ReadCondition(reader, mask)
             waitset.attach(cond)
             conditions.append(cond)
-        readers = [(topic, cyclone.raw_take(reader), decoder(typename), reader)
+        readers = [(topic, cyclone.raw_take(reader), decoder(typename), reader, self.routes.get(topic, []))
                    for topic, (reader, typename) in self.readers.items()]
         filt = self.filter
         recv = self.recv_counts
-        # A node that needs /clock only for its clock (no subscription of its own, no sim
-        # timers) has it set from the sample's two fields: no message built per step.
+        # Nodes that need /clock only for their clock (no subscription to it, no sim timers)
+        # have it set from the sample's two fields: no message built per step.
         clock_only = CLOCK_TOPIC in self.readers and CLOCK_TOPIC not in wakers
-        clock = slot.node.get_clock()
         self.started = True
-        rt.call(slot.node, current, slot.node.start)
+        for slot in slots:  # in build order, as inproc; their publications queue up
+            rt.call(slot.node, current, slot.node.start)
         # Idle reports feed the launcher's quiescence test. They are sent once the process has
         # been idle for REPORT_AFTER, not after every batch: in a running lock-step graph each
         # node idles only briefly between messages, and a report per message would cost the
@@ -200,14 +242,17 @@ class DdsContext:
         heartbeat = min(1.0, self.settings.node_timeout / 4)  # s between "still working" notes
         said = time.monotonic()  # when the launcher last heard from this process
         checked = said  # when the pipe was last looked at
+        monotonic = time.monotonic
+        popleft = queue.popleft
         while True:
-            deadline = slot.next_wall_deadline()
-            wait_ns = REPORT_AFTER_NS if dirty else 20_000_000
-            if deadline is not None:
-                wait_ns = max(0, min(wait_ns, deadline - time.time_ns()))
-            waitset.wait(wait_ns)
+            deadline = self._next_wall_deadline()
+            if not queue:
+                wait_ns = REPORT_AFTER_NS if dirty else 20_000_000
+                if deadline is not None:
+                    wait_ns = max(0, min(wait_ns, deadline - time.time_ns()))
+                waitset.wait(wait_ns)
             batch = []
-            for topic, take, decode, reader in readers:
+            for topic, take, decode, reader, routes in readers:
                 got = take(mask, 64)
                 if isinstance(got, int):
                     raise TransportError(f"DDS take on {topic} failed with code {got}")
@@ -216,78 +261,98 @@ class DdsContext:
                         continue
                     if filt is not None and filt.foreign(topic, reader, info.publication_handle):
                         continue  # another graph's sample (see _DomainWatch)
-                    batch.append((info.source_timestamp, topic != CLOCK_TOPIC, topic, decode, data))
-            worked = bool(batch)
+                    batch.append((info.source_timestamp, topic != CLOCK_TOPIC, topic, decode, data, routes))
+            worked = bool(batch) or bool(queue)
             timer_due = deadline is not None and time.time_ns() >= deadline
-            if (worked or timer_due) and (not dirty or time.monotonic() - said > heartbeat):
+            if (worked or timer_due) and (not dirty or monotonic() - said > heartbeat):
                 # Leaving a reported idle: say so first, so that a callback running longer than
                 # the launcher's stall timeout is not mistaken for a stalled graph. Working on
                 # without an idle moment: say so now and then, so the launcher's node_timeout
                 # measures one callback, not a run of them.
                 conn.send(Busy())
-                said = time.monotonic()
+                said = monotonic()
             if batch:
-                # Within one wake-up, deliver in publication sim-time order, /clock first on ties.
+                # Within one wake-up, deliver in publication sim-time order, /clock first on ties;
+                # after what this process has queued itself (FIFO).
                 batch.sort(key=lambda item: item[:2])
-                for _, _, topic, decode, data in batch:
+                for _, _, topic, decode, data, routes in batch:
                     recv[topic] += 1
                     if clock_only and topic == CLOCK_TOPIC:
                         now = clock_ns(data)
+                        for slot in routes:
+                            queue.append((slot, topic, None, now))
+                        continue
+                    msg = decode(data)
+                    for slot in routes:
+                        queue.append((slot, topic, msg, None))
+            # Run the queue, the deliveries it causes included, for at most PIPE_CHECK_S at a
+            # time: composed nodes of a lock-step loop keep it full for the whole run, and the
+            # heartbeat, the pipe and the DDS readers must still be looked at.
+            if queue:
+                until = monotonic() + PIPE_CHECK_S
+                while queue:
+                    slot, topic, msg, now = popleft()
+                    if now is None:
+                        slot.deliver(topic, msg, current)
+                    else:
+                        clock = slot.node.get_clock()
                         if now > clock.now().nanoseconds:
                             clock._set(now)
-                        continue
-                    slot.deliver(topic, decode(data), current)
+                    if monotonic() > until:
+                        break
             if timer_due:
-                slot.fire_wall_timers(time.time_ns(), current)
+                wall_now = time.time_ns()
+                for slot in slots:
+                    slot.fire_wall_timers(wall_now, current)
                 worked = True
-            if worked:
+            if worked or queue:
                 dirty = True
             elif dirty:
                 self._report(conn)
-                said = time.monotonic()
+                said = monotonic()
                 dirty = False
             # The pipe (Stop, or a launcher gone) is looked at when idle, or every
             # PIPE_CHECK_S while working: a poll per wake-up cost as much as the take.
-            if not worked or time.monotonic() - checked > PIPE_CHECK_S:
-                checked = time.monotonic()
+            if not worked or monotonic() - checked > PIPE_CHECK_S:
+                checked = monotonic()
                 if conn.poll() and isinstance(conn.recv(), Stop):
                     self._report(conn)  # final counts and clock for the launcher's result
                     return
 
     def _wakers(self) -> set[str]:
-        """The topics whose samples wake this process. /clock only when the node reads it itself
+        """The topics whose samples wake this process. /clock only when a node reads it itself
         or has sim-time timers: a node that needs /clock only for its clock (every sim-time
         node) takes it when another sample wakes it, and before it reports idle. Every /clock
         waking every node process (seven on the tunnel graph) cost a wake-up each per step.
         /clock t_n still reaches the node before the samples stamped after it: a wake-up takes
         every reader and delivers in stamp order, /clock first on ties."""
-        assert self.slot is not None
-        node = self.slot.node
         topics = set(self.readers)
-        if CLOCK_TOPIC not in self.slot.by_topic and not node.timers:
+        if not any(CLOCK_TOPIC in s.by_topic or (s.node.get_clock().use_sim_time and s.node.timers)
+                   for s in self.slots):
             topics.discard(CLOCK_TOPIC)
         return topics
 
     def _report(self, conn: mpc.Connection) -> None:
-        """Tell the launcher this process is idle, with its counts and its node's clock."""
-        assert self.slot is not None
+        """Tell the launcher this process is idle, with its counts and its nodes' clock."""
+        nodes = [s.node for s in self.slots]
         conn.send(Idle(published=dict(self.pub_counts), received=dict(self.recv_counts),
                        timers=self._timers_pending(), ended=self.end_reached,
-                       clock_ns=rt.node_time_ns(self.slot.node), pacing=rt.pacing_report([self.slot.node])))
+                       clock_ns=max((rt.node_time_ns(n) for n in nodes), default=0),
+                       pacing=rt.pacing_report(nodes)))
 
     def _timers_pending(self) -> bool:
-        assert self.slot is not None
-        return self.slot.next_wall_deadline() is not None
+        return self._next_wall_deadline() is not None
 
     def close(self) -> None:
-        if self.slot is not None:
-            self.slot.node.destroy_node()
+        for slot in self.slots:
+            slot.node.destroy_node()
 
 
-def _child_main(factory: NodeFactory, index: int, settings: DdsSettings,
+def _child_main(factories: list[NodeFactory], index: int, settings: DdsSettings,
                 parameters: dict[str, dict[str, Any]], end_ns: int | None,
                 conn: mpc.Connection) -> None:
-    """Entry point of a node process."""
+    """Entry point of a node process: builds its nodes (one per factory, in order) and spins.
+    ``index``: the graph position of its first factory (names a node that failed to build)."""
     # The launcher owns SIGINT and SIGTERM (a terminal's ^C and `timeout` signal the whole
     # process group): it stops every child in order and reports the sim time. A child whose
     # launcher is gone notices its closed pipe and exits.
@@ -297,9 +362,11 @@ def _child_main(factory: NodeFactory, index: int, settings: DdsSettings,
     ctx: DdsContext | None = None
     try:
         ctx = DdsContext(settings, parameters, end_ns)
-        node = factory(ctx)
-        _name_process(node.get_name())
-        conn.send(Hello(node.get_name(), ctx.endpoints()))
+        for factory in factories:
+            factory(ctx)
+        names = ctx.names()
+        _name_process(names)
+        conn.send(Hello(names[0] if len(names) == 1 else "+".join(names), ctx.endpoints(), tuple(names)))
         expect = conn.recv()
         if not isinstance(expect, Expect):
             return
@@ -318,7 +385,7 @@ def _child_main(factory: NodeFactory, index: int, settings: DdsSettings,
     except (EOFError, BrokenPipeError):
         os._exit(1)  # the launcher is gone: nothing to report to
     except BaseException as exc:  # noqa: BLE001 - reported to the launcher, then exit non-zero
-        name = ctx.slot.node.get_name() if ctx and ctx.slot else f"#{index}"
+        name = ctx.names()[-1] if ctx and ctx.slots else f"#{index}"
         detail = "".join(traceback.format_exception_only(type(exc), exc)).strip()
         frame = traceback.extract_tb(exc.__traceback__)[-1] if exc.__traceback__ else None
         if frame is not None:
@@ -338,12 +405,19 @@ def _child_main(factory: NodeFactory, index: int, settings: DdsSettings,
 PROCESS_PREFIX = "fw-"
 
 
-def _name_process(node_name: str) -> None:
-    """Name this process after its node (Linux keeps 15 characters), so that `ps`, `top` and
-    `kill` find it: every node process otherwise shows as the forkserver's python."""
+def process_name(node_names: list[str]) -> str:
+    """A node process's name: ``fw-<node>``, or ``fw-<first node>+<how many more>`` for nodes
+    composed in one process (Linux keeps 15 characters)."""
+    more = f"+{len(node_names) - 1}" if len(node_names) > 1 else ""
+    return (PROCESS_PREFIX + node_names[0])[:15 - len(more)] + more
+
+
+def _name_process(node_names: list[str]) -> None:
+    """Name this process after its node(s), so that `ps`, `top` and `kill` find it: every node
+    process otherwise shows as the forkserver's python."""
     try:
         with open("/proc/self/comm", "w") as comm:
-            comm.write((PROCESS_PREFIX + node_name)[:15])
+            comm.write(process_name(node_names))
     except OSError:
         pass  # not Linux: the name is a convenience
 

@@ -2,7 +2,7 @@
 
 A child's life, in messages::
 
-    child -> launcher   Hello(name, endpoints)     its node is built
+    child -> launcher   Hello(name, endpoints, nodes)  its node(s) built
     launcher -> child   Expect(readers)            readers each of its topics must match
     child -> launcher   Ready()                    its writers have matched them
     launcher -> child   Start(ours, topics)        start the node and spin
@@ -20,11 +20,13 @@ from typing import Any, NamedTuple, Union
 
 
 class Hello(NamedTuple):
-    """The child built its node: its name, and its endpoints (``publishes`` and ``subscribes``:
-    lists of (topic, typename, QoSProfile); ``writer_guids``: its writers' GUIDs)."""
+    """The child built its node(s): its name (the node's, or theirs joined by "+"), its endpoints
+    (``publishes`` and ``subscribes``: lists of (topic, typename, QoSProfile), one entry per
+    topic for the whole process; ``writer_guids``: its writers' GUIDs), and its nodes' names."""
 
     name: str
     endpoints: dict[str, Any]
+    nodes: tuple[str, ...] = ()
 
 
 class Expect(NamedTuple):

@@ -48,6 +48,14 @@ class DdsSettings:
             its cores they fall behind the loop without bound, and a node that joins an
             observer's topic with a loop topic in a bounded queue (an ExactTimeSynchronizer,
             100 stamps) then drops stamps (the toy graph's fusion did at load 25 on 2 cores).
+        containers: groups of node names, each group composed in one process (a ROS 2
+            component container): its nodes keep their names and endpoints and talk over the
+            same DDS topics (every sample is still written to DDS, so the recorder and a ROS 2
+            tool see them all), and a sample one of them publishes reaches the others of the
+            process as the message itself, in inproc's order, without a DDS round trip.
+            A node is found by its factory's ``node_name`` (an attribute of the factory, or of
+            the class a ``functools.partial`` wraps); names no factory declares are ignored,
+            and every node in no group runs in a process of its own (the default: all).
     """
 
     domain_id: int | None = None
@@ -64,6 +72,7 @@ class DdsSettings:
     trace_file: str | None = None
     blas_threads: int = 1
     observer_nice: int = 0
+    containers: tuple[tuple[str, ...], ...] = ()
 
     def resolved_domain(self) -> int:
         if self.domain_id is not None:
@@ -114,7 +123,7 @@ def cyclonedds_xml(settings: DdsSettings) -> str:
     )
 
 
-def dds_qos(qos: QoSProfile) -> Any:
+def dds_qos(qos: QoSProfile, ignore_local: bool = False) -> Any:
     from cyclonedds.qos import Policy, Qos
     from cyclonedds.util import duration
 
@@ -127,6 +136,8 @@ def dds_qos(qos: QoSProfile) -> Any:
         # As rmw_cyclonedds: XCDR1 only, so ROS 2 peers on any DDS accept the samples.
         Policy.DataRepresentation(use_cdrv0_representation=True),
     ]
+    if ignore_local:
+        policies.append(Policy.IgnoreLocal.Process)
     return Qos(*policies)
 
 
@@ -175,7 +186,9 @@ class Participant:
 
         return DataWriter(self.dp, self.topic(topic, typename), dds_qos(qos))
 
-    def reader(self, topic: str, typename: str, qos: QoSProfile) -> Any:
+    def reader(self, topic: str, typename: str, qos: QoSProfile, ignore_local: bool = False) -> Any:
+        """``ignore_local``: the reader does not match this process's writers (their samples
+        are delivered in the process: see :mod:`flexwing_ros.transport.dds.node`)."""
         from cyclonedds.sub import DataReader
 
-        return DataReader(self.dp, self.topic(topic, typename), dds_qos(qos))
+        return DataReader(self.dp, self.topic(topic, typename), dds_qos(qos, ignore_local))
