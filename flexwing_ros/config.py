@@ -34,7 +34,7 @@ import yaml
 from flexwing_ros.core.aero.settings import UVLMConfig
 from flexwing_ros.core.rig.settings import Adxl345Settings, FbgSettings, GustSettings, SdtSettings, ServoSettings
 from flexwing_ros.errors import ConfigError
-from flexwing_ros.names import TRANSPORTS
+from flexwing_ros.names import DDS_CONTAINERS, TRANSPORTS, TUNNEL_NODES
 
 Check = Callable[[Any], "str | None"]
 
@@ -449,6 +449,19 @@ class SdtConfig:
     output_stations: int = opt(core_default(SdtSettings, "output_stations"), "number of equally spaced output stations root to tip", at_least(2), at_most(SDT_STATIONS_MAX, "every /sdt/shape message (one per FBG scan) carries 8 float64 per station"))
 
 
+def node_groups(v: Any) -> str | None:
+    """Groups of tunnel node names, each name in one group at most."""
+    names = [n for group in v for n in group]
+    unknown = [n for n in names if n not in TUNNEL_NODES]
+    if unknown:
+        return f"groups of the tunnel's node names ({', '.join(TUNNEL_NODES)}), not {unknown[0]!r}"
+    twice = sorted({n for n in names if names.count(n) > 1})
+    return f"each node in one group at most ({twice[0]!r} is in two)" if twice else None
+
+
+_meta(node_groups, items={"type": "array", "items": {"enum": list(TUNNEL_NODES)}})
+
+
 @dataclass(frozen=True)
 class DdsConfig:
     """The dds transport (Cyclone DDS). Discovery stays on loopback unless ``peers`` are named."""
@@ -457,6 +470,7 @@ class DdsConfig:
     peers: tuple[str, ...] = opt((), "addresses of other hosts to discover (unicast); empty = loopback only", at_most_items(PEERS_MAX, "each peer is polled by discovery"))
     interface: str | None = opt(None, "network interface (name or address) to use with peers")
     node_timeout: float = opt(30.0, "s of wall time a node may stay busy on one step (since its last report) before the run fails, naming it", positive)
+    containers: tuple[tuple[str, ...], ...] = opt(DDS_CONTAINERS, "groups of nodes composed in one process each (a ROS 2 component container: same names, topics and bag); a node in no group runs alone; [] = a process per node. Default: the coupled loop in one process, the instruments and the view in another (docs/transports.md)", node_groups)
 
 
 @dataclass(frozen=True)

@@ -53,8 +53,26 @@ def node_classes(cfg: Config) -> list[type]:
 
 
 def node_factories(cfg: Config) -> list[Callable[[Any], Any]]:
-    """Picklable factories ``factory(context) -> Node`` (dds runs each in its own process)."""
-    return [functools.partial(cls, cfg=cfg) for cls in node_classes(cfg)]
+    """Picklable factories ``factory(context) -> Node`` (dds runs each in its own process, or
+    composes them as ``run.dds.containers`` says: each declares its node's name for that)."""
+    factories = []
+    for cls, name in zip(node_classes(cfg), _node_names(cfg)):
+        factory = functools.partial(cls, cfg=cfg)
+        factory.node_name = name  # type: ignore[attr-defined]
+        factories.append(factory)
+    return factories
+
+
+def _node_names(cfg: Config) -> list[str]:
+    """The names of ``node_classes(cfg)``, in the same order (the dds launcher checks them)."""
+    names = ["tunnel"] + (["gust_generator", "aero"] if cfg.aero is not None else []) + ["structure"]
+    if cfg.sensors is not None and cfg.sensors.fbg is not None:
+        names += ["fbg_interrogator", "sdt"]
+    if cfg.sensors is not None and cfg.sensors.adxl345 is not None:
+        names.append("adxl345")
+    if cfg.viz.enabled:
+        names.append("viz")
+    return names
 
 
 def check_transport(transport: str) -> None:
