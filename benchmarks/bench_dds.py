@@ -1,7 +1,7 @@
 """The dds transport's own cost per lock step: the tunnel graph with trivial callbacks.
 
     .venv/bin/python benchmarks/bench_dds.py [--duration 2] [--no-rig] [--repeat 3] [--profile DIR]
-        [--no-ahead] [--physics]
+        [--no-ahead] [--physics] [--containers config|none]
 
 Runs the tunnel graph's topology (docs/graph.md) with every node but the tunnel replaced by one
 that republishes a real message of the default tunnel test (taken from a short inproc run of
@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import dataclasses
 import functools
 import os
 import platform
@@ -87,10 +88,36 @@ def _mark() -> tuple[float, int, int]:
 
 def _note_cpu(directory: str | None, name: str, since: tuple[float, int, int]) -> None:
     """Leave this process's CPU time (user + system, every thread) and wake-ups since start()
-    in directory/name.cpu."""
+    in directory/<pid>-<name>.cpu (nodes composed in one process each leave the process's)."""
     if directory:
         now = _mark()
-        Path(directory, f"{name}.cpu").write_text(repr(tuple(b - a for a, b in zip(since, now))))
+        Path(directory, f"{os.getpid()}-{name}.cpu").write_text(repr(tuple(b - a for a, b in zip(since, now))))
+
+
+def per_process(directory: Path) -> dict[str, tuple]:
+    """The .cpu files of a run, one entry per process: its nodes' names joined by "+" -> the
+    largest figures its nodes noted (the first node started first, so it saw the most)."""
+    procs: dict[str, dict[str, tuple]] = {}
+    for f in sorted(directory.glob("*.cpu")):
+        pid, name = f.stem.split("-", 1)
+        procs.setdefault(pid, {})[name] = ast.literal_eval(f.read_text())
+    return {"+".join(nodes): tuple(max(v) for v in zip(*nodes.values())) for nodes in procs.values()}
+
+
+def with_containers(cfg: Any, choice: str) -> Any:
+    """``cfg`` with ``run.dds.containers`` as ``--containers`` says: "config" keeps it, "none"
+    runs every node alone."""
+    import dataclasses
+
+    if choice == "config":
+        return cfg
+    dds = dataclasses.replace(cfg.run.dds, containers=())
+    return dataclasses.replace(cfg, run=dataclasses.replace(cfg.run, dds=dds))
+
+
+def _named(factory: Any, name: str) -> Any:
+    factory.node_name = name  # composed as run.dds.containers says
+    return factory
 
 
 class Tunnel(TunnelNode):
@@ -163,11 +190,13 @@ class Echo(Node):
             self._publish(step, _stamp_ns(first))
 
     def _publish(self, step: int, stamp_ns: int) -> None:
+        # a new message each time (a shallow copy): a published message is never mutated, since
+        # nodes composed in one process receive the object itself
         for topic, (_, msg) in self.templates.items():
-            msg.header.stamp = msgs.time_msg(stamp_ns * 1e-9)
+            fields: dict[str, Any] = {"header": dataclasses.replace(msg.header, stamp=msgs.time_msg(stamp_ns * 1e-9))}
             if hasattr(msg, "step"):
-                msg.step = step
-            self.pubs[topic].publish(msg)
+                fields["step"] = step
+            self.pubs[topic].publish(dataclasses.replace(msg, **fields))
 
     def destroy_node(self) -> None:
         _note_cpu(self.cpu_dir, self.get_name(), self.cpu0)
@@ -197,9 +226,9 @@ def floor_factories(cfg: Any, templates: dict[str, tuple[str, bytes]], types: di
                     profile: str | None, cpu_dir: str | None = None, ahead: bool = True) -> list[Any]:
     nodes = dict(FLOOR, **(RIG if rig else {}))
     steps = int(round(cfg.run.duration / cfg.run.dt))
-    return [functools.partial(Tunnel, cfg=cfg, cpu_dir=cpu_dir)] + [
-        functools.partial(Echo, name=name, triggers=trig, outputs=outs, templates=templates, types=types,
-                          dt=cfg.run.dt, profile=profile, cpu_dir=cpu_dir, ahead=ahead, steps=steps)
+    return [_named(functools.partial(Tunnel, cfg=cfg, cpu_dir=cpu_dir), "tunnel")] + [
+        _named(functools.partial(Echo, name=name, triggers=trig, outputs=outs, templates=templates, types=types,
+                                 dt=cfg.run.dt, profile=profile, cpu_dir=cpu_dir, ahead=ahead, steps=steps), name)
         for name, (trig, outs) in nodes.items()]
 
 
@@ -288,7 +317,7 @@ def timed_node(context: Any, cls: type, cfg: Any, cpu_dir: str) -> Any:
 
     def destroyed() -> None:
         now = _mark()
-        Path(cpu_dir, f"{node.get_name()}.cpu").write_text(
+        Path(cpu_dir, f"{os.getpid()}-{node.get_name()}.cpu").write_text(
             repr((spent[0],) + tuple(b - a for a, b in zip(marks[0], now))))
         destroy()
 
@@ -299,7 +328,7 @@ def timed_node(context: Any, cls: type, cfg: Any, cpu_dir: str) -> Any:
 def physics(cfg: Any, repeat: int, tmp: Path) -> None:
     """The real tunnel graph on dds: ms per step, and per node its step callback's time and its
     process's CPU per step (what the floor adds to is the transport)."""
-    from flexwing_ros.tunnel_graph import node_classes
+    from flexwing_ros.tunnel_graph import _node_names, node_classes
 
     print(f"dds, the default tunnel graph (real nodes), {cfg.run.duration:g} s simulated at dt {cfg.run.dt:g} s, "
           f"{repeat} runs:")
@@ -307,20 +336,27 @@ def physics(cfg: Any, repeat: int, tmp: Path) -> None:
     for rep in range(repeat):
         cpu_dir = tmp / f"phys-{rep}"
         cpu_dir.mkdir()
-        factories = [functools.partial(timed_node, cls=cls, cfg=cfg, cpu_dir=str(cpu_dir)) for cls in node_classes(cfg)]
+        factories = [_named(functools.partial(timed_node, cls=cls, cfg=cfg, cpu_dir=str(cpu_dir)), name)
+                     for cls, name in zip(node_classes(cfg), _node_names(cfg))]
         # the real nodes build their models before they say hello: minutes on a host loaded far
         # beyond its cores (the step figures start after the set-up)
         result, steps, counts, launcher_cpu = run_floor(cfg, factories, tmp / f"phys-bag-{rep}", start_timeout=600)
         steps = max(steps, 1)
         ms = 1e3 * result.wall_time / steps
         per_step.append(ms)
-        marks = {f.stem: ast.literal_eval(f.read_text()) for f in cpu_dir.glob("*.cpu")}
+        callbacks = {f.stem.split("-", 1)[1]: ast.literal_eval(f.read_text())[0] for f in cpu_dir.glob("*.cpu")}
+        procs = per_process(cpu_dir)
         print(f"  run {rep}: {steps} steps, {ms:.3f} ms/step, RTF {cfg.run.dt * 1e3 / ms:.2f}  "
               f"(load {os.getloadavg()[0]:.2f})")
-        print(f"    {'node':18s} {'callback':>9s} {'process CPU':>12s}  ms/step")
-        for name, m in sorted(marks.items(), key=lambda kv: -kv[1][1]):
-            print(f"    {name:18s} {1e3 * m[0] / steps:9.3f} {1e3 * m[1] / steps:12.3f}")
-        print(f"    {'launcher (bag)':18s} {'':9s} {1e3 * launcher_cpu / steps:12.3f}")
+        print(f"    {'node':18s} {'callback':>9s}  ms/step")
+        for name, spent in sorted(callbacks.items(), key=lambda kv: -kv[1]):
+            print(f"    {name:18s} {1e3 * spent / steps:9.3f}")
+        print(f"    {'process':45s} {'CPU':>7s}  ms/step")
+        for name, m in sorted(procs.items(), key=lambda kv: -kv[1][1]):
+            print(f"    {name:45s} {1e3 * m[1] / steps:7.3f}")
+        print(f"    {'launcher (bag)':45s} {1e3 * launcher_cpu / steps:7.3f}")
+        total = sum(m[1] for m in procs.values()) + launcher_cpu
+        print(f"    {'all processes':45s} {1e3 * total / steps:7.3f}")
     best, median = min(per_step), statistics.median(per_step)
     print(f"dds tunnel graph: best {best:.3f} ms/step (RTF {cfg.run.dt * 1e3 / best:.2f}), "
           f"median {median:.3f} ms/step (RTF {cfg.run.dt * 1e3 / median:.2f})")
@@ -339,11 +375,14 @@ def main() -> None:
     ap.add_argument("--profile", metavar="DIR", help="cProfile every node process into DIR/<node>.prof")
     ap.add_argument("--physics", action="store_true",
                     help="also the real tunnel graph: per node, its step callback and its process's CPU per step")
+    ap.add_argument("--containers", choices=("config", "none"), default="config",
+                    help="compose the nodes as the config's run.dds.containers says (default), or run each alone")
     ap.add_argument("--no-ahead", action="store_true",
                     help="the gust echo publishes step n on /clock t_n (the chain before the pipelined gust)")
     args = ap.parse_args()
     cfg = load_config(args.config)
     cfg = dataclasses.replace(cfg, run=dataclasses.replace(cfg.run, duration=args.duration))
+    cfg = with_containers(cfg, args.containers)
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, python {platform.python_version()}")
     tmp = Path(tempfile.mkdtemp())
     try:
@@ -353,7 +392,8 @@ def main() -> None:
             profile = str(Path(args.profile).resolve())
             os.makedirs(profile, exist_ok=True)
         label = ("coupled chain only" if args.no_rig else "coupled chain + rig") + (
-            ", gust at t_n" if args.no_ahead else ", gust one step ahead")
+            ", gust at t_n" if args.no_ahead else ", gust one step ahead") + (
+            f", containers {[list(g) for g in cfg.run.dds.containers]}" if cfg.run.dds.containers else ", a process per node")
         print(f"dds floor ({label}, trivial callbacks), {args.duration:g} s simulated at dt {cfg.run.dt:g} s, "
               f"{args.repeat} runs:")
         per_step, cpu_per_step = [], []
@@ -369,7 +409,7 @@ def main() -> None:
             per_step.append(ms)
             # CPU per step of every process: the node processes from their start() to their end,
             # the launcher's (recording, every thread) from its first recorded message to its last
-            marks = {f.stem: ast.literal_eval(f.read_text()) for f in cpu_dir.glob("*.cpu")}
+            marks = per_process(cpu_dir)
             cpu = {name: m[0] for name, m in marks.items()}
             cpu["launcher"] = launcher_cpu
             main_wakes = sum(m[1] for m in marks.values()) / steps

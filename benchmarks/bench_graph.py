@@ -35,6 +35,7 @@ import platform
 import shutil
 import tempfile
 from pathlib import Path
+from typing import Any
 
 from flexwing_ros.config import load_config
 from flexwing_ros.tunnel_graph import run_tunnel
@@ -289,11 +290,44 @@ def paced(config: str, duration: float) -> None:
           f"{s.overruns} steps later than {1e3 * cfg.run.dt:g} ms, worst lag {1e3 * (s.worst_lag_s or 0.0):.3f} ms")
 
 
+def dds_runs(cfg: Any, args: Any, tmp: Path, inproc: Any) -> None:
+    """The tunnel test on dds in each process layout of --dds-containers, interleaved, best of
+    --repeat each (wall time: the figure needs an idle machine; the load is printed)."""
+    import dataclasses
+
+    from flexwing_ros.tunnel_graph import run_tunnel
+
+    layouts = {}
+    for name in args.dds_containers:
+        if name not in ("config", "none"):
+            raise SystemExit(f"--dds-containers: expected config or none, got {name!r}")
+        dds = cfg.run.dds if name == "config" else dataclasses.replace(cfg.run.dds, containers=())
+        layouts[name] = dataclasses.replace(cfg, run=dataclasses.replace(cfg.run, dds=dds))
+    best: dict[str, Any] = {}
+    for rep in range(max(1, args.repeat)):
+        for name, layout in layouts.items():
+            d = run_tunnel(layout, tmp / f"dds-{name}-{rep}", duration=args.duration, transport="dds")
+            what = ([list(g) for g in layout.run.dds.containers] if layout.run.dds.containers
+                    else "a process per node")
+            print(f"\ndds ({name}: {what}): {d.steps} steps in {d.wall_time:.2f} s -> "
+                  f"{1e3 * d.wall_time / d.steps:.2f} ms/step, real-time factor {d.realtime_factor:.3f} "
+                  f"(set-up incl. process start {d.setup_time:.2f} s)  (load {os.getloadavg()[0]:.2f})", flush=True)
+            if name not in best or d.wall_time / d.steps < best[name].wall_time / best[name].steps:
+                best[name] = d
+    for name, d in best.items():
+        print(f"dds ({name}), best of {max(1, args.repeat)}: {1e3 * d.wall_time / d.steps:.2f} ms/step, "
+              f"real-time factor {d.realtime_factor:.3f}; dds / inproc wall time per step: "
+              f"{(d.wall_time / d.steps) / (inproc.wall_time / inproc.steps):.2f}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--config", default="config/meng2021.yaml")
     ap.add_argument("--duration", type=float, default=1.0)
     ap.add_argument("--dds", action="store_true", help="also run on dds")
+    ap.add_argument("--dds-containers", type=lambda v: v.split(","), default=["config"],
+                    help="dds process layouts to measure, e.g. config,none: the config's run.dds.containers, "
+                         "or a process per node (interleaved, --repeat runs each, best kept)")
     ap.add_argument("--threads", type=lambda v: [int(x) for x in v.split(",")], default=[1, 2],
                     help="inproc executor threads to measure, e.g. 1,2 (run.inproc_threads)")
     ap.add_argument("--repeat", type=int, default=1, help="interleaved runs per thread count (best kept)")
@@ -383,10 +417,7 @@ def main() -> None:
         if not args.no_startup:
             startup(args.config)
         if args.dds:
-            d = run_tunnel(cfg, tmp / "dds", duration=args.duration, transport="dds")
-            print(f"\ndds: {d.steps} steps in {d.wall_time:.2f} s -> {1e3 * d.wall_time / d.steps:.2f} ms/step, "
-                  f"real-time factor {d.realtime_factor:.3f} (set-up incl. process start {d.setup_time:.2f} s)")
-            print(f"dds / inproc ({args.threads[-1]} thread(s)) wall time per step: {d.wall_time / s.wall_time:.2f}")
+            dds_runs(cfg, args, tmp, s)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 

@@ -186,12 +186,20 @@ def descendants_named(root: int) -> dict[str, int]:
     return found
 
 
+LOOP = "nodes 'tunnel', 'gust_generator', 'aero', 'structure' (one process) have"
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("node", ["aero", "sdt"])
-def test_flexwing_run_fails_in_one_line_when_a_node_process_is_stopped(tmp_path, line_reader, node):
-    """SIGSTOP on the aero node (in the lock step: the graph waits for it) or on the SDT (a sink:
-    the graph goes on without it): beyond run.dds.node_timeout the run fails naming the node
-    and the sim time, exit 1 (the graph failed, not the user's input), the bag closed."""
+@pytest.mark.parametrize("process, containers, named", [
+    ("tunnel+3", None, LOOP),  # the default: the coupled loop composed in one process
+    ("sdt", "[]", "node 'sdt' has"),  # a process per node
+])
+def test_flexwing_run_fails_in_one_line_when_a_node_process_is_stopped(tmp_path, line_reader, process, containers,
+                                                                       named):
+    """SIGSTOP on the process of the aero node (in the lock step: the graph waits for it; by
+    default it runs the whole coupled loop) or on the SDT's own (a sink: the graph goes on
+    without it): beyond run.dds.node_timeout the run fails naming the process's node(s) and the
+    sim time, exit 1 (the graph failed, not the user's input), the bag closed."""
     import json
     import select
     import subprocess
@@ -202,7 +210,8 @@ def test_flexwing_run_fails_in_one_line_when_a_node_process_is_stopped(tmp_path,
     small = HERE.parent / "nodes" / "small.yaml"
     cfg = tmp_path / "hang.yaml"
     cfg.write_text(small.read_text().replace("run: {duration: 0.04, dt: 0.002, seed: 3}",
-                                             "run: {duration: 30.0, dt: 0.002, seed: 3, dds: {node_timeout: 2}}"))
+                                             "run: {duration: 30.0, dt: 0.002, seed: 3, dds: {node_timeout: 2"
+                                             + (f", containers: {containers}" if containers else "") + "}}"))
     out = tmp_path / "bag"
     proc = subprocess.Popen([str(Path(sys.executable).parent / "flexwing"), "run", str(cfg), "--transport", "dds",
                              "--out", str(out), "--json", str(tmp_path / "s.json")],
@@ -220,7 +229,7 @@ def test_flexwing_run_fails_in_one_line_when_a_node_process_is_stopped(tmp_path,
             if line.startswith("sim ") and float(line.split()[1]) > 0:
                 break
         pids = descendants_named(proc.pid)
-        stopped = pids[node]
+        stopped = pids[process]
         os.kill(stopped, signal.SIGSTOP)
         _, err = proc.communicate(timeout=60)
     finally:
@@ -235,7 +244,7 @@ def test_flexwing_run_fails_in_one_line_when_a_node_process_is_stopped(tmp_path,
     assert proc.returncode == 1, err
     lines = err.strip().splitlines()
     assert "Traceback" not in err
-    assert lines[-1].startswith(f"flexwing: error: node '{node}' has not answered for 2.") and "at sim time" in lines[-1]
+    assert lines[-1].startswith(f"flexwing: error: {named} not answered for 2.") and "at sim time" in lines[-1]
     assert lines[-2].startswith("stopped after ") and "is closed and holds" in lines[-2]
     assert bag_info(out).message_count == json.loads((tmp_path / "s.json").read_text())["messages"] > 0
     for pid in pids.values():  # every node process is gone

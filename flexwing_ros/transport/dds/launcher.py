@@ -298,7 +298,7 @@ class Launcher:
         pacing = next((c.status.pacing for c in self.children if c.status and c.status.pacing), None)
         return GraphResult(
             transport="dds", reason=reason, sim_time=self.sim_ns * 1e-9, wall_time=wall,
-            published=published, delivered=delivered, nodes=tuple(c.name for c in self.children),
+            published=published, delivered=delivered, nodes=tuple(n for c in self.children for n in c.nodes),
             pacing=pacing,
         )
 
