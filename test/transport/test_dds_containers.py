@@ -47,7 +47,7 @@ def test_compose_groups_factories_by_their_declared_names() -> None:
         compose(f, (("clock",), ("clock", "solver")))
     assert process_name(["aero"]) == "fw-aero"
     assert process_name(["tunnel", "gust_generator", "aero", "structure"]) == "fw-tunnel+3"
-    assert process_name(["fbg_interrogator", "sdt"]) == "fw-fbg_interro+1"  # Linux keeps 15 characters
+    assert process_name(["fbg_interrogator", "sdt"]) == "fw-fbg_interr+1"  # Linux keeps 15 characters
 
 
 @pytest.mark.slow
