@@ -69,12 +69,17 @@ def test_clock_wakes_only_nodes_that_read_it_or_have_timers() -> None:
 
     ctx = DdsContext.__new__(DdsContext)
     ctx.readers = {"/clock": None, "/wing/state": None}
-    ctx.slot = _Slot({"/wing/state": []}, [])
+    ctx.slots = [_Slot({"/wing/state": []}, [])]
     assert ctx._wakers() == {"/wing/state"}  # an instrument: its clock comes with its samples
-    ctx.slot = _Slot({"/wing/state": [], "/clock": []}, [])
+    ctx.slots = [_Slot({"/wing/state": [], "/clock": []}, [])]
     assert ctx._wakers() == {"/wing/state", "/clock"}  # it subscribed /clock itself
-    ctx.slot = _Slot({"/wing/state": []}, ["a sim-time timer"])
+    ctx.slots = [_Slot({"/wing/state": []}, ["a sim-time timer"])]
     assert ctx._wakers() == {"/wing/state", "/clock"}  # its timers fire on /clock
+    # nodes composed in one process: /clock wakes it when any of them needs it
+    ctx.slots = [_Slot({"/wing/state": []}, []), _Slot({"/wing/state": []}, [])]
+    assert ctx._wakers() == {"/wing/state"}
+    ctx.slots = [_Slot({"/wing/state": []}, []), _Slot({}, ["a sim-time timer"])]
+    assert ctx._wakers() == {"/wing/state", "/clock"}
 
 
 @pytest.mark.slow

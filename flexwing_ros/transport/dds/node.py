@@ -320,15 +320,14 @@ class DdsContext:
                     return
 
     def _wakers(self) -> set[str]:
-        """The topics whose samples wake this process. /clock only when a node reads it itself
-        or has sim-time timers: a node that needs /clock only for its clock (every sim-time
+        """The topics whose samples wake this process. /clock only when one of its nodes reads it
+        itself or has timers: a node that needs /clock only for its clock (every sim-time
         node) takes it when another sample wakes it, and before it reports idle. Every /clock
         waking every node process (seven on the tunnel graph) cost a wake-up each per step.
         /clock t_n still reaches the node before the samples stamped after it: a wake-up takes
         every reader and delivers in stamp order, /clock first on ties."""
         topics = set(self.readers)
-        if not any(CLOCK_TOPIC in s.by_topic or (s.node.get_clock().use_sim_time and s.node.timers)
-                   for s in self.slots):
+        if not any(CLOCK_TOPIC in s.by_topic or s.node.timers for s in self.slots):
             topics.discard(CLOCK_TOPIC)
         return topics
 
