@@ -121,7 +121,7 @@ def test_structure_start_delay_holds_the_first_state(small_cfg, tmp_path):
 
 @pytest.mark.slow
 def test_paced_dds_run_reports_overruns_and_worst_lag(small_cfg, tmp_path):
-    """On dds the pacing node (the tunnel, in its own process) reports its overruns and worst lag
+    """On dds the pacing node (the tunnel, in its node process) reports its overruns and worst lag
     to the launcher, so the summary carries them as on inproc; an unpaced dds run gives null."""
     paced = run_tunnel(replace(small_cfg, run=replace(small_cfg.run, duration=0.01, realtime_factor=0.5)),
                        tmp_path / "paced", transport="dds")
