@@ -10,11 +10,12 @@ per subscribing node, in build order). The process's DDS readers ignore its own 
 
 from __future__ import annotations
 
+import collections
+import gc
 import logging
 import multiprocessing.connection as mpc
 import os
 import signal
-import collections
 import struct
 import time
 import traceback
@@ -377,6 +378,12 @@ def _child_main(factories: list[NodeFactory], index: int, settings: DdsSettings,
         ctx.filter = _WriterFilter(start.ours, start.topics, log_foreign=False)  # the launcher logs them
         if start.nice:
             _lower_priority(start.nice)
+        # The set-up's heap (models, kernels, modules) lives until the process exits: moved out
+        # of the collector's sight, a full collection during the run walks only what the steps
+        # allocate (over the whole heap one cost tens of ms: a late step).
+        if gc.isenabled():
+            gc.collect()
+            gc.freeze()
         ctx.spin(conn)
     except rt.NodeFailure as exc:
         _send_quietly(conn, Error(str(exc)))
