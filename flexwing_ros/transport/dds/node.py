@@ -364,6 +364,13 @@ def _child_main(factories: list[NodeFactory], index: int, settings: DdsSettings,
         ctx = DdsContext(settings, parameters, end_ns)
         for factory in factories:
             factory(ctx)
+        # The set-up's heap (models, kernels, modules) lives until the process exits: moved out
+        # of the collector's sight (during the set-up, not the run), a full collection while
+        # the graph runs walks only what the steps allocate (over the whole heap one cost tens
+        # of ms: a late step).
+        if gc.isenabled():
+            gc.collect()
+            gc.freeze()
         names = ctx.names()
         _name_process(names)
         conn.send(Hello(names[0] if len(names) == 1 else "+".join(names), ctx.endpoints(), tuple(names)))
@@ -378,12 +385,6 @@ def _child_main(factories: list[NodeFactory], index: int, settings: DdsSettings,
         ctx.filter = _WriterFilter(start.ours, start.topics, log_foreign=False)  # the launcher logs them
         if start.nice:
             _lower_priority(start.nice)
-        # The set-up's heap (models, kernels, modules) lives until the process exits: moved out
-        # of the collector's sight, a full collection during the run walks only what the steps
-        # allocate (over the whole heap one cost tens of ms: a late step).
-        if gc.isenabled():
-            gc.collect()
-            gc.freeze()
         ctx.spin(conn)
     except rt.NodeFailure as exc:
         _send_quietly(conn, Error(str(exc)))
