@@ -100,12 +100,8 @@ def test_real_rclpy_reads_the_tunnel_graph(ros_python: Path, dds_domain: int, ro
         env=ros_environment(domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         assert line_reader(probe, 120).strip() == "READY"
-        # the graph's processes as `flexwing run` lays them out (run.dds.containers): the SDT's
-        # best-effort /sdt/shape then reaches the viz inside one process, never dropped, so the
-        # markers equal inproc's even on a host too loaded for a reader of depth 5 to keep up
         rows = recording("dds", dds_settings=DdsSettings(
-            domain_id=domain, start_timeout=90, external_readers=(("/clock", 1), (imu_topic, 1)),
-            containers=cfg.run.dds.containers))
+            domain_id=domain, start_timeout=90, external_readers=(("/clock", 1), (imu_topic, 1))))
         out, err = probe.communicate(timeout=120)
     finally:
         if probe.poll() is None:
