@@ -11,7 +11,6 @@ per subscribing node, in build order). The process's DDS readers ignore its own 
 from __future__ import annotations
 
 import collections
-import gc
 import logging
 import multiprocessing.connection as mpc
 import os
@@ -368,9 +367,7 @@ def _child_main(factories: list[NodeFactory], index: int, settings: DdsSettings,
         # of the collector's sight (during the set-up, not the run), a full collection while
         # the graph runs walks only what the steps allocate (over the whole heap one cost tens
         # of ms: a late step).
-        if gc.isenabled():
-            gc.collect()
-            gc.freeze()
+        rt.FrozenHeap().freeze()  # never released: the process ends with the run
         names = ctx.names()
         _name_process(names)
         conn.send(Hello(names[0] if len(names) == 1 else "+".join(names), ctx.endpoints(), tuple(names)))
