@@ -42,6 +42,63 @@ def test_discrete_vortex_gust_converges_with_panels() -> None:
     assert abs(a16 / a8 - 1.0) < 2e-3  # a few 1e-4 between 8 and 16 panels
 
 
+def _vortex_gust_stepped(speed: float, frequency_hz: float, blades: int = 2, panels: int = 8, periods: float = 6.0,
+                         distance: float = 2.0, chord: float = 0.3, separation: float = 0.6, pivot: float = 0.25) -> complex:
+    """discrete_vortex_gust as first written: every step moves each wake vortex and sums the
+    Biot-Savart terms of the whole wake afresh (the reference of its age-table form)."""
+    M, dx = panels, chord / panels
+    m = max(1, int((1.0 / (300.0 * frequency_hz)) / (dx / speed)))
+    dt = m * dx / speed
+    y_le = -pivot * chord
+    yv, yc = y_le + dx * (np.arange(M) + 0.25), y_le + dx * (np.arange(M) + 0.75)
+    y_shed = y_le + chord + 0.25 * speed * dt
+    zb = np.array([0.5 * separation]) if blades == 1 else np.array([0.5 * separation, -0.5 * separation])
+    nb = zb.size
+
+    def w_ind(gam, ys, zs, yp, zp):  # type: ignore[no-untyped-def]
+        dy, dz = yp[:, None] - ys[None, :], zp[:, None] - zs[None, :]
+        return (gam[None, :] * dy / (2.0 * np.pi * (dy * dy + dz * dz))).sum(axis=1)
+
+    cy, cz, by, bz = np.tile(yc, nb), np.repeat(zb, M), np.tile(yv, nb), np.repeat(zb, M)
+    n = nb * (M + 1)
+    A, eye = np.zeros((n, n)), np.eye(n)
+    sy, sz = np.concatenate([by, np.full(nb, y_shed)]), np.concatenate([bz, zb])
+    for j in range(n):
+        A[: nb * M, j] = w_ind(eye[j], sy, sz, cy, cz)
+    for b in range(nb):
+        A[nb * M + b, b * M : (b + 1) * M] = 1.0
+        A[nb * M + b, nb * M + b] = 1.0
+    Ainv, w = np.linalg.inv(A), 2.0 * np.pi * frequency_hz
+    steps = int(np.ceil(periods / frequency_hz / dt))
+    wake_y, wake_z, wake_g = np.zeros(steps * nb), np.tile(zb, steps), np.zeros(steps * nb)
+    prev_total, ts, ws = np.zeros(nb), np.empty(steps), np.empty(steps)
+    p_y, p_z = np.array([distance]), np.array([0.0])
+    for k in range(1, steps + 1):
+        t, nw = k * dt, (k - 1) * nb
+        wake_y[:nw] += speed * dt
+        rhs = np.empty(n)
+        rhs[: nb * M] = -speed * np.sin(w * t) - w * np.cos(w * t) * cy - w_ind(wake_g[:nw], wake_y[:nw], wake_z[:nw], cy, cz)
+        rhs[nb * M :] = prev_total
+        sol = Ainv @ rhs
+        prev_total = sol[: nb * M].reshape(nb, M).sum(axis=1)
+        wake_y[nw : nw + nb] = y_shed
+        wake_g[nw : nw + nb] = sol[nb * M :]
+        ts[k - 1] = t
+        ws[k - 1] = (w_ind(sol[: nb * M], by, bz, p_y, p_z) + w_ind(wake_g[: nw + nb], wake_y[: nw + nb], wake_z[: nw + nb], p_y, p_z))[0]
+    keep = ts > ts[-1] - 2.0 / frequency_hz
+    X = np.column_stack([np.sin(w * ts[keep]), np.cos(w * ts[keep]), np.ones(int(keep.sum()))])
+    cs, *_ = np.linalg.lstsq(X, ws[keep], rcond=None)
+    return complex(cs[0], cs[1])
+
+
+@pytest.mark.parametrize("args", [(14.0, 2.0), (14.0, 0.5), (10.0, 5.0, 1), (14.0, 2.0, 2, 16), (20.0, 0.2)])
+def test_discrete_vortex_gust_equals_the_stepped_wake_simulation(args: tuple) -> None:
+    # The same simulation: only the wake's positions (y_shed + age U dt, not the sum of age steps
+    # U dt) and the order of its Biot-Savart sums differ, round-off of ~2000 terms (1e-15 seen).
+    got, ref = discrete_vortex_gust(*args), _vortex_gust_stepped(*args)
+    assert abs(got - ref) <= 1e-12 * abs(ref)
+
+
 def test_two_blade_interference_lowers_the_gust_5_to_20_percent_consistency_of_vortex_and_closed_form() -> None:
     # The closed form neglects the blades' mutual interference; the DVM of both blades measures
     # it: each blade sits in the other's downwash, lowering both circulations. Quasi-steadily the

@@ -212,24 +212,30 @@ def discrete_vortex_gust(
     Ainv = np.linalg.inv(A)
     w = 2.0 * np.pi * frequency_hz
     steps = int(np.ceil(periods / frequency_hz / dt))
-    wake_y, wake_z, wake_g = np.zeros(steps * nb), np.tile(zb, steps), np.zeros(steps * nb)
-    prev_total = np.zeros(nb)
-    ts, ws = np.empty(steps), np.empty(steps)
-    p_y, p_z = np.array([distance]), np.array([0.0])
+    ts = dt * np.arange(1, steps + 1)
+    # The wake convects uniformly: at step k the vortex shed at step s sits at y_shed + (k - s) U dt,
+    # so its influence depends on its age alone. One table of the influence of every age (block c
+    # holds age steps - c, one column per blade) at the collocation points and the wing point
+    # turns each step's wake sums into a matrix-vector product over a contiguous slice of it.
+    age = np.arange(steps, -1, -1)
+    wy, wz = np.repeat(y_shed + age * (speed * dt), nb), np.tile(zb, steps + 1)
+    dy = np.concatenate([cy, [distance]])[:, None] - wy[None, :]
+    dz = np.concatenate([cz, [0.0]])[:, None] - wz[None, :]
+    table = dy / (2.0 * np.pi * (dy * dy + dz * dz))
+    to_cols, to_wing = table[: nb * M], table[nb * M]
+    bound_to_wing = (distance - by) / (2.0 * np.pi * ((distance - by) ** 2 + bz * bz))
+    # No penetration, linearized: induced w = -U alpha - alpha_dot (y - y_pivot), pivot at y = 0.
+    forcing = -speed * np.sin(w * ts)[:, None] - (w * np.cos(w * ts))[:, None] * cy[None, :]
+    wake_g = np.zeros(steps * nb)
+    ws = np.empty(steps)
+    rhs = np.zeros(n)
     for k in range(1, steps + 1):
-        t = k * dt
-        nw = (k - 1) * nb
-        wake_y[:nw] += speed * dt
-        rhs = np.empty(n)
-        # No penetration, linearized: induced w = -U alpha - alpha_dot (y - y_pivot), pivot at y = 0.
-        rhs[: nb * M] = -speed * np.sin(w * t) - w * np.cos(w * t) * cy - w_ind(wake_g[:nw], wake_y[:nw], wake_z[:nw], cy, cz)
-        rhs[nb * M :] = prev_total
+        lo, nw = (steps - k + 1) * nb, (k - 1) * nb
+        rhs[: nb * M] = forcing[k - 1] - to_cols[:, lo : steps * nb] @ wake_g[:nw]
         sol = Ainv @ rhs
-        prev_total = sol[: nb * M].reshape(nb, M).sum(axis=1)
-        wake_y[nw : nw + nb] = y_shed
+        rhs[nb * M :] = sol[: nb * M].reshape(nb, M).sum(axis=1)  # Kelvin: the next step's bound total
         wake_g[nw : nw + nb] = sol[nb * M :]
-        ts[k - 1] = t
-        ws[k - 1] = (w_ind(sol[: nb * M], by, bz, p_y, p_z) + w_ind(wake_g[: nw + nb], wake_y[: nw + nb], wake_z[: nw + nb], p_y, p_z))[0]
+        ws[k - 1] = bound_to_wing @ sol[: nb * M] + to_wing[lo:] @ wake_g[: nw + nb]
     keep = ts > ts[-1] - 2.0 / frequency_hz
     X = np.column_stack([np.sin(w * ts[keep]), np.cos(w * ts[keep]), np.ones(int(keep.sum()))])
     cs, *_ = np.linalg.lstsq(X, ws[keep], rcond=None)
