@@ -44,11 +44,11 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.interpolate import make_interp_spline
 
 from flexwing_ros.core import _backend
 from flexwing_ros.core._backend import HAVE_NUMBA
 from flexwing_ros.core.beam import so3
+from flexwing_ros.core.rig.sdt_spline import PiecewisePolynomial, interp_spline
 from flexwing_ros.core.rig.settings import SdtSettings
 
 logger = logging.getLogger(__name__)
@@ -138,13 +138,13 @@ def station_curvatures(
     return uniq, out[0], out[1], out[2]
 
 
-def _interpolant(s_knots: FloatArray, values: FloatArray, cubic: bool):  # -> BSpline
+def _interpolant(s_knots: FloatArray, values: FloatArray, cubic: bool) -> PiecewisePolynomial:
     """Curvature interpolant of the knots (degree reduced when too few), extrapolating."""
     n = s_knots.size
     k = min(3 if cubic else 1, n - 1)
     if k == 2:  # an even degree would need a shifted knot vector; a line or cubic is used instead
         k = 1
-    return make_interp_spline(s_knots, values, k=k)
+    return interp_spline(s_knots, values, k)
 
 
 def _curvature_knots(
@@ -425,7 +425,7 @@ class ShapeSensing:
                 curv[:, col - 1] = f(s)
         return kseg, curv
 
-    def curvature_functions(self, strains: FloatArray):  # -> tuple[BSpline | None, BSpline | None]
+    def curvature_functions(self, strains: FloatArray) -> tuple[PiecewisePolynomial | None, PiecewisePolynomial | None]:
         """Interpolants of kappa2(s), kappa3(s) (None when unobserved) from measured strains (G,)."""
         st = self.settings
         strains = np.asarray(strains, dtype=float)
