@@ -11,6 +11,7 @@ message arrays.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import keyword
 import struct
@@ -20,6 +21,7 @@ from typing import Any, Callable
 
 import numpy as np
 from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+from rosbags.typesys.base import normalize_fieldname
 from rosbags.typesys.store import Typestore
 
 PACKAGE = "flexwing_msgs"
@@ -78,6 +80,26 @@ class _OnDemand(dict):  # type: ignore[type-arg]
         return dict.__contains__(self, key) or (self._complete() and dict.__contains__(self, key))
 
 
+class _LazyMsgdef:
+    """A rosbags ``Msgdef`` whose name, fields and class are there at once and whose other members
+    (the generated serializers) come from rosbags' own ``get_msgdef`` when first asked for."""
+
+    def __init__(self, store: Typestore, typename: str, fields: Any) -> None:
+        self.name = typename
+        self.fields = [(normalize_fieldname(name), desc) for name, desc in fields]  # as rosbags'
+        self.cls = store.types[typename]
+        self._store = store
+
+    def __getattr__(self, attr: str) -> Any:
+        if attr.startswith("__"):
+            raise AttributeError(attr)
+        full = Typestore.get_msgdef(self._store, self.name)
+        for member in dataclasses.fields(full):  # all at once: the next access is a plain attribute
+            if member.name not in ("name", "fields", "cls"):
+                setattr(self, member.name, getattr(full, member.name))
+        return getattr(full, attr)
+
+
 class _Typestore(Typestore):
     """rosbags' typestore holding the graph's standard types (:mod:`flexwing_ros._std_types`) and
     ours; a standard type outside them loads rosbags' whole ROS 2 Jazzy store on first use, so the
@@ -86,8 +108,21 @@ class _Typestore(Typestore):
     def __init__(self) -> None:
         super().__init__()
         self._full = False
+        self._lazy: dict[str, _LazyMsgdef] = {}
         self.types = _OnDemand(self._complete)
         self.fielddefs = _OnDemand(self._complete)
+
+    def get_msgdef(self, typename: str) -> Any:
+        """The type's msgdef; its name, fields and class at once, its (de)serializers generated on
+        first use: rosbags generates all sixteen of a type (CDR both ways and ends, ROS 1) on its
+        first ``get_msgdef``, and most types of a run are only asked for their fields."""
+        got = self._lazy.get(typename)
+        if got is None:
+            if typename in self.cache:
+                return self.cache[typename]
+            fields = self.fielddefs[typename][1]  # a KeyError for an unknown type, as rosbags'
+            got = self._lazy[typename] = _LazyMsgdef(self, typename, fields)
+        return got
 
     def _complete(self) -> bool:
         """Add the Jazzy types not held yet; False when that was done already."""

@@ -64,3 +64,33 @@ def test_a_run_loads_one_signature_of_the_load_transfer_kernel(tmp_path):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=_ROOT,
                          env=_env())
     assert out.stdout.split()[-1] == "1"
+
+
+def test_a_run_imports_no_scipy_interpolate_and_generates_no_rosbags_serializers(tmp_path):
+    # scipy.interpolate (and the optimize, special, spatial it pulls in) cost more than a run's
+    # whole set-up: the SDT's spline is our own. rosbags generates sixteen (de)serializers for a
+    # type on its first get_msgdef; the graph asks most types only for their fields and encodes
+    # with msgs' own serializers, so a run should make rosbags generate none.
+    code = ("import sys; from flexwing_ros.config import load_config; from flexwing_ros.tunnel_graph import run_tunnel; "
+            "from flexwing_ros import msgs; cfg = load_config('config/meng2021.yaml'); "
+            f"run_tunnel(cfg, {str(tmp_path / 'bag')!r}, duration=2 * cfg.run.dt); "
+            "print('scipy.interpolate' in sys.modules, len(msgs.TYPESTORE.cache))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=_ROOT,
+                         env=_env())
+    assert out.stdout.split()[-2:] == ["False", "0"]
+
+
+def test_the_lazy_msgdefs_are_rosbags_own():
+    from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+
+    from flexwing_ros import msgs
+
+    plain = get_typestore(Stores.ROS2_JAZZY)
+    for name in msgs.CUSTOM_TYPES:
+        plain.register(get_types_from_msg((msgs.MSG_DIR / f"{name.rsplit('/', 1)[1]}.msg").read_text(), name))
+    for typename in (*msgs.CUSTOM_TYPES, msgs.T_CLOCK, msgs.T_IMU, msgs.T_TF, msgs.T_MARKERS, msgs.T_POINT):
+        lazy, full = msgs.TYPESTORE.get_msgdef(typename), plain.get_msgdef(typename)
+        assert lazy.name == full.name and lazy.fields == full.fields and lazy.size_cdr == full.size_cdr
+        msg = msgs.make(typename)
+        data = bytes(msgs.TYPESTORE.serialize_cdr(msg, typename))  # rosbags' generated code, through the lazy msgdef
+        assert data == bytes(plain.serialize_cdr(plain.deserialize_cdr(data, typename), typename))
