@@ -24,15 +24,16 @@ import zlib
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
-from rosbags.rosbag2 import Reader
-from rosbags.rosbag2.errors import ReaderError
 
 from flexwing_ros import __version__
 from flexwing_ros.errors import BagError
 from flexwing_ros.msgs import TYPESTORE
+
+if TYPE_CHECKING:
+    from rosbags.rosbag2 import Reader
 
 log = logging.getLogger(__name__)
 
@@ -100,12 +101,32 @@ CUSTOM_DATA_FILE = "flexwing_custom_data.yaml"
 DEFAULT_QOS = qos_profile()
 
 
-def _dump_qos(profiles: list[Qos]) -> str:
-    """Offered QoS as rosbag2 stores it in MCAP channel metadata (a YAML list)."""
-    import yaml
-    from rosbags.rosbag2.metadata import dump_qos_v9
+def _qos_dicts(profiles: list[Qos]) -> list[dict[str, Any]]:
+    """Offered QoS as rosbag2's version-9 metadata lists it (rosbags' ``dump_qos_v9``, whose
+    module would import rosbags' whole bag reader at start-up; test_bag.py holds the two equal)."""
 
-    return yaml.safe_dump(dump_qos_v9(profiles), default_flow_style=False).strip()
+    def span(t: QosTime) -> dict[str, int]:
+        return {"sec": t.sec, "nsec": t.nsec}
+
+    return [{"history": q.history.name.lower(), "depth": q.depth, "reliability": q.reliability.name.lower(),
+             "durability": q.durability.name.lower(), "deadline": span(q.deadline), "lifespan": span(q.lifespan),
+             "liveliness": q.liveliness.name.lower(), "liveliness_lease_duration": span(q.liveliness_lease_duration),
+             "avoid_ros_namespace_conventions": q.avoid_ros_namespace_conventions} for q in profiles]
+
+
+_QOS_YAML: dict[Qos, str] = {}
+
+
+def _dump_qos(profiles: list[Qos]) -> str:
+    """Offered QoS as rosbag2 stores it in MCAP channel metadata (a YAML list); each profile's text
+    made once (the graph's fifteen topics have three profiles)."""
+    import yaml
+
+    key = tuple(profiles)
+    got = _QOS_YAML.get(key)
+    if got is None:
+        got = _QOS_YAML[key] = yaml.safe_dump(_qos_dicts(profiles), default_flow_style=False).strip()
+    return got
 
 
 _RECORD_HEADER = struct.Struct("<BQ")
@@ -479,9 +500,7 @@ class BagRecorder:
         self.bytes_written = self._writer.on_disk
         os.close(self._fd)
         self.closed = True
-        from rosbags.rosbag2.metadata import dump_qos_v9
-
-        topics = [(topic, self._types[topic], dump_qos_v9([self._qos[topic]]), self._counts[topic])
+        topics = [(topic, self._types[topic], _qos_dicts([self._qos[topic]]), self._counts[topic])
                   for topic in self._connections]
         start = self._start_ns or 0
         duration = self._end_ns - start if self.message_count else 0
@@ -579,7 +598,17 @@ class BagMessage:
             ) from None
 
 
+def _reader_api() -> tuple[type[Reader], type[Exception]]:
+    """rosbags' bag reader and its error, imported when a bag is read (the package loads every
+    storage plugin: a recording run never needs it)."""
+    from rosbags.rosbag2 import Reader
+    from rosbags.rosbag2.errors import ReaderError
+
+    return Reader, ReaderError
+
+
 def _open_reader(path: str | Path) -> Reader:
+    Reader, ReaderError = _reader_api()  # noqa: N806 - the classes' own names
     path = Path(path)
     if not path.exists():
         raise BagError(f"bag not found: {path}")
@@ -607,6 +636,7 @@ def read_messages(path: str | Path, topics: Iterable[str] | None = None) -> Iter
             chunk's topics and time range).
     """
     reader = _open_reader(path)
+    _, ReaderError = _reader_api()  # noqa: N806
     try:
         wanted = set(topics) if topics is not None else None
         conns = [c for c in reader.connections if wanted is None or c.topic in wanted]

@@ -185,3 +185,18 @@ def test_recording_memory_stays_flat(tmp_path):
     assert size > 10e6
     # one pending 1 MiB chunk (CHUNK_BYTES; the 100 s chunk period never ends one here) plus its index and per-message garbage
     assert peak < 6e6, f"peak traced memory {peak / 1e6:.1f} MB while writing {size / 1e6:.0f} MB"
+
+
+def test_offered_qos_is_written_as_rosbags_writes_it():
+    # the recorder dumps the offered QoS itself (rosbags' dump_qos_v9 lives in the module that
+    # imports its whole reader); the dicts and the channel's YAML are rosbags' own
+    from rosbags.rosbag2.metadata import dump_qos_v9
+
+    from flexwing_ros.bag import _dump_qos, _qos_dicts, qos_profile
+
+    for reliable in (True, False):
+        for transient_local in (True, False):
+            for keep_all in (True, False):
+                q = qos_profile(reliable=reliable, transient_local=transient_local, depth=7, keep_all=keep_all)
+                assert _qos_dicts([q]) == dump_qos_v9([q])
+                assert _dump_qos([q]) == yaml.safe_dump(dump_qos_v9([q]), default_flow_style=False).strip()

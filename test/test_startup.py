@@ -66,18 +66,19 @@ def test_a_run_loads_one_signature_of_the_load_transfer_kernel(tmp_path):
     assert out.stdout.split()[-1] == "1"
 
 
-def test_a_run_imports_no_scipy_interpolate_and_generates_no_rosbags_serializers(tmp_path):
+def test_a_run_imports_no_scipy_interpolate_nor_the_bag_reader_and_generates_no_rosbags_serializers(tmp_path):
     # scipy.interpolate (and the optimize, special, spatial it pulls in) cost more than a run's
     # whole set-up: the SDT's spline is our own. rosbags generates sixteen (de)serializers for a
     # type on its first get_msgdef; the graph asks most types only for their fields and encodes
-    # with msgs' own serializers, so a run should make rosbags generate none.
+    # with msgs' own serializers, so a run should make rosbags generate none. The recorder is our
+    # own writer: rosbags' reader package (every storage plugin, sqlite3) loads only to read.
     code = ("import sys; from flexwing_ros.config import load_config; from flexwing_ros.tunnel_graph import run_tunnel; "
             "from flexwing_ros import msgs; cfg = load_config('config/meng2021.yaml'); "
             f"run_tunnel(cfg, {str(tmp_path / 'bag')!r}, duration=2 * cfg.run.dt); "
-            "print('scipy.interpolate' in sys.modules, len(msgs.TYPESTORE.cache))")
+            "print('scipy.interpolate' in sys.modules, len(msgs.TYPESTORE.cache), 'rosbags.rosbag2' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=_ROOT,
                          env=_env())
-    assert out.stdout.split()[-2:] == ["False", "0"]
+    assert out.stdout.split()[-3:] == ["False", "0", "False"]
 
 
 def test_the_lazy_msgdefs_are_rosbags_own():
