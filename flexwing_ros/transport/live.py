@@ -55,6 +55,7 @@ class LiveServer:
         self.sent = 0  # messages accepted (queued for the server)
         self.dropped = 0  # messages the queue had no room for
         self._wake = threading.Event()
+        self._lock = threading.Lock()
         self._closing = False
         self._thread = threading.Thread(target=self._send_loop, name="flexwing-live", daemon=True)
         self._thread.start()
@@ -71,12 +72,21 @@ class LiveServer:
         self.queue.append((topic, typename, stamp_ns, data))  # the sender polls: no wake-up per message
         self.sent += 1
 
+    def advertise(self, topic: str, typename: str) -> None:
+        """Offer ``topic`` to viewers now, before its first message (a viewer can only receive
+        what is published after it has subscribed, and it subscribes to what is advertised)."""
+        self._channel(topic, typename)
+
     def _channel(self, topic: str, typename: str) -> Any:
         channel = self.channels.get(topic)
         if channel is None:
-            schema = self._fox.Schema(name=typename, encoding="ros2msg", data=msgs.msgdef_text(typename).encode())
-            channel = self._fox.Channel(topic, schema=schema, message_encoding="cdr", context=self.context)
-            self.channels[topic] = channel
+            with self._lock:  # advertise() and the sender thread may both create channels
+                channel = self.channels.get(topic)
+                if channel is None:
+                    schema = self._fox.Schema(name=typename, encoding="ros2msg",
+                                              data=msgs.msgdef_text(typename).encode())
+                    channel = self._fox.Channel(topic, schema=schema, message_encoding="cdr", context=self.context)
+                    self.channels[topic] = channel
         return channel
 
     def _send_loop(self) -> None:

@@ -28,8 +28,14 @@ class Viewer(threading.Thread):
         self.received: dict[str, list[tuple[int, bytes]]] = {}
         self.connected = threading.Event()
         self.stop = threading.Event()
-        self.got = threading.Condition()  # notified on every message received
+        self.got = threading.Condition()  # notified on every message and subscription
+        self.subscribed: set[str] = set()
         self.error: BaseException | None = None
+
+    def wait_subscribed(self, topics: set[str], timeout: float) -> bool:
+        """Wait until the viewer has subscribed to every one of ``topics`` (or an error)."""
+        with self.got:
+            return self.got.wait_for(lambda: self.error is not None or topics <= self.subscribed, timeout)
 
     def wait_for(self, topic: str, log_time: int, timeout: float) -> bool:
         """Wait until a message of ``topic`` stamped ``log_time`` has arrived (or an error)."""
@@ -63,6 +69,9 @@ class Viewer(threading.Thread):
                                 subs[ch["id"]] = ch["topic"]
                                 new.append({"id": ch["id"], "channelId": ch["id"]})
                             ws.send(json.dumps({"op": "subscribe", "subscriptions": new}))
+                            with self.got:
+                                self.subscribed.update(ch["topic"] for ch in msg["channels"])
+                                self.got.notify_all()
                     elif frame[0] == MESSAGE_DATA:
                         sub, log_time = struct.unpack_from("<IQ", frame, 1)
                         with self.got:
@@ -102,6 +111,11 @@ def test_a_viewer_gets_every_topic_with_its_schema_and_the_bag_payloads(small_cf
     viewer.start()
     assert viewer.connected.wait(10) and viewer.error is None, viewer.error
     bag: dict[str, list[tuple[int, bytes]]] = {}
+    # A viewer receives what is published after it has subscribed, and it subscribes to what is
+    # advertised: /wing/state is offered before the run, so the viewer gets the whole stream
+    # however fast the run is (the other topics are advertised by their first message).
+    live.advertise("/wing/state", "flexwing_msgs/msg/BeamState")
+    assert viewer.wait_subscribed({"/wing/state"}, timeout=30.0) and viewer.error is None, viewer.error
     try:
         summary = run_tunnel(_cfg(small_cfg), tmp_path / "bag", transport=transport, live=live)
         for m in read_messages(tmp_path / "bag"):
@@ -125,13 +139,10 @@ def test_a_viewer_gets_every_topic_with_its_schema_and_the_bag_payloads(small_cf
         assert ch["schema"] == msgs.msgdef_text(typename)
     assert advertised["/wing/state"]["schemaName"] == "flexwing_msgs/msg/BeamState"
     assert advertised["/wing/markers"]["schemaName"] == "visualization_msgs/msg/MarkerArray"
-    # A viewer gets what is published once it has subscribed: the first messages of a channel go
-    # out before its advertisement reaches the client. From then on, every state at its stamp,
-    # the very bytes of the bag.
+    # Subscribed before step 0: every state at its stamp, the very bytes of the bag.
     states = viewer.received["/wing/state"]
     recorded = bag["/wing/state"]
-    assert len(states) >= len(recorded) // 2
-    assert states == recorded[len(recorded) - len(states):]
+    assert states == recorded
     decoded = msgs.deserialize(states[-1][1], "flexwing_msgs/msg/BeamState")
     assert decoded.step == 10
     in_bag = msgs.deserialize(recorded[-1][1], "flexwing_msgs/msg/BeamState")
