@@ -244,9 +244,15 @@ class DdsContext:
         checked = said  # when the pipe was last looked at
         monotonic = time.monotonic
         popleft = queue.popleft
+        # Samples taken from DDS wait here and enter the queue one at a time, each once the
+        # queue is empty: what a sample causes inside this process (a composed node's
+        # publication) is delivered before the next sample, as inproc orders it. Queued all at
+        # once, a batch of states would reach a synchronizer ahead of the readings they cause,
+        # and a lagging process would overflow its queue of pending stamps.
+        inbox: collections.deque = collections.deque()
         while True:
             deadline = self._next_wall_deadline()
-            if not queue:
+            if not queue and not inbox:
                 wait_ns = REPORT_AFTER_NS if dirty else 20_000_000
                 if deadline is not None:
                     wait_ns = max(0, min(wait_ns, deadline - time.time_ns()))
@@ -262,7 +268,7 @@ class DdsContext:
                     if filt is not None and filt.foreign(topic, reader, info.publication_handle):
                         continue  # another graph's sample (see _DomainWatch)
                     batch.append((info.source_timestamp, topic != CLOCK_TOPIC, topic, decode, data, routes))
-            worked = bool(batch) or bool(queue)
+            worked = bool(batch) or bool(queue) or bool(inbox)
             timer_due = deadline is not None and time.time_ns() >= deadline
             if (worked or timer_due) and (not dirty or monotonic() - said > heartbeat):
                 # Leaving a reported idle: say so first, so that a callback running longer than
@@ -277,20 +283,24 @@ class DdsContext:
                 batch.sort(key=lambda item: item[:2])
                 for _, _, topic, decode, data, routes in batch:
                     recv[topic] += 1
-                    if clock_only and topic == CLOCK_TOPIC:
-                        now = clock_ns(data)
-                        for slot in routes:
-                            queue.append((slot, topic, None, now))
-                        continue
-                    msg = decode(data)
-                    for slot in routes:
-                        queue.append((slot, topic, msg, None))
+                    inbox.append((topic, decode, data, routes))
             # Run the queue, the deliveries it causes included, for at most PIPE_CHECK_S at a
             # time: composed nodes of a lock-step loop keep it full for the whole run, and the
             # heartbeat, the pipe and the DDS readers must still be looked at.
-            if queue:
+            if queue or inbox:
                 until = monotonic() + PIPE_CHECK_S
-                while queue:
+                while queue or inbox:
+                    if not queue:
+                        topic, decode, data, routes = inbox.popleft()
+                        if clock_only and topic == CLOCK_TOPIC:
+                            now = clock_ns(data)
+                            for slot in routes:
+                                queue.append((slot, topic, None, now))
+                        else:
+                            msg = decode(data)
+                            for slot in routes:
+                                queue.append((slot, topic, msg, None))
+                        continue
                     slot, topic, msg, now = popleft()
                     if now is None:
                         slot.deliver(topic, msg, current)
@@ -305,7 +315,7 @@ class DdsContext:
                 for slot in slots:
                     slot.fire_wall_timers(wall_now, current)
                 worked = True
-            if worked or queue:
+            if worked or queue or inbox:
                 dirty = True
             elif dirty:
                 self._report(conn)
