@@ -416,23 +416,7 @@ class BagRecorder:
         elif stamp > self._pending_last:  # type: ignore[operator]
             self._pending_last = stamp
         self._pending = pending + 1
-        # the MCAP writer's add_message, inline: one Python call less for every message
-        w = self._writer
-        chunk = w._chunk
-        if not w.pending:
-            w._chunk_start = w._chunk_end = stamp
-        elif stamp < w._chunk_start:
-            w._chunk_start = stamp
-        elif stamp > w._chunk_end:
-            w._chunk_end = stamp
-        index = w._index.get(cid)
-        if index is None:
-            index = w._index[cid] = bytearray()
-        index += _INDEX_ENTRY.pack(stamp, len(chunk))
-        chunk += _MSG_HEAD.pack(_OP_MESSAGE, 22 + len(data), cid, 0, stamp, stamp)
-        chunk += data
-        w._counts[cid] += 1
-        w.pending += 1
+        self._writer.add_message(cid, stamp, data)
         self.message_count += 1
         self._counts[topic] += 1
         # comparisons, not min()/max(): a few microseconds of every message
@@ -441,7 +425,7 @@ class BagRecorder:
             self._start_ns = stamp
         if stamp > self._end_ns:
             self._end_ns = stamp
-        if len(chunk) >= CHUNK_BYTES:
+        if len(self._writer._chunk) >= CHUNK_BYTES:
             self._end_chunk()
 
     def write_msg(self, topic: str, typename: str, timestamp_ns: int, msg: Any) -> None:
