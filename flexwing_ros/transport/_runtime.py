@@ -170,6 +170,18 @@ def pacing_report(nodes: Any) -> dict[str, Any] | None:
     return None
 
 
+def attach_slot(slots: list, node: Any, route: Callable[[str, Any], None], clock_topic: str) -> Any:
+    """A new node's slot, appended to ``slots`` (names are unique in a graph); a sim-time node is
+    routed ``clock_topic`` for its clock."""
+    if any(s.node.get_name() == node.get_name() for s in slots):
+        raise TransportError(f"two nodes are named {node.get_name()!r}")
+    slot = NodeSlot(node)
+    slots.append(slot)
+    if node.get_clock().use_sim_time:
+        route(clock_topic, slot)
+    return slot
+
+
 class FrozenHeap:
     """Keep the set-up's objects out of the garbage collector's way while the graph runs.
 

@@ -111,13 +111,7 @@ class InprocGraph:
         self.stream: collections.deque[Any] = collections.deque()
 
     def _attach(self, node: Node) -> _Backend:
-        if any(s.node.get_name() == node.get_name() for s in self.slots):
-            raise TransportError(f"two nodes are named {node.get_name()!r}")
-        slot = rt.NodeSlot(node)
-        self.slots.append(slot)
-        if node.get_clock().use_sim_time:
-            self._route(CLOCK_TOPIC, slot)
-        return _Backend(self, slot)
+        return _Backend(self, rt.attach_slot(self.slots, node, self._route, CLOCK_TOPIC))
 
     def _route(self, topic: str, slot: rt.NodeSlot) -> None:
         targets = self.routes.setdefault(topic, [])

@@ -104,12 +104,7 @@ class DdsContext:
         return self.parameters.get(node_name, {})
 
     def create_backend(self, node: Node) -> DdsContext:
-        if any(s.node.get_name() == node.get_name() for s in self.slots):
-            raise TransportError(f"two nodes are named {node.get_name()!r}")
-        slot = rt.NodeSlot(node)
-        self.slots.append(slot)
-        if node.get_clock().use_sim_time:
-            self._route(CLOCK_TOPIC, slot)
+        rt.attach_slot(self.slots, node, self._route, CLOCK_TOPIC)
         return self
 
     def _route(self, topic: str, slot: rt.NodeSlot) -> None:
