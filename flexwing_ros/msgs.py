@@ -591,6 +591,13 @@ def _cdr_serializer(typename: str) -> Callable[[Any], bytes] | None:
     return gen.env["ser"]
 
 
+def prepare(typename: str) -> None:
+    """Generate ``typename``'s serializer now (once per type and process, a few ms), not at its
+    first message: a publisher calls this when it is made, so a node's first publish in a run
+    paced to the wall clock costs what the later ones do."""
+    _cdr_serializer(typename)
+
+
 def serialize(msg: Any, typename: str) -> bytes:
     """CDR (little endian, with encapsulation header) of ``msg``, as rosbag2 and DDS carry it.
 
@@ -843,6 +850,7 @@ __all__ = [
     "make",
     "msg_class",
     "msgdef_text",
+    "prepare",
     "serialize",
     "serialize_generated",
     "serialize_reference",

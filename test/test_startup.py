@@ -8,6 +8,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from flexwing_ros import assembly
 from flexwing_ros.assembly import structure as structure_module
@@ -95,3 +96,44 @@ def test_the_lazy_msgdefs_are_rosbags_own():
         msg = msgs.make(typename)
         data = bytes(msgs.TYPESTORE.serialize_cdr(msg, typename))  # rosbags' generated code, through the lazy msgdef
         assert data == bytes(plain.serialize_cdr(plain.deserialize_cdr(data, typename), typename))
+
+
+#: Runs the default tunnel test past the gust's start in a child process and prints every compiled
+#: kernel that numba loaded (or compiled) once the graph had started: the nodes load their step
+#: kernels in their set-up, so a paced run's first steps do not stall on them.
+LOADED_AFTER_START = r'''
+import sys
+from dataclasses import replace
+from numba.core import dispatcher
+from flexwing_ros.config import load_config
+from flexwing_ros.nodes import tunnel
+from flexwing_ros.tunnel_graph import run_tunnel
+
+started, late = [], []
+real_compile, real_on_state = dispatcher.Dispatcher.compile, tunnel.TunnelNode.on_state
+
+def compile(self, sig):
+    if started:
+        late.append(self.py_func.__module__ + "." + self.py_func.__name__)
+    return real_compile(self, sig)
+
+def on_state(self, msg):
+    started.append(1)  # state 0 reaches the tunnel once every node is set up and started
+    return real_on_state(self, msg)
+
+dispatcher.Dispatcher.compile, tunnel.TunnelNode.on_state = compile, on_state
+cfg = load_config("config/meng2021.yaml")
+run_tunnel(replace(cfg, run=replace(cfg.run, duration=cfg.tunnel.settle_time + 0.1)), None)
+print(" ".join(late) or "none")
+'''
+
+
+def test_the_nodes_load_their_compiled_kernels_before_the_first_step():
+    from flexwing_ros.core import _backend
+
+    if not _backend.HAVE_NUMBA:
+        pytest.skip(f"the compiled kernels are off ({_backend.why_not()})")
+    out = subprocess.run([sys.executable, "-c", LOADED_AFTER_START], capture_output=True, text=True, cwd=_ROOT,
+                         env=_env(), timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split()[-1:] == ["none"], out.stdout  # the kernels loaded (or compiled) during the steps

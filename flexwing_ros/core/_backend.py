@@ -66,4 +66,35 @@ def njit(*args: Any, **kwargs: Any) -> Callable[[Callable[..., Any]], Callable[.
     return keep
 
 
-__all__ = ["DISABLED", "ENV_VAR", "HAVE_NUMBA", "name", "njit", "why_not"]
+def load_cached(*kernels: Any) -> int:
+    """Load, now, the machine code numba's on-disk cache holds for each compiled kernel (every
+    signature an earlier run or ``make warm`` compiled for this CPU and this source), without
+    calling it; returns how many were loaded.
+
+    A cached kernel is otherwise loaded at its first call, tens of milliseconds (the beam's Newmark
+    kernel ~65 ms): at the first steps of a run, which a run paced to the wall clock
+    (``run.realtime_factor``) cannot absorb. The nodes call this in their set-up for the kernels
+    their steps call. Numba keeps no public API for the cache's index: where its internals
+    differ from what this reads, nothing is loaded here and the first call loads as before
+    (``test/test_backend.py`` checks that the step kernels do load here).
+    """
+    if not HAVE_NUMBA:
+        return 0
+    loaded = 0
+    for kernel in kernels:
+        try:
+            cache = kernel._cache
+            index = cache._cache_file._load_index()  # {(signature, codegen magic, code hashes): file}
+            codegen = kernel.targetctx.codegen()
+        except AttributeError:  # not a caching dispatcher, or another numba
+            continue
+        for key in list(index):
+            sig = key[0]
+            # only what is on disk for this source and this CPU: anything else would be compiled
+            if sig not in kernel.overloads and cache._index_key(sig, codegen) == key:
+                kernel.compile(sig)
+                loaded += 1
+    return loaded
+
+
+__all__ = ["DISABLED", "ENV_VAR", "HAVE_NUMBA", "load_cached", "name", "njit", "why_not"]

@@ -43,6 +43,9 @@ class AeroNode(Node):
         self.lattice_pub = self.create_publisher(T_LATTICE, AERO_LATTICE, COUPLING_QOS) if viz.enabled else None
         self.sync = ExactTimeSynchronizer(self, [(T_STATE, WING_STATE), (T_FIELD, GUST_FIELD)], self.on_pair,
                                           qos=COUPLING_QOS)
+        from flexwing_ros.core.aeroelastic.coupling import load_step_kernels
+
+        load_step_kernels()  # now, not in the first steps (a paced run would fall behind)
 
     def on_pair(self, state_msg: object, field_msg: object) -> None:
         t = msgs.stamp_seconds(state_msg.header.stamp)  # type: ignore[attr-defined]

@@ -44,6 +44,10 @@ class StructureNode(Node):
         else:
             self.create_subscription(T_CLOCK, CLOCK, self.on_clock, COUPLING_QOS)
         self._rotations = self.beam.kinematics(self.state.q).rotations
+        if not self.cfg.wing.rigid:
+            from flexwing_ros.core.aeroelastic.coupling import load_step_kernels
+
+            load_step_kernels()  # now, not in the first steps (a paced run would fall behind)
 
     def start(self) -> None:
         if self.start_delay > 0:

@@ -4,7 +4,8 @@ It drives the lock-step loop: /clock t_n goes out once /wing/state of step n has
 structure publishes step 0, the initial equilibrium, when the graph starts). It publishes
 /tunnel/condition (latched) at the start and whenever the speed or the test phase changes, and
 stops the clock after ``run.duration``. With ``run.realtime_factor`` > 0 it paces the clock to
-that many simulated seconds per wall second and counts the steps that fell behind (overruns).
+that many simulated seconds per wall second from step 1 on (step 0 starts the wake from the steady
+solution: set-up, not a step) and counts the steps that fell behind (overruns).
 """
 
 from __future__ import annotations
@@ -83,7 +84,10 @@ class TunnelNode(Node):
                                           f"(worst lag {self.pacer.worst_lag * 1e3:.2f} ms)")
             return
         self._publish_condition(t)
-        self.pacer.wait(t)  # measures the step's lateness (the run summary's overruns / worst_lag_s)
+        if n >= 1:
+            # the paced clock starts at step 1: step 0 carries the one-time start of the wake from
+            # the steady solution (a few ms), set-up rather than a step; later steps are measured
+            self.pacer.wait(t)  # the step's lateness (the run summary's overruns / worst_lag_s)
         if self.reference:
             self.clock_pub.publish(msgs.make(T_CLOCK, clock=msgs.time_msg(t)))
             return

@@ -281,6 +281,7 @@ class Node:
 
     def create_publisher(self, msgtype: type | str, topic: str, qos: QoSProfile | int = LOCKSTEP) -> Publisher:
         pub = Publisher(self, _check_topic(topic), typename_of(msgtype), as_qos(qos))
+        msgs.prepare(pub.typename)  # its serializer now, not at the first publish
         self.publishers.append(pub)
         self._backend.add_publisher(pub)
         return pub

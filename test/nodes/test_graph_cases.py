@@ -85,11 +85,13 @@ def test_a_section_without_torsional_inertia_is_a_user_error(run_cli, tmp_path):
 
 
 def test_realtime_factor_paces_the_clock(small_cfg, tmp_path):
-    """run.realtime_factor 0.01: 8 ms of simulated time between the first and the last /clock take 0.8 s."""
+    """run.realtime_factor 0.01: the paced clock starts at step 1 (step 0 starts the wake), so the
+    6 ms of simulated time between the /clock of step 1 and the last one take 0.6 s."""
     cfg = replace(small_cfg, run=replace(small_cfg.run, duration=0.01, realtime_factor=0.01))
     summary = run_tunnel(cfg, tmp_path / "paced")
     assert summary.steps == 5
-    assert summary.wall_time >= 0.75  # sleeps hold the pace; the solver alone needs ~0.05 s here
+    assert summary.wall_time >= 0.6  # the pacer never releases a clock early; the solver alone needs ~0.05 s
+    assert summary.wall_time < 0.8  # step 0 -> 1 is not paced: 0.8 s would mean it was
 
 
 def test_paced_run_reports_overruns_and_worst_lag(small_cfg, tmp_path):

@@ -171,6 +171,7 @@ class DdsContext:
         if topic not in self.readers:
             # ignore_local: this process's own samples come through its queue (see the module)
             self.readers[topic] = (self.part.reader(topic, typename, qos, ignore_local=True), typename)
+            decoder(typename)  # its deserializer now, not at the first sample
             self.read_qos[topic] = qos
             self.recv_counts[topic] = 0
 
