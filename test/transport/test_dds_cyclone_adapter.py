@@ -85,3 +85,52 @@ def test_a_missing_internal_fails_loudly_naming_it_and_the_checked_versions(monk
 
     with pytest.raises(cyclone.CycloneInternalsError, match=r"has no .*Entity\._ref \(an int handle\)"):
         cyclone.raw_write(Entity())
+
+
+
+#: A reading participant in a process of its own (one domain per process): it reads /clock,
+#: says READY, closes its participant when told, says CLOSED and ends as a node process does.
+_READER = r"""
+import os, sys
+from flexwing_ros.transport.api import LOCKSTEP
+from flexwing_ros.transport.dds import DdsSettings, Participant
+part = Participant(DdsSettings(domain_id=int(os.environ["FLEXWING_DDS_DOMAIN"])))
+reader = part.reader("/clock", "rosgraph_msgs/msg/Clock", LOCKSTEP)  # kept: collected, it is deleted
+print("READY", flush=True)
+sys.stdin.readline()
+part.close()
+part.close()  # idempotent
+print("CLOSED", flush=True)
+sys.stdin.readline()
+os._exit(0)
+"""
+
+
+def test_a_closed_participant_leaves_the_domain_at_once() -> None:
+    """Participant.close deletes the participant (Entity.__del__, cyclonedds' only way to dds_delete
+    it): another participant's writer drops the closed one's reader at once, not after the 10 s
+    lease (a node process ends with os._exit, which deletes nothing, and a reliable writer matched
+    to a reader that never acknowledges blocks once its history is full)."""
+    import subprocess
+
+    part = Participant(DdsSettings(domain_id=int(os.environ["FLEXWING_DDS_DOMAIN"])))
+    writer = part.writer("/clock", "rosgraph_msgs/msg/Clock", LOCKSTEP)
+    child = subprocess.Popen([sys.executable, "-c", _READER], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                             text=True)
+    try:
+        assert child.stdout.readline().strip() == "READY"
+        deadline = time.monotonic() + 10.0  # s for discovery on loopback (well under 0.1 s when idle)
+        while writer.get_publication_matched_status().current_count < 1:
+            assert time.monotonic() < deadline, "the writer never matched the reader"
+            time.sleep(0.01)
+        child.stdin.write("close\n")
+        child.stdin.flush()
+        assert child.stdout.readline().strip() == "CLOSED"
+        gone = time.monotonic() + 5.0  # half the lease: only the participant's own goodbye is that fast
+        while writer.get_publication_matched_status().current_count > 0:
+            assert time.monotonic() < gone, "the closed participant's reader is still matched"
+            time.sleep(0.01)
+    finally:
+        child.kill()
+        child.wait()
+        part.close()

@@ -115,7 +115,9 @@ class Launcher:
                                  f"{self._children_sim_ns() * 1e-9:.6f} s") from None
         finally:
             _stop(self.children, settings)
-            self.own, self.writers, self.claim, self.part = [], None, None, None
+            part, self.own, self.writers, self.claim, self.part = self.part, [], None, None, None
+            if part is not None:
+                part.close()  # its readers leave the domain now, not when the object is collected
 
     def _spawn(self) -> None:
         """One process per factory, or per group of ``settings.containers``, forked from the

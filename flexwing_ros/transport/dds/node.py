@@ -349,8 +349,13 @@ class DdsContext:
         return self._next_wall_deadline() is not None
 
     def close(self) -> None:
-        for slot in self.slots:
-            slot.node.destroy_node()
+        try:
+            for slot in self.slots:
+                slot.node.destroy_node()
+        finally:
+            self.readers.clear()
+            self.writers.clear()
+            self.part.close()  # the process ends with os._exit: delete the DDS entities first
 
 
 def _child_main(factories: list[NodeFactory], index: int, settings: DdsSettings,

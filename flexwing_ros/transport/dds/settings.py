@@ -172,6 +172,17 @@ class Participant:
         self.dp = DomainParticipant(self.domain_id, qos=qos)
         self._topics: dict[str, Any] = {}
 
+    def close(self) -> None:
+        """Delete the participant with every topic, reader and writer in it, now: the other
+        participants on the domain drop them at once. A node process ends with ``os._exit``,
+        which deletes nothing: its readers stayed matched in other graphs' writers until the
+        lease ran out (10 s), and a reliable writer with a full history waits on a reader that
+        never acknowledges (a write failing with DDS_RETCODE_TIMEOUT). Idempotent."""
+        dp, self.dp = self.dp, None
+        self._topics.clear()
+        if dp is not None:
+            dp.__del__()  # cyclonedds' Entity deletes itself (dds_delete) only there; once
+
     def topic(self, topic: str, typename: str) -> Any:
         from cyclonedds.topic import Topic
 
