@@ -56,9 +56,12 @@ def test_each_node_building_the_structure_solves_the_modal_damping_once(monkeypa
 def test_a_run_loads_one_signature_of_the_load_transfer_kernel(tmp_path):
     # the initial static equilibrium and the time steps pass it the same array types: one cached
     # kernel to load on every start, one to compile on a fresh clone (in a fresh process: a
-    # kernel's signatures accumulate over whatever else a test process ran)
+    # kernel's signatures accumulate over whatever else a test process ran). The nodes' set-up
+    # loads every signature the cache holds (load_step_kernels: the suite's other calls leave
+    # more there), so it is off here: what is counted is what the run's own calls need.
     code = ("import sys; from flexwing_ros.core import _backend; from flexwing_ros.config import load_config; "
             "from flexwing_ros.tunnel_graph import run_tunnel; from flexwing_ros.core.aeroelastic import mapping; "
+            "from flexwing_ros.core.aeroelastic import coupling; coupling.load_step_kernels = lambda: 0; "
             "cfg = load_config('config/meng2021.yaml'); "
             f"run_tunnel(cfg, {str(tmp_path / 'bag')!r}, duration=2 * cfg.run.dt); "
             "print(len(mapping.transfer_loads_kernel.signatures) if _backend.HAVE_NUMBA else 1)")

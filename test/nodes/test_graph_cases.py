@@ -91,7 +91,17 @@ def test_realtime_factor_paces_the_clock(small_cfg, tmp_path):
     summary = run_tunnel(cfg, tmp_path / "paced")
     assert summary.steps == 5
     assert summary.wall_time >= 0.6  # the pacer never releases a clock early; the solver alone needs ~0.05 s
-    assert summary.wall_time < 0.8  # step 0 -> 1 is not paced: 0.8 s would mean it was
+
+
+def test_the_paced_clock_starts_at_step_1(small_cfg):
+    """Step 0 (the wake's start) is not paced: of the 5 states of a 0.01 s run, the tunnel's pacer
+    starts its clock at state 1 and measures states 2, 3 and 4 (the state at the end stops the run)."""
+    from flexwing_ros.transport.runner import run_graph
+    from flexwing_ros.tunnel_graph import node_factories
+
+    cfg = replace(small_cfg, run=replace(small_cfg.run, duration=0.01, realtime_factor=0.5))
+    result = run_graph(node_factories(cfg), "inproc", until=cfg.run.duration)
+    assert result.pacing is not None and result.pacing["paced_steps"] == 3
 
 
 def test_paced_run_reports_overruns_and_worst_lag(small_cfg, tmp_path):

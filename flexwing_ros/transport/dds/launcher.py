@@ -115,9 +115,9 @@ class Launcher:
                                  f"{self._children_sim_ns() * 1e-9:.6f} s") from None
         finally:
             _stop(self.children, settings)
-            part, self.own, self.writers, self.claim, self.part = self.part, [], None, None, None
-            if part is not None:
-                part.close()  # its readers leave the domain now, not when the object is collected
+            if self.part is not None:  # its readers leave the domain now, not when it is collected
+                self.part.close()
+            self.own, self.writers, self.claim, self.part = [], None, None, None
 
     def _spawn(self) -> None:
         """One process per factory, or per group of ``settings.containers``, forked from the

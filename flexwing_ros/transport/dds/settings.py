@@ -179,9 +179,14 @@ class Participant:
         lease ran out (10 s), and a reliable writer with a full history waits on a reader that
         never acknowledges (a write failing with DDS_RETCODE_TIMEOUT). Idempotent."""
         dp, self.dp = self.dp, None
+        domain, self._domain = self._domain, None
         self._topics.clear()
         if dp is not None:
             dp.__del__()  # cyclonedds' Entity deletes itself (dds_delete) only there; once
+        if domain is not None:
+            # and the domain with its configuration, so that this process can make a participant
+            # again (one domain at a time) while something still refers to this object
+            domain.__del__()
 
     def topic(self, topic: str, typename: str) -> Any:
         from cyclonedds.topic import Topic
