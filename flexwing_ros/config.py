@@ -92,6 +92,20 @@ def one_of(*choices: Any) -> Check:
     return _meta(check, {"enum": list(choices)})
 
 
+def items_one_of(*choices: Any) -> Check:
+    """The allowed values of a list's items, for the JSON Schema (``items.enum``) and the schema
+    text only: the section's ``_validate`` checks them, naming the item (``faces[1]``)."""
+    def described(v: Any) -> str | None:
+        return None
+
+    return _meta(described, items={"enum": list(choices)})
+
+
+#: The spar faces an FBG grating can be bonded on, and the names that mean the same face.
+_FACES = ("flap", "flap+", "flap-", "edge", "edge+", "edge-")
+_FACE_ALIASES = {"flap": "flap+", "edge": "edge+"}
+
+
 def at_least(lo: float) -> Check:
     def check(v: Any) -> str | None:
         return None if v >= lo else f"a number >= {lo}"
@@ -396,7 +410,7 @@ class FbgConfig:
     # faces is the one shared field with a default of the config's own (on purpose,
     # test/test_config_defaults.py): "flap" is the config's spelling of the core's "flap+" (the core
     # accepts both)
-    faces: tuple[str, ...] = opt(("flap",), "spar faces carrying a grating at every station: flap (= flap+), flap-, edge (= edge+), edge-", non_empty)
+    faces: tuple[str, ...] = opt(("flap",), "spar faces carrying a grating at every station: flap (= flap+), flap-, edge (= edge+), edge-", non_empty, items_one_of(*_FACES))
     rate_hz: float = opt(core_default(FbgSettings, "rate_hz"), "Hz, interrogator scan rate", positive, at_most(FBG_RATE_MAX, _SCAN + "; interrogators scan at up to a few tens of kHz"))
     noise_pm: float = opt(core_default(FbgSettings, "noise_pm"), "pm, wavelength noise (1 sigma)", non_negative)
     resolution_pm: float = opt(core_default(FbgSettings, "resolution_pm"), "pm, wavelength resolution (quantization step)", non_negative)
@@ -702,9 +716,6 @@ def _shown(value: Any) -> str:
         return "[" + ", ".join(_shown(v) for v in value) + "]"
     return _describe(value)
 
-
-_FACES = ("flap", "flap+", "flap-", "edge", "edge+", "edge-")
-_FACE_ALIASES = {"flap": "flap+", "edge": "edge+"}
 
 
 def _at(path: str, key: str) -> str:
@@ -1172,12 +1183,25 @@ def schema_lines(cls: type = Config, prefix: str = "") -> list[str]:
         allowed = [c.json["enum"] for c in f.metadata.get("checks", ()) if "enum" in (getattr(c, "json", None) or {})]
         if allowed:
             bound = f" [one of: {', '.join(_yaml_value(v) for v in allowed[0])}]" + bound
+        each = [_items_enum(c.json_items) for c in f.metadata.get("checks", ()) if getattr(c, "json_items", None)]
+        each = [e for e in each if e]
+        if each:
+            bound = f" [items each one of: {', '.join(_yaml_value(v) for v in each[0])}]" + bound
         if sub is not None:
             lines.append(f"{key}: {f.metadata.get('doc', '')}{bound}")
             lines.extend(schema_lines(sub, f"{key}{'[]' if typing.get_origin(_strip_none(tp)) is tuple else ''}."))
         else:
             lines.append(f"{key} ({default}): {f.metadata.get('doc', '')}{bound}")
     return lines
+
+
+def _items_enum(items: dict[str, Any]) -> list[Any] | None:
+    """The allowed values of a list's items (or of its lists' items), from a check's JSON keywords."""
+    while items:
+        if "enum" in items:
+            return list(items["enum"])
+        items = items.get("items") or {}
+    return None
 
 
 def _yaml_value(value: Any) -> str:

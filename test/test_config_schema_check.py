@@ -25,6 +25,8 @@ def test_schema_text_lists_the_allowed_values_of_every_enumerated_key():
     assert "[one of: inproc, dds, ros]" in _line("run.transport")
     assert "[one of: linear, element]" in _line("sensors.fbg.strain_field")
     assert "[one of: 2, 4, 8, 16]" in _line("sensors.adxl345.range_g")
+    assert "[items each one of: flap, flap+, flap-, edge, edge+, edge-]" in _line("sensors.fbg.faces")
+    assert "[items each one of: tunnel, gust_generator, aero, structure," in _line("run.dds.containers")
 
 
 def test_schema_text_prints_defaults_as_yaml():
@@ -49,6 +51,10 @@ def test_json_schema_lists_the_enums_and_validates_the_shipped_configs(run_cli):
         jsonschema.validate(yaml.safe_load(path.read_text()), doc)
     bad = yaml.safe_load(DEFAULT_CONFIG.read_text())
     bad["gust"]["kind"] = "square"
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(bad, doc)
+    bad = yaml.safe_load(DEFAULT_CONFIG.read_text())
+    bad.setdefault("sensors", {}).setdefault("fbg", {})["faces"] = ["top"]  # config check refuses it too
     with pytest.raises(jsonschema.ValidationError):
         jsonschema.validate(bad, doc)
 

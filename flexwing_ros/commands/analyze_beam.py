@@ -110,6 +110,23 @@ def _modal(args: argparse.Namespace) -> int:
     return 0
 
 
+#: Smallest axis of one mode-shape component, as a fraction of the other's (through the span L):
+#: a twist below 1e-3 of the bending slope's scale (or a displacement below 1e-3 of the twist's
+#: over the span) is drawn flat, so round-off (1e-14 rad in a set of bending modes) never fills the axis.
+AXIS_FLOOR = 1e-3
+
+
+def mode_axes(displacements: Any, rotations: Any, span: float) -> tuple[float, float]:
+    """The (displacement m, twist rad) half-ranges shared by every mode's panel: the largest value
+    of each component over the modes, 10 % more, and at least AXIS_FLOOR of the other's scale."""
+    length = span if span > 0 else 1.0
+    d = max(float(np.abs(x[:, 1:3]).max()) for x in displacements)
+    r = max(float(np.abs(x[:, 0]).max()) for x in rotations)
+    disp = max(d, AXIS_FLOOR * r * length) * 1.1 or 1.0
+    twist = max(r, AXIS_FLOOR * d / length) * 1.1 or 1.0
+    return disp, twist
+
+
 def _plot_modes(out: Path, st: Structure, q0: np.ndarray, res: Any) -> None:
     plt = _pyplot()
     s = st.beam.sections.node_arc_lengths
@@ -120,8 +137,7 @@ def _plot_modes(out: Path, st: Structure, q0: np.ndarray, res: Any) -> None:
     # Mass-normalized shapes in their own units, on axes fixed and shared by every mode: a
     # component that is round-off (a bending mode's 1e-9 rad twist) stays a flat line at zero
     # instead of being stretched into a shape by autoscaling.
-    disp = max(float(np.abs(d[:, 1:3]).max()) for d in res.node_displacements[:m]) * 1.1 or 1.0
-    twist = max(float(np.abs(r[:, 0]).max()) for r in res.node_rotations[:m]) * 1.1 or 1.0
+    disp, twist = mode_axes(res.node_displacements[:m], res.node_rotations[:m], float(s[-1] - s[0]))
     handles = []
     for i in range(rows * cols):
         ax = axes[i % rows, i // rows]

@@ -105,3 +105,20 @@ def test_user_errors_exit_2(run_cli, tmp_path: Path) -> None:  # type: ignore[no
     assert code == 2 and "not found" in err
     code, _, err = run_cli("analyze", "static", CONFIG)
     assert code == 2
+
+
+def test_mode_shape_axes_keep_round_off_flat() -> None:
+    """Two bending modes whose twist is round-off (1e-14 rad): the shared twist axis is set by the
+    bending's own scale (AXIS_FLOOR of its slope over the span), not stretched to the noise; a set
+    with real torsion keeps its own twist range."""
+    from flexwing_ros.commands.analyze_beam import AXIS_FLOOR, mode_axes
+
+    s = np.linspace(0.0, 2.0, 9)
+    disp = [np.column_stack([0 * s, 0 * s, (s / 2) ** 2 * a]) for a in (1.5, -0.8)]
+    noise = [np.column_stack([1e-14 * np.sin(7 * s), 0 * s, 0 * s]) for _ in range(2)]
+    d, r = mode_axes(disp, noise, span=2.0)
+    assert d == pytest.approx(1.5 * 1.1)
+    assert r == pytest.approx(AXIS_FLOOR * 1.5 / 2.0 * 1.1)  # 8e-4 rad: the 1e-14 twist draws flat
+    torsion = [np.column_stack([0.3 * s / 2, 0 * s, 0 * s])]
+    d, r = mode_axes(disp[:1], torsion, span=2.0)
+    assert r == pytest.approx(0.3 * 1.1) and d == pytest.approx(1.5 * 1.1)
