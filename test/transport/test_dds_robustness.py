@@ -156,6 +156,12 @@ def test_node_timeout_counts_from_the_last_word_or_from_when_work_arrived() -> N
     sink.heard = 2029.5  # the sink answers; the clock does not
     with pytest.raises(TransportError, match="node 'clock' has not answered for 31.0 s"):
         _check_answering([clock, solver, sink], qos, settings, 0, now=2031.0)
+    # two nodes past the timeout: the one silent longest is named (a writer to a stopped reader
+    # blocks and falls silent after it), whatever their order
+    sink.heard, clock.heard = 2000.0, 2003.0
+    for order in ([clock, solver, sink], [sink, solver, clock]):
+        with pytest.raises(TransportError, match="node 'sink' has not answered for 35.0 s"):
+            _check_answering(order, qos, settings, 0, now=2035.0)
     # a keep-last shortfall may be a drop: it is not owed work
     late = _child("late", {}, {"/toy/last": 3}, heard=0.0)
     late.endpoints = {"subscribes": [("/toy/last", "t", QoSProfile(depth=1))]}

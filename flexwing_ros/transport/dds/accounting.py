@@ -93,6 +93,7 @@ def _check_answering(children: list[_Child], qos_of: dict[str, QoSProfile], sett
     from its last report, or from when the work reached it if that is later."""
     now = time.monotonic() if now is None else now
     published = _published(children)
+    late: list[tuple[float, _Child]] = []
     for child in children:
         if not _owes_work(child, published, qos_of):
             child.owed_since = None
@@ -102,13 +103,18 @@ def _check_answering(children: list[_Child], qos_of: dict[str, QoSProfile], sett
         # busy (or not yet idle since the start): its last word said so; otherwise the work
         # reached it after its last word, when the launcher learnt of it
         since = child.heard if child.busy or child.status is None else max(child.heard, child.owed_since)
-        silent = now - since
-        if silent > settings.node_timeout:
-            child.hung = True
-            raise TransportError(
-                f"{child.label()} {child.verb('has', 'have')} not answered for {silent:.1f} s at sim time {sim_ns * 1e-9:.6f} s "
-                f"(run.dds.node_timeout is {settings.node_timeout:g} s): it is stuck in one callback or its "
-                f"process (pid {child.proc.pid}) is stopped; the run is abandoned")
+        if now - since > settings.node_timeout:
+            late.append((now - since, child))
+    if late:
+        # the one silent longest is the cause: a node writing to a stopped one blocks (reliable
+        # DDS) once the samples the stopped reader has not acknowledged fill the writer's
+        # history, and falls silent after it
+        silent, child = max(late, key=lambda pair: pair[0])
+        child.hung = True
+        raise TransportError(
+            f"{child.label()} {child.verb('has', 'have')} not answered for {silent:.1f} s at sim time {sim_ns * 1e-9:.6f} s "
+            f"(run.dds.node_timeout is {settings.node_timeout:g} s): it is stuck in one callback or its "
+            f"process (pid {child.proc.pid}) is stopped; the run is abandoned")
 
 
 def _quiescent(children: list[_Child], own_counts: dict[str, int],
