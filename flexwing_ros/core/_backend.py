@@ -66,6 +66,10 @@ def njit(*args: Any, **kwargs: Any) -> Callable[[Callable[..., Any]], Callable[.
     return keep
 
 
+#: The kernels whose cache index this process has read (load_cached).
+_CACHE_READ: set[Any] = set()
+
+
 def load_cached(*kernels: Any) -> int:
     """Load, now, the machine code numba's on-disk cache holds for each compiled kernel (every
     signature an earlier run or ``make warm`` compiled for this CPU and this source), without
@@ -82,6 +86,9 @@ def load_cached(*kernels: Any) -> int:
         return 0
     loaded = 0
     for kernel in kernels:
+        if kernel in _CACHE_READ:  # once per process: the index is a file read and an unpickling
+            continue
+        _CACHE_READ.add(kernel)
         try:
             cache = kernel._cache
             index = cache._cache_file._load_index()  # {(signature, codegen magic, code hashes): file}
