@@ -60,7 +60,8 @@ def main() -> int:
 
 
 def publish(count: int, timeout: float) -> int:
-    """Publish `count` PointStamped (x = 0.5 i, stamp i ms) once a reader has matched."""
+    """Publish `count` PointStamped (x = 0.5 i, stamp i ms, frame_id "probe") once the graph's
+    reader has matched: after a ping has come back from the graph's echo."""
     from geometry_msgs.msg import PointStamped
 
     rclpy.init()
@@ -71,11 +72,19 @@ def publish(count: int, timeout: float) -> int:
     while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
         rclpy.spin_once(node, timeout_sec=0.05)
     print("MATCHED" if pub.get_subscription_count() else "UNMATCHED", flush=True)
-    # Our writer-side match is not yet the reader's: give the reverse direction a moment, or a
-    # volatile reader that matches late misses the first samples.
-    settle = time.monotonic() + 1.0
-    while time.monotonic() < settle:
-        rclpy.spin_once(node, timeout_sec=0.05)
+    # Our writer's match is not yet the reader's: a volatile reader that matches the writer later
+    # gets none of what was sent before (all of it, when the data go out at once). So ping
+    # (frame_id "ping") until a ping comes back on /probe/echo: the graph's reader has it then.
+    echoed: list = []
+    node.create_subscription(PointStamped, "/probe/echo", lambda m: echoed.append(m.header.frame_id), qos)
+    while "ping" not in echoed and time.monotonic() < deadline:
+        ping = PointStamped()
+        ping.header.frame_id = "ping"
+        pub.publish(ping)
+        wait = time.monotonic() + 0.1
+        while "ping" not in echoed and time.monotonic() < wait:
+            rclpy.spin_once(node, timeout_sec=0.02)
+    print("ECHOED" if "ping" in echoed else "NO ECHO", flush=True)
     for i in range(count):
         msg = PointStamped()
         msg.header.stamp.nanosec = i * 1_000_000

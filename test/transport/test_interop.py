@@ -154,7 +154,9 @@ def test_our_dds_node_reads_what_real_rclpy_publishes(ros_python: Path, dds_doma
     echoes: list = []
 
     def until(topic, typename, stamp, data):
-        echoes.append(msgs.deserialize(data, typename))
+        echo = msgs.deserialize(data, typename)
+        if echo.header.frame_id != "ping":  # the talker pings until one comes back, then sends
+            echoes.append(echo)
         return len(echoes) == count
 
     try:
@@ -165,7 +167,7 @@ def test_our_dds_node_reads_what_real_rclpy_publishes(ros_python: Path, dds_doma
     finally:
         if talker.poll() is None:
             talker.kill()
-    assert "MATCHED" in out, err[-2000:]
+    assert "MATCHED" in out and "ECHOED" in out, err[-2000:]
     assert result.reason == "until"
     assert [e.point.x for e in echoes] == [0.5 * i for i in range(count)]
     assert [e.point.y for e in echoes] == [-1.0 / (i + 1) for i in range(count)]
