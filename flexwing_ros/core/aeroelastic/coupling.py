@@ -261,18 +261,19 @@ class _FollowerPack:
 def load_step_kernels() -> int:
     """Load the coupled step's compiled kernels from numba's cache now (``_backend.load_cached``):
     the UVLM step, the mapping and load transfer, the beam's Newmark step and its follower loads,
-    the quaternion conversions of the state messages. A node calls this in its set-up, so that
-    its first steps load nothing (a run paced to the wall clock would fall behind by ~0.1 s);
-    returns how many kernels were loaded."""
+    the quaternions of the state messages. A node calls this in its set-up, so that its first
+    steps load nothing (a run paced to the wall clock would fall behind by ~0.1 s); returns how
+    many signatures were loaded. The kernels the set-up itself calls (the beam's evaluation, the
+    steady loads) are not listed: the initial equilibrium loads the signature the run uses, and
+    the cache may hold other large variants (tests' calls) that no step needs."""
     from flexwing_ros.core._backend import load_cached
     from flexwing_ros.core.aero import _step as aero_step
     from flexwing_ros.core.beam import _kernels as beam_kernels
     from flexwing_ros.core.beam import _step as beam_step
 
     return load_cached(
-        aero_step.geometry_kernel, aero_step.solve_kernel, aero_step.loads_kernel, surface_grid_kernel,
-        transfer_loads_kernel, beam_step.newmark_kernel, beam_step.pack_follower_kernel, beam_step.evaluate_kernel,
-        beam_kernels.rotations_kernel, beam_kernels.quaternions_kernel,
+        aero_step.geometry_kernel, aero_step.solve_kernel, surface_grid_kernel, transfer_loads_kernel,
+        beam_step.newmark_kernel, beam_step.pack_follower_kernel, beam_kernels.rotations_kernel,
     )
 
 
