@@ -31,6 +31,17 @@ def machine_line() -> str:
             f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
 
 
+def steal_ms() -> float | None:
+    """CPU time the hypervisor gave to others while this machine's vCPUs wanted it (the "steal"
+    column of /proc/stat, all CPUs), ms since boot; None off Linux. A late step on a virtual
+    machine is often this: the guest idle, its CPU taken away for a few to tens of ms."""
+    try:
+        fields = open("/proc/stat").readline().split()
+        return int(fields[8]) * 1e3 / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return None
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("config", nargs="?", default="config/meng2021.yaml")
@@ -45,23 +56,28 @@ def main() -> int:
     with tempfile.TemporaryDirectory(prefix="flexwing-bench-pacing-") as tmp:
         cfg, js = Path(tmp) / "paced.yaml", Path(tmp) / "run.json"
         cfg.write_text(yaml.safe_dump(data, sort_keys=False))
-        t0 = time.perf_counter()
+        t0, steal0 = time.perf_counter(), steal_ms()
         r = subprocess.run([sys.executable, "-m", "flexwing_ros.cli", "run", str(cfg), "--duration",
                             f"{args.duration:g}", "--out", str(Path(tmp) / "bag"), "--json", str(js), "--quiet"],
                            cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)}, capture_output=True, text=True)
         wall = time.perf_counter() - t0
+        steal1 = steal_ms()
         if r.returncode != 0 or not js.exists():
             print(f"  run failed (exit {r.returncode}): {r.stderr.strip()[-800:]}")
             return 1
         doc = json.loads(js.read_text())
     res = {"realtime_factor": doc.get("realtime_factor"), "steps": doc.get("steps"), "command_s": wall,
-           "overruns": doc.get("overruns"), "worst_lag_s": doc.get("worst_lag_s")}
+           "overruns": doc.get("overruns"), "worst_lag_s": doc.get("worst_lag_s"),
+           "steal_ms": None if steal0 is None or steal1 is None else steal1 - steal0}
     print(f"  {doc['steps']} steps, {doc['sim_time']:.2f} s simulated in {doc['wall_time']:.2f} s wall "
           f"(real-time factor {doc['realtime_factor']:.3f})")
     if res["overruns"] is None or res["worst_lag_s"] is None:
         print("  this revision's `flexwing run --json` has no `overruns` / `worst_lag_s`: not reported")
     else:
         print(f"  overruns {res['overruns']}, worst lag {1e3 * res['worst_lag_s']:.2f} ms (target: no step later than 2 ms)")
+    if res["steal_ms"] is not None:
+        print(f"  hypervisor steal during the run: {res['steal_ms']:.0f} ms of CPU, both vCPUs (/proc/stat; "
+              "on a virtual machine a late step is often this)")
     print("  " + machine_line())
     if args.json is not None:
         args.json.write_text(json.dumps({**res, "machine": machine_line()}, indent=1))
