@@ -39,12 +39,20 @@ def _log(d: Path, name: str) -> str:
 
 def graph_rows(text: str) -> list[tuple[str, str, str]]:
     rows = []
-    for transport, target in (("inproc", ">= 2 (>= 1 on any 2-core machine)"), ("dds", ">= 1.5")):
-        m = re.search(rf"^{transport}: .*?([\d.]+) ms/step, real-time factor ([\d.]+)", text, re.M)
-        rows.append((f"tunnel test RTF, {transport}", f"{m.group(2)} ({m.group(1)} ms/step)" if m else "n/a", target))
-    block = text.split("\ninproc:", 1)[1] if "\ninproc:" in text else ""
+    # "inproc, 1 thread: ... -> 0.57 ms/step, real-time factor 3.509" (the first is one thread) and
+    # "dds (config), best of 3: 0.75 ms/step, real-time factor 2.676" (older: "inproc: ...")
+    for transport, pattern, target in (
+            ("inproc", r"^inproc(?:, 1 thread)?: .*?([\d.]+) ms/step, real-time factor ([\d.]+)",
+             ">= 2 (>= 1 on any 2-core machine)"),
+            ("dds", r"^dds \(.*?\), best of \d+: ([\d.]+) ms/step, real-time factor ([\d.]+)|"
+                    r"^dds: .*?([\d.]+) ms/step, real-time factor ([\d.]+)", ">= 1.5")):
+        m = re.search(pattern, text, re.M)
+        got = [g for g in (m.groups() if m else ()) if g is not None]
+        rows.append((f"tunnel test RTF, {transport}", f"{got[1]} ({got[0]} ms/step)" if got else "n/a", target))
+    # the wall-time table's first column (one thread): "  structure   0.202   0.248"
+    block = text.split("ms per step, callbacks", 1)[1].split("\n\n", 1)[0] if "ms per step, callbacks" in text else ""
     for node in NODES:
-        m = re.search(rf"^\s+{node}\s+([\d.]+) ms/step", block, re.M)
+        m = re.search(rf"^\s+{node}\s+([\d.]+)", block, re.M)
         rows.append((f"node callbacks per step, {node}", f"{m.group(1)} ms" if m else "n/a", NODE_TARGETS[node]))
     return rows
 
@@ -70,7 +78,7 @@ def sharpy_rows(doc: dict | None) -> list[tuple[str, str, str]]:
 
 
 def uvlm_rows(text: str) -> list[tuple[str, str, str]]:
-    hits = re.findall(r"^\s*(\S+): +([\d.]+) M interactions/s +\( *([\d.]+) % of", text, re.M)
+    hits = re.findall(r"^\s*(.+?): +([\d.]+) M interactions/s +\( *([\d.]+) % of", text, re.M)
     if not hits:
         return [("Biot-Savart throughput", "n/a (no throughput line in bench_uvlm's output)", ">= 40 % of the limit")]
     return [(f"Biot-Savart throughput, {name}", f"{rate} M interactions/s, {pct} % of the limit", ">= 40 % of the limit")
