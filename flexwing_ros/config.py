@@ -717,7 +717,6 @@ def _shown(value: Any) -> str:
     return _describe(value)
 
 
-
 def _at(path: str, key: str) -> str:
     """The dotted path of ``key`` inside the section at ``path``."""
     return f"{path}.{key}" if path else key

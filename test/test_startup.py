@@ -61,7 +61,7 @@ def test_a_run_loads_one_signature_of_the_load_transfer_kernel(tmp_path):
     # more there), so it is off here: what is counted is what the run's own calls need.
     code = ("import sys; from flexwing_ros.core import _backend; from flexwing_ros.config import load_config; "
             "from flexwing_ros.tunnel_graph import run_tunnel; from flexwing_ros.core.aeroelastic import mapping; "
-            "from flexwing_ros.core.aeroelastic import coupling; coupling.load_step_kernels = lambda: 0; "
+            "from flexwing_ros.core.aeroelastic import coupling; coupling.load_step_kernels = lambda **halves: 0; "
             "cfg = load_config('config/meng2021.yaml'); "
             f"run_tunnel(cfg, {str(tmp_path / 'bag')!r}, duration=2 * cfg.run.dt); "
             "print(len(mapping.transfer_loads_kernel.signatures) if _backend.HAVE_NUMBA else 1)")

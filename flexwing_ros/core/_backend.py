@@ -80,7 +80,7 @@ def load_cached(*kernels: Any) -> int:
     (``run.realtime_factor``) cannot absorb. The nodes call this in their set-up for the kernels
     their steps call. Numba keeps no public API for the cache's index: where its internals
     differ from what this reads, nothing is loaded here and the first call loads as before
-    (``test/test_backend.py`` checks that the step kernels do load here).
+    (``test/test_startup.py`` checks that no kernel loads once a run's graph has started).
     """
     if not HAVE_NUMBA:
         return 0

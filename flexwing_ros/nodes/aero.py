@@ -45,7 +45,7 @@ class AeroNode(Node):
                                           qos=COUPLING_QOS)
         from flexwing_ros.core.aeroelastic.coupling import load_step_kernels
 
-        load_step_kernels()  # now, not in the first steps (a paced run would fall behind)
+        load_step_kernels(structure=False)  # now, not in the first steps (a paced run would fall behind)
 
     def on_pair(self, state_msg: object, field_msg: object) -> None:
         t = msgs.stamp_seconds(state_msg.header.stamp)  # type: ignore[attr-defined]

@@ -47,7 +47,7 @@ class StructureNode(Node):
         if not self.cfg.wing.rigid:
             from flexwing_ros.core.aeroelastic.coupling import load_step_kernels
 
-            load_step_kernels()  # now, not in the first steps (a paced run would fall behind)
+            load_step_kernels(aero=False)  # now, not in the first steps (a paced run would fall behind)
 
     def start(self) -> None:
         if self.start_delay > 0:

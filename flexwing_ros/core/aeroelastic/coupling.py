@@ -258,23 +258,27 @@ class _FollowerPack:
         return beam.pack_follower(a.forces, a.moments, a.rotations, self.gravity)
 
 
-def load_step_kernels() -> int:
-    """Load the coupled step's compiled kernels from numba's cache now (``_backend.load_cached``):
-    the UVLM step, the mapping and load transfer, the beam's Newmark step and its follower loads,
-    the quaternions of the state messages. A node calls this in its set-up, so that its first
-    steps load nothing (a run paced to the wall clock would fall behind by ~0.1 s); returns how
-    many signatures were loaded. The kernels the set-up itself calls (the beam's evaluation, the
-    steady loads) are not listed: the initial equilibrium loads the signature the run uses, and
-    the cache may hold other large variants (tests' calls) that no step needs."""
+def load_step_kernels(aero: bool = True, structure: bool = True) -> int:
+    """Load a coupled step's compiled kernels from numba's cache now (``_backend.load_cached``):
+    with ``aero``, the UVLM step, the mapping and load transfer and the quaternions of the state
+    messages (the aero node's half); with ``structure``, the beam's Newmark step and its follower
+    loads. A node calls this in its set-up, so that its first steps load nothing (a run paced to
+    the wall clock would fall behind by ~0.1 s); returns how many signatures were loaded. The
+    kernels the set-up itself calls (the beam's evaluation, the steady loads) are not listed: the
+    initial equilibrium loads the signature the run uses, and the cache may hold other large
+    variants (tests' calls) that no step needs."""
     from flexwing_ros.core._backend import load_cached
     from flexwing_ros.core.aero import _step as aero_step
     from flexwing_ros.core.beam import _kernels as beam_kernels
     from flexwing_ros.core.beam import _step as beam_step
 
-    return load_cached(
-        aero_step.geometry_kernel, aero_step.solve_kernel, surface_grid_kernel, transfer_loads_kernel,
-        beam_step.newmark_kernel, beam_step.pack_follower_kernel, beam_kernels.rotations_kernel,
-    )
+    kernels = []
+    if aero:
+        kernels += [aero_step.geometry_kernel, aero_step.solve_kernel, surface_grid_kernel, transfer_loads_kernel,
+                    beam_kernels.rotations_kernel]
+    if structure:
+        kernels += [beam_step.newmark_kernel, beam_step.pack_follower_kernel]
+    return load_cached(*kernels)
 
 
 __all__ = ["AeroLoads", "AeroPart", "StructurePart", "WingKinematics", "load_step_kernels"]

@@ -176,7 +176,7 @@ class Participant:
         """Delete the participant with every topic, reader and writer in it, now: the other
         participants on the domain drop them at once. A node process ends with ``os._exit``,
         which deletes nothing: its readers stayed matched in other graphs' writers until the
-        lease ran out (10 s), and a reliable writer with a full history waits on a reader that
+        lease ran out (at least 10 s, 60 s at the default node_timeout), and a reliable writer with a full history waits on a reader that
         never acknowledges (a write failing with DDS_RETCODE_TIMEOUT). Idempotent."""
         dp, self.dp = self.dp, None
         domain, self._domain = self._domain, None
