@@ -1,10 +1,12 @@
 """A paced tunnel run: ``run.realtime_factor: 1`` for 60 s simulated, its overruns and worst lag.
 
-Usage: ``python benchmarks/bench_pacing.py [CONFIG] [--duration 60] [--json FILE]``
+Usage: ``python benchmarks/bench_pacing.py [CONFIG] [--duration 60] [--pacing spin|sleep] [--json FILE]``
 
 Runs ``flexwing run`` on a copy of CONFIG with ``run.realtime_factor: 1`` (the graph paced to the
 wall clock) and prints the ``overruns`` and ``worst_lag_s`` of its ``--json`` summary (target:
-no step later than 2 ms on an idle machine). When the summary has no such keys (a revision
+no step later than 2 ms on an idle machine), and how many of those overruns the tunnel's thread
+being off the processor accounts for (``stall_overruns``, ``worst_stall_s``: preempted, or its
+vCPU taken by the hypervisor). When the summary has no such keys (a revision
 before the paced-run report), says so and prints the real-time factor alone. Printed, never asserted.
 """
 
@@ -46,12 +48,16 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("config", nargs="?", default="config/meng2021.yaml")
     ap.add_argument("--duration", type=float, default=60.0, help="simulated s (default 60)")
+    ap.add_argument("--pacing", choices=("spin", "sleep"), default=None, help="run.pacing (default: the config's)")
     ap.add_argument("--json", type=Path, default=None)
     args = ap.parse_args()
     data = yaml.safe_load((ROOT / args.config).read_text() if not Path(args.config).is_absolute()
                           else Path(args.config).read_text())
     data.setdefault("run", {})["realtime_factor"] = 1.0
-    print(f"paced run of {args.config}: run.realtime_factor 1, {args.duration:g} s simulated")
+    if args.pacing:
+        data["run"]["pacing"] = args.pacing
+    print(f"paced run of {args.config}: run.realtime_factor 1, run.pacing {data['run'].get('pacing', 'default')}, "
+          f"{args.duration:g} s simulated")
     print("  " + machine_line())
     with tempfile.TemporaryDirectory(prefix="flexwing-bench-pacing-") as tmp:
         cfg, js = Path(tmp) / "paced.yaml", Path(tmp) / "run.json"
@@ -68,6 +74,7 @@ def main() -> int:
         doc = json.loads(js.read_text())
     res = {"realtime_factor": doc.get("realtime_factor"), "steps": doc.get("steps"), "command_s": wall,
            "overruns": doc.get("overruns"), "worst_lag_s": doc.get("worst_lag_s"),
+           "stall_overruns": doc.get("stall_overruns"), "worst_stall_s": doc.get("worst_stall_s"),
            "steal_ms": None if steal0 is None or steal1 is None else steal1 - steal0}
     print(f"  {doc['steps']} steps, {doc['sim_time']:.2f} s simulated in {doc['wall_time']:.2f} s wall "
           f"(real-time factor {doc['realtime_factor']:.3f})")
@@ -75,6 +82,10 @@ def main() -> int:
         print("  this revision's `flexwing run --json` has no `overruns` / `worst_lag_s`: not reported")
     else:
         print(f"  overruns {res['overruns']}, worst lag {1e3 * res['worst_lag_s']:.2f} ms (target: no step later than 2 ms)")
+        if res["stall_overruns"] is not None:
+            print(f"  of them {res['stall_overruns']} from the tunnel's thread being off the processor; longest such "
+                  f"stall in one step {1e3 * res['worst_stall_s']:.2f} ms; overruns with the thread running: "
+                  f"{res['overruns'] - res['stall_overruns']}")
     if res["steal_ms"] is not None:
         print(f"  hypervisor steal during the run: {res['steal_ms']:.0f} ms of CPU, both vCPUs (/proc/stat; "
               "on a virtual machine a late step is often this)")

@@ -487,6 +487,10 @@ class DdsConfig:
     containers: tuple[tuple[str, ...], ...] = opt(DDS_CONTAINERS, "groups of nodes composed in one process each (a ROS 2 component container: same names, topics and bag); a node in no group runs alone; [] = a process per node. Default: the coupled loop in one process, the instruments and the view in another (docs/transports.md)", node_groups)
 
 
+#: how a paced run waits between steps (run.pacing)
+PACINGS = ("spin", "sleep")
+
+
 @dataclass(frozen=True)
 class RunConfig:
     """How a run is executed."""
@@ -496,6 +500,7 @@ class RunConfig:
     seed: int = opt(0, "seed of every random number stream (sensor noise, dropouts)", non_negative)
     transport: str = opt("inproc", "node transport", one_of(*TRANSPORTS))
     realtime_factor: float = opt(0.0, "pace the run at this real-time factor; 0 = as fast as possible", non_negative)
+    pacing: str = opt("spin", "how a paced run (realtime_factor > 0) waits for each step's due time: spin = poll the clock (holds one core; the processor stays warm, so steps stay on time), sleep = sleep until 0.2 ms before it (frees the core; a woken processor runs the next step up to 2x slower, and steps with a 3-D frame can fall late: docs/graph.md)", one_of(*PACINGS))
     blas_threads: int = opt(1, "BLAS/OpenMP threads per solver process (1: small dense solves thrash with more on a shared machine)", at_least(1), at_most(BLAS_THREADS_MAX, "threads per process"))
     inproc_threads: int | None = opt(None, "threads of the inproc executor: 1, or 2 to run the instruments (FBG, ADXL345, SDT) on a second thread beside the coupled step (the same bag); null = 1 (on the default tunnel test a second thread costs more than it saves: docs/transports.md)", between(1, 2))
     dds: DdsConfig = opt(DdsConfig(), "dds transport settings")

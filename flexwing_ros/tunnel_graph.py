@@ -131,7 +131,7 @@ def with_duration(cfg: Config, duration: float) -> Config:
 #: The unit of each number in ``flexwing run --json`` (counts and names have none).
 RUN_UNITS = {"sim_time": "s", "wall_time": "s", "setup_time": "s", "realtime_factor": "1 (simulated s per wall s)",
              "steps": "count", "messages": "count", "topics": "count (messages per topic)", "overruns": "count",
-             "worst_lag_s": "s", "dds_domain_id": "id (ROS_DOMAIN_ID)",
+             "worst_lag_s": "s", "stall_overruns": "count", "worst_stall_s": "s", "dds_domain_id": "id (ROS_DOMAIN_ID)",
              "live_sent": "messages", "live_dropped": "messages"}
 
 
@@ -141,8 +141,10 @@ class RunSummary:
 
     ``overruns`` and ``worst_lag_s`` are those of a paced run (``run.realtime_factor`` > 0): the
     steps whose /clock went out later than one step's wall period after it was due, and the
-    largest lateness of any step (s). None when the run was not paced, or was paced where this
-    process cannot see the pacer (dds).
+    largest lateness of any step (s). ``stall_overruns`` are the overruns that the tunnel's
+    thread being off the processor (preempted, hypervisor steal) accounts for, and
+    ``worst_stall_s`` the longest such time in one step (RealtimePacer). None when the run was not
+    paced.
     """
 
     bag: str | None  # None when the run failed before anything was recorded (no bag is left), or recorded none
@@ -158,6 +160,8 @@ class RunSummary:
     setup_time: float = 0.0
     overruns: int | None = None
     worst_lag_s: float | None = None
+    stall_overruns: int | None = None
+    worst_stall_s: float | None = None
     dds_domain_id: int | None = None  # the DDS domain (ROS_DOMAIN_ID) of a dds or ros run; None on inproc
     live_sent: int | None = None  # messages handed to the live view (--live), None without one
     live_dropped: int | None = None  # messages the live view dropped because it fell behind
@@ -168,7 +172,8 @@ class RunSummary:
             "realtime_factor": self.realtime_factor, "steps": self.steps, "transport": self.transport,
             "messages": self.messages, "topics": self.topics, "stopped_by": self.stopped_by,
             "error": self.error, "setup_time": self.setup_time,
-            "overruns": self.overruns, "worst_lag_s": self.worst_lag_s, "dds_domain_id": self.dds_domain_id,
+            "overruns": self.overruns, "worst_lag_s": self.worst_lag_s,
+            "stall_overruns": self.stall_overruns, "worst_stall_s": self.worst_stall_s, "dds_domain_id": self.dds_domain_id,
             "live_sent": self.live_sent, "live_dropped": self.live_dropped,
             "units": RUN_UNITS,
         }
@@ -291,6 +296,8 @@ def run_tunnel(
         steps=steps, transport=transport, messages=sum(counts.values()), topics=dict(sorted(counts.items())),
         stopped_by=_stopped_by(result, steps, cfg), error=str(error) if error else None,
         overruns=pacing["overruns"] if pacing else None, worst_lag_s=pacing["worst_lag_s"] if pacing else None,
+        stall_overruns=pacing.get("stall_overruns") if pacing else None,
+        worst_stall_s=pacing.get("worst_stall_s") if pacing else None,
         dds_domain_id=domain_id,
         live_sent=live.sent if live is not None else None, live_dropped=live.dropped if live is not None else None,
     )

@@ -190,7 +190,11 @@ def pacing_note(summary: RunSummary, factor: float) -> str:
     """", paced at 1x: 0 overruns, worst lag 0.21 ms" for a paced run, "" otherwise."""
     if summary.overruns is None or summary.worst_lag_s is None:
         return f", paced at {factor:g}x (lateness not measured on {summary.transport})" if factor > 0 else ""
-    return f", paced at {factor:g}x: {summary.overruns} overruns, worst lag {summary.worst_lag_s * 1e3:.2f} ms"
+    note = f", paced at {factor:g}x: {summary.overruns} overruns, worst lag {summary.worst_lag_s * 1e3:.2f} ms"
+    if summary.overruns and summary.stall_overruns is not None and summary.worst_stall_s is not None:
+        note += (f" ({summary.stall_overruns} of them from the process being off the processor, "
+                 f"up to {summary.worst_stall_s * 1e3:.1f} ms in one step: preempted, or hypervisor steal)")
+    return note
 
 
 def register_compare(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]

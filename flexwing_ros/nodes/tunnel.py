@@ -21,6 +21,7 @@ from flexwing_ros.transport.api import Context, Node
 from flexwing_ros.transport.pacing import RealtimePacer
 
 #: s before a paced step's due time at which the tunnel stops sleeping and polls the clock
+#: (run.pacing: sleep; "spin" polls the whole wait)
 PACING_SPIN = 2e-4
 
 
@@ -50,9 +51,14 @@ class TunnelNode(Node):
         self.condition_pub = self.create_publisher(T_CONDITION, CONDITION, CONDITION_QOS)
         self.create_subscription(T_STATE, WING_STATE, self.on_state, COUPLING_QOS)
         self._condition: tuple[float, int, str] | None = None
-        # a step later than one step's wall period is an overrun; the last 0.2 ms before a due time
-        # is polled, not slept (sleep overshoots), costing at most a tenth of a core at 2 ms steps
-        self.pacer = RealtimePacer(self.rtf, tolerance=self.dt / max(self.rtf, 1e-9), spin=PACING_SPIN)
+        # a step later than one step's wall period is an overrun. run.pacing "spin" polls the clock
+        # all the way to the due time: a processor that sleeps between steps (and, on a virtual
+        # machine, a vCPU the host gives away) comes back with cold caches and runs the next step
+        # up to 2x slower, which a step that also draws a 3-D frame cannot afford. "sleep" polls
+        # only the last 0.2 ms (time.sleep overshoots) and frees the core.
+        pacing = str(self.declare_parameter("pacing", self.cfg.run.pacing).value)
+        spin = math.inf if pacing == "spin" else PACING_SPIN
+        self.pacer = RealtimePacer(self.rtf, tolerance=self.dt / max(self.rtf, 1e-9), spin=spin)
         self.reference = False
         self._clock_cls, self._time = msgs.msg_class(T_CLOCK), msgs.msg_class("builtin_interfaces/msg/Time")
 

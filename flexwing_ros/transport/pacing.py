@@ -19,25 +19,40 @@ class RealtimePacer:
     The sleep stops ``spin`` seconds short of the due time and the rest is waited out on the
     clock: ``time.sleep`` overshoots by 50-100 us on an idle Linux machine, far more under load.
 
+    Stalls: between two releases this thread either runs (its CPU time, ``cpu_clock``) or sleeps
+    as asked; any other wall time it spent off the processor (preempted by another task, or, on a
+    virtual machine, its vCPU given to another guest: hypervisor steal; also the sleep's
+    overshoot). An overrun that would have been on time without the stall time since the last
+    step that was on time is a ``stall_overrun``: late because the process was not running, not
+    because the graph computed too long. ``worst_stall`` is the largest stall of one step.
+
     Args:
         factor: real-time factor to hold (1 = real time, 2 = twice as fast); <= 0 disables.
         tolerance: s of lateness not yet counted as an overrun.
         spin: s before the due time at which sleeping gives way to polling the clock (0: none).
         clock, sleep: injectable for tests (default time.perf_counter, time.sleep).
+        cpu_clock: this thread's CPU time (default time.thread_time; injectable for tests). Where
+            the paced thread also blocks on other processes (a dds container's waits), those waits
+            count as stalls too.
     """
 
     def __init__(self, factor: float, tolerance: float = 1e-3, spin: float = 0.0,
                  clock: Callable[[], float] = time.perf_counter,
-                 sleep: Callable[[float], None] = time.sleep) -> None:
+                 sleep: Callable[[float], None] = time.sleep,
+                 cpu_clock: Callable[[], float] = time.thread_time) -> None:
         self.factor = float(factor)
         self.tolerance = tolerance
         self.spin = max(0.0, float(spin))
-        self._clock, self._sleep = clock, sleep
+        self._clock, self._sleep, self._cpu = clock, sleep, cpu_clock
         self._t0_wall: float | None = None
         self._t0_sim = 0.0
+        self._mark = (0.0, 0.0)  # wall and CPU time at the last release
+        self._stalled = 0.0  # s off the processor since the last step that was on time
         self.steps = 0
         self.overruns = 0
         self.worst_lag = 0.0
+        self.stall_overruns = 0
+        self.worst_stall = 0.0
 
     @property
     def active(self) -> bool:
@@ -48,24 +63,39 @@ class RealtimePacer:
         now = self._clock()
         if self._t0_wall is None:
             self._t0_wall, self._t0_sim = now, sim_time
+            self._mark = (now, self._cpu())
             return 0.0
         if self.factor <= 0:
             return 0.0
         due = self._t0_wall + (sim_time - self._t0_sim) / self.factor
+        slept = 0.0
         if due - now > self.spin:
-            self._sleep(due - now - self.spin)
+            slept = due - now - self.spin
+            self._sleep(slept)
             now = self._clock()
         while now < due:
             now = self._clock()
+        cpu = self._cpu()
+        stall = max(0.0, (now - self._mark[0]) - (cpu - self._mark[1]) - slept)
+        self._mark = (now, cpu)
         lag = now - due
         self.steps += 1
         if lag > self.worst_lag:
             self.worst_lag = lag
+        if stall > self.worst_stall:
+            self.worst_stall = stall
         if lag > self.tolerance:
             self.overruns += 1
+            self._stalled += stall
+            if lag - self._stalled <= self.tolerance:
+                self.stall_overruns += 1
+        else:
+            self._stalled = stall  # an on-time step's stall still delays the next one
         return lag
 
     def report(self) -> dict[str, Any]:
-        """What a run summary carries: overruns, worst_lag_s, paced_steps, tolerance_s, factor."""
-        return {"overruns": self.overruns, "worst_lag_s": self.worst_lag, "paced_steps": self.steps,
+        """What a run summary carries: overruns, worst_lag_s, stall_overruns, worst_stall_s,
+        paced_steps, tolerance_s, factor."""
+        return {"overruns": self.overruns, "worst_lag_s": self.worst_lag, "stall_overruns": self.stall_overruns,
+                "worst_stall_s": self.worst_stall, "paced_steps": self.steps,
                 "tolerance_s": self.tolerance, "factor": self.factor}

@@ -111,8 +111,32 @@ def test_paced_run_reports_overruns_and_worst_lag(small_cfg, tmp_path):
     assert paced.overruns is not None and 0 <= paced.overruns <= paced.steps
     assert paced.worst_lag_s is not None and paced.worst_lag_s >= 0.0
     assert (paced.as_json()["overruns"], paced.as_json()["worst_lag_s"]) == (paced.overruns, paced.worst_lag_s)
+    assert paced.stall_overruns is not None and 0 <= paced.stall_overruns <= paced.overruns
+    assert paced.worst_stall_s is not None and paced.worst_stall_s >= 0.0
+    assert (paced.as_json()["stall_overruns"], paced.as_json()["worst_stall_s"]) == (paced.stall_overruns,
+                                                                                    paced.worst_stall_s)
     fast = run_tunnel(replace(small_cfg, run=replace(small_cfg.run, duration=0.004)), tmp_path / "fast")
     assert fast.overruns is None and fast.worst_lag_s is None and fast.as_json()["overruns"] is None
+    assert fast.stall_overruns is None and fast.as_json()["worst_stall_s"] is None
+
+
+def test_both_pacings_hold_the_factor_with_the_same_bag(small_cfg, tmp_path):
+    """run.pacing spin and sleep both hold the run to its real-time factor (0.5: steps 2..5 are due
+    4, 8, 12 and 16 ms of wall time after step 1's release) and record the same payloads as an
+    unpaced run: pacing changes when messages go out, never what they are."""
+    import time as _time
+
+    from flexwing_ros.bag import read_messages
+
+    rows = {}
+    for pacing, factor in (("spin", 0.5), ("sleep", 0.5), ("spin", 0.0)):
+        cfg = replace(small_cfg, run=replace(small_cfg.run, duration=0.01, realtime_factor=factor, pacing=pacing))
+        t0 = _time.perf_counter()
+        summary = run_tunnel(cfg, tmp_path / f"{pacing}{factor}")
+        if factor:
+            assert _time.perf_counter() - t0 >= 0.016 and summary.overruns is not None
+        rows[pacing, factor] = [(m.topic, m.timestamp_ns, m.data) for m in read_messages(summary.bag)]
+    assert rows["spin", 0.5] == rows["sleep", 0.5] == rows["spin", 0.0] and rows["spin", 0.0]
 
 
 def test_structure_start_delay_holds_the_first_state(small_cfg, tmp_path):
@@ -139,6 +163,7 @@ def test_paced_dds_run_reports_overruns_and_worst_lag(small_cfg, tmp_path):
                        tmp_path / "paced", transport="dds")
     assert paced.overruns is not None and 0 <= paced.overruns <= paced.steps
     assert paced.worst_lag_s is not None and paced.worst_lag_s >= 0.0
+    assert paced.stall_overruns is not None and 0 <= paced.stall_overruns <= paced.overruns
     fast = run_tunnel(replace(small_cfg, run=replace(small_cfg.run, duration=0.004)), tmp_path / "fast",
                       transport="dds")
     assert fast.overruns is None and fast.worst_lag_s is None
