@@ -5,8 +5,9 @@
 1. Speed-up from 1 to 2 workers on ``--runs`` independent short tunnel runs (``flexwing run`` of
    config/meng2021.yaml for ``--duration`` simulated seconds, a different seed each; no bags
    kept), best of ``--repeat`` interleaved runs; each campaign's wall time counts from the
-   cluster being up to the last result (so it includes each worker's first import of the package
-   and load of its compiled kernels), and the cluster's start-up is printed apart. Beside it, the
+   cluster being up (its workers warm: ``flexwing_ros.campaign.warm`` runs in each worker as it
+   starts) to the last result, and the cluster's start-up (worker processes started and warmed,
+   in parallel) is printed apart, with the speed-up of the two together. Beside it, the
    CPU time of each process (the campaign's own: client, scheduler, nannies; each worker) and of
    each case, and the speed-up those CPU times allow on an idle machine (wall times on a loaded
    machine say little: the other jobs take the cores).
@@ -129,11 +130,13 @@ def main() -> None:
         from campaign_cases import measured
 
         walls: dict[int, list[float]] = {1: [], 2: []}
+        totals: dict[int, list[float]] = {1: [], 2: []}
         cpus: dict[int, list[dict[str, float]]] = {1: [], 2: []}
         for rep in range(args.repeat):  # interleaved, so both see the same machine
             for workers in (1, 2):
                 startup, wall, summary = timed_campaign(runs, tmp / f"runs{workers}-{rep}", measured, workers)
                 walls[workers].append(wall)
+                totals[workers].append(startup + wall)
                 print(f"{args.runs} tunnel runs of {args.duration:g} s on {workers} worker{'s' if workers > 1 else ''}: "
                       f"{wall:6.2f} s ({wall / args.runs:.2f} s per case; cluster start-up {startup:.2f} s; "
                       f"{summary['ok']} ok; load {os.getloadavg()[0]:.2f})")
@@ -141,7 +144,9 @@ def main() -> None:
                 cpus[workers].append(figures)
                 print("  " + line)
         best = {k: min(v) for k, v in walls.items()}
-        print(f"speed-up 1 -> 2 workers: {best[1] / best[2]:.2f}x (target >= 1.8x on 2 cores)")
+        print(f"speed-up 1 -> 2 workers: {best[1] / best[2]:.2f}x (target >= 1.8x on 2 cores); "
+              f"with the cluster's start-up: {min(totals[1]) / min(totals[2]):.2f}x "
+              f"({min(totals[1]):.2f} s against {min(totals[2]):.2f} s)")
         # The same from CPU times, which a loaded machine changes far less than wall times: on an
         # idle machine the 1-worker campaign takes its worker's CPU time, and the 2-worker one at
         # least its busier worker's and half of all the CPU the campaign used.

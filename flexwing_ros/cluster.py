@@ -3,7 +3,8 @@ scheduler the user started.
 
 The embedded cluster has one worker process per core (or ``workers``), one thread per worker and
 one BLAS thread in each (the solvers' dense systems are small: more threads only fight over the
-cores). A worker holds only the task it runs (worker saturation 1), so a worker that dies under a
+cores). Each worker warms itself before it joins (``flexwing_ros.campaign.warm``, a Dask preload:
+the package imported and the compiled kernels loaded), so no case pays that. A worker holds only the task it runs (worker saturation 1), so a worker that dies under a
 task is never counted against the tasks queued behind it; a task under which workers died twice
 fails (``allowed-failures`` 1: one retry).
 """
@@ -42,6 +43,8 @@ QUIET = {
     "distributed.admin.system-monitor.interval": "5s",
     "distributed.scheduler.work-stealing": False,
 }
+#: the preload that warms each embedded worker (workers a user starts take it with --preload)
+WARM_PRELOAD = "flexwing_ros.campaign.warm"
 ONE_THREAD_ENV = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")}
 
 
@@ -79,7 +82,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
             n = workers or default_workers()
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
                                    dashboard_address=dashboard_address(), silence_logs=logging.ERROR,
-                                   env=dict(ONE_THREAD_ENV))
+                                   env=dict(ONE_THREAD_ENV), preload=[WARM_PRELOAD])
             try:
                 client = Client(cluster)
             except BaseException:
