@@ -92,7 +92,10 @@ def plot(cells: list[dict[str, Any]], path: Path) -> Path:
         ax.set_xlabel("GJ (N m^2)")
         ax.grid(alpha=0.3)
     ax_v.legend(fontsize=7)
-    fig.suptitle("Eigenvalue flutter about the undeformed wing: no defensible point meets both targets", fontsize=10)
+    fair = sum(1 for c in cells if c["meets_both"] and c["defensible"])
+    verdict = (f"{fair} defensible case(s) meet both targets" if fair else
+               "no defensible case meets both targets")
+    fig.suptitle(f"Eigenvalue flutter about the undeformed wing: {verdict}", fontsize=10)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
