@@ -45,6 +45,8 @@ CASES = {
     "aero": ["aero", CONFIG, "--speed", "14", "--alpha-deg", "3", "--unsteady", "0.01"],
     "static-aero": ["static-aero", SMALL, "--speeds", "10"],
     "flutter-linear": ["flutter-linear", SMALL, "--speeds", "10", "12", "--points", "2", "--modes", "2"],
+    "flutter-linear-each": ["flutter-linear", SMALL, "--speeds", "10", "12", "--points", "2", "--modes", "2",
+                            "--about", "each"],
     "gust": ["gust", "SINUSOIDAL", "--speed", "14", "--frequencies", "50", "--duration", "0.04"],
 }
 

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
+import scipy.optimize
 from numpy.typing import NDArray
 
 from ..config import Config
@@ -30,6 +31,7 @@ from ..errors import ConfigError, ConvergenceError
 from flexwing_ros.assembly import beam_from_config, damping_matrix
 
 FloatArray = NDArray[np.float64]
+ComplexArray = NDArray[np.complex128]
 log = logging.getLogger(__name__)
 
 AERO_MODELS = ("vlm", "strip")
@@ -224,6 +226,165 @@ def run_linear_flutter(
     return setup, result
 
 
+#: speeds of the p-k ramp that carries each root from its natural mode (at a quarter of the speed)
+#: to the speed itself about that speed's equilibrium, so that every root keeps its identity
+EACH_RAMP = 6
+#: relative speed tolerance of the refined crossings about each equilibrium (each evaluation is a
+#: static aeroelastic solve: 1e-3 of 18 m/s is 0.02 m/s, well inside the model's other errors)
+EACH_XTOL = 1e-3
+
+
+@dataclass(frozen=True)
+class EachCrossing:
+    """A refined sign change of a tracked branch's damping about each speed's equilibrium."""
+
+    branch: int
+    kind: str
+    onset: bool  # flutter (g up through 0) or restabilization (g down through 0)
+    speed: float | None  # None: the branch was lost inside the bracket (only the bracket is known)
+    frequency_hz: float | None
+    bracket: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class EachResult:
+    """``analyze flutter-linear --about each``: tracked branches, crossings, equilibria."""
+
+    branches: tuple  # linear_each.TrackedBranch
+    crossings: tuple[EachCrossing, ...]
+    equilibria: tuple[Equilibrium | None, ...]  # per speed (None where the static solve failed)
+    density: float
+
+    @property
+    def flutter(self) -> EachCrossing | None:
+        """The lowest onset."""
+        return next((c for c in self.crossings if c.onset), None)
+
+    @property
+    def restabilization(self) -> EachCrossing | None:
+        """The first restabilization of the flutter branch above its onset."""
+        fl = self.flutter
+        if fl is None:
+            return None
+        return next((c for c in self.crossings if not c.onset and c.branch == fl.branch
+                     and c.bracket[0] >= fl.bracket[1]), None)
+
+
+def roots_about_equilibrium(cfg: Config, speed: float, n_modes: int = 5, aero_model: str = "vlm"):
+    """The p-k roots at ``speed`` about that speed's own static aeroelastic equilibrium, each
+    carried by a short p-k ramp from its natural mode (``linear_each.Roots``), and the equilibrium."""
+    from ..core.aeroelastic.linear_each import Roots
+
+    assert cfg.aero is not None
+    setup = setup_linear_flutter(cfg, n_modes, "deformed", aero_model, float(speed))
+    ramp = np.linspace(0.25 * speed, speed, EACH_RAMP)
+    res = linear_flutter(setup.model, setup.aero, ramp, cfg.aero.density)
+    Phi = setup.model.shapes  # (m, n)
+    roots = Roots(
+        speed=float(speed),
+        damping=np.array([br.damping[-1] for br in res.branches]),
+        frequency_hz=np.array([br.frequency_hz[-1] for br in res.branches]),
+        kinds=tuple(br.kind for br in res.branches),
+        shapes=np.array([Phi.T @ br.shapes[-1] for br in res.branches]),
+    )
+    return roots, setup.equilibrium
+
+
+def run_linear_flutter_each(
+    cfg: Config,
+    speeds: FloatArray,
+    n_modes: int = 5,
+    aero_model: str = "vlm",
+    progress: Callable[[int, int], None] | None = None,
+    refine: bool = True,
+) -> EachResult:
+    """p-k about each speed's own static aeroelastic equilibrium, the roots tracked across speeds by
+    their shapes (``linear_each.track``), and each sign change of a branch's damping refined by
+    Brent's method on g(V) (a fresh equilibrium at every trial speed; the root matched to the
+    branch by MAC)."""
+    from ..core.aeroelastic.linear_each import MAC_MIN, Roots, crossings, mac, track
+
+    assert cfg.aero is not None
+    V = np.asarray(speeds, float)
+    all_roots: list[Roots] = []
+    eqs: list[Equilibrium | None] = []
+    m = None
+    for i, v in enumerate(V):
+        try:
+            roots, eq = roots_about_equilibrium(cfg, float(v), n_modes, aero_model)
+        except ConvergenceError as exc:  # past divergence, or a static solve that fails
+            log.warning("no static aeroelastic equilibrium at %g m/s (%s): no roots there", v, exc)
+            if m is None:
+                raise
+            n = all_roots[-1].shapes.shape[1]
+            roots = Roots(float(v), np.full(m, np.nan), np.full(m, np.nan), all_roots[-1].kinds,
+                          np.zeros((m, n), complex))
+            eq = None
+        m = roots.damping.size
+        all_roots.append(roots)
+        eqs.append(eq)
+        if progress is not None:
+            progress(i + 1, V.size)
+    branches = track(all_roots)
+    refined = []
+    for c in crossings(branches):
+        br = branches[c.branch]
+        if not c.tracked:  # lost in between: no interpolation across it
+            refined.append(EachCrossing(c.branch, c.kind, c.onset, None, None, (c.low, c.high)))
+            continue
+        k = int(np.searchsorted(br.speed, c.low))
+        ref_shape = br.shapes[k]
+
+        def matched(v: float, ref: ComplexArray = ref_shape) -> tuple[float, float, float]:
+            r, _ = roots_about_equilibrium(cfg, v, n_modes, aero_model)
+            M = mac(ref, r.shapes)[0]
+            j = int(np.argmax(M))
+            return float(r.damping[j]), float(r.frequency_hz[j]), float(M[j])
+
+        speed, freq = None, None
+        if refine:
+            try:
+                speed = scipy.optimize.brentq(lambda v: matched(v)[0], c.low, c.high, xtol=EACH_XTOL * c.low)
+                g, freq, quality = matched(speed)
+                if quality < MAC_MIN:
+                    speed = None
+            except (ValueError, ConvergenceError):
+                speed = None
+        if speed is None:  # not refined: the linear interpolation between the bracketing speeds
+            g0, g1 = br.damping[k], br.damping[k + 1]
+            w = -g0 / (g1 - g0)
+            speed = c.low + w * (c.high - c.low)
+            freq = float(br.frequency_hz[k] + w * (br.frequency_hz[k + 1] - br.frequency_hz[k]))
+        refined.append(EachCrossing(c.branch, c.kind, c.onset, float(speed), float(freq), (c.low, c.high)))
+    return EachResult(branches, tuple(refined), tuple(eqs), cfg.aero.density)
+
+
+def each_result_json(result: EachResult) -> dict[str, object]:
+    """The JSON document of ``analyze flutter-linear --about each`` (the keys of the fixed-state
+    analysis where they apply, plus the restabilization, the crossings and the equilibria)."""
+    fl, rs = result.flutter, result.restabilization
+    return {
+        "flutter_speed": None if fl is None else fl.speed,
+        "flutter_frequency_hz": None if fl is None else fl.frequency_hz,
+        "flutter_branch": None if fl is None else fl.branch,
+        "flutter_bracket": None if fl is None else list(fl.bracket),
+        "restabilization_speed": None if rs is None else rs.speed,
+        "restabilization_frequency_hz": None if rs is None else rs.frequency_hz,
+        "restabilization_bracket": None if rs is None else list(rs.bracket),
+        "crossings": [{"branch": c.branch, "kind": c.kind, "onset": c.onset, "speed": c.speed,
+                       "frequency_hz": c.frequency_hz, "bracket": list(c.bracket)} for c in result.crossings],
+        "damping_convention": "g = 2 Re(s) / Im(s) (p-k, Nastran); g ~ 2 zeta",
+        "about": "each",
+        "density": result.density,
+        "branches": [{"mode": br.index, "kind": br.kind, "speed": br.speed.tolist(), "damping": br.damping.tolist(),
+                      "frequency_hz": br.frequency_hz.tolist(), "mac": br.mac.tolist(),
+                      "tracking_lost_at": br.lost_at()} for br in result.branches],
+        "equilibria": [None if eq is None else {"speed": eq.speed, "iterations": eq.iterations,
+                                                "tip_displacement": eq.tip_displacement.tolist()}
+                       for eq in result.equilibria],
+    }
+
+
 def beyond_k_range(result: LinearFlutterResult) -> list[dict[str, object]]:
     """Branches with roots above the tabulated reduced frequencies (aerodynamics extrapolated):
     [{"mode": j, "below_speed": V}] with V the highest such speed of the branch."""
@@ -279,6 +440,9 @@ def result_json(result: LinearFlutterResult, setup: LinearFlutterSetup, about: s
 
 __all__ = [
     "AERO_MODELS",
+    "EachResult",
+    "each_result_json",
+    "run_linear_flutter_each",
     "Equilibrium",
     "LinearFlutterSetup",
     "aeroelastic_equilibrium",

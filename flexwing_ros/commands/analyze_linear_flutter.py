@@ -29,8 +29,10 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("config", metavar="CONFIG", help="YAML config file")
     p.add_argument("--speeds", nargs=2, type=float, metavar=("LO", "HI"), required=True, help="speed range, m/s")
     p.add_argument("--points", type=int, default=41, help="speeds in the sweep (default 41)")
-    p.add_argument("--about", choices=("undeformed", "deformed"), default="undeformed",
-                   help="linearize about the undeformed wing or the static aeroelastic equilibrium")
+    p.add_argument("--about", choices=("undeformed", "deformed", "each"), default="undeformed",
+                   help="linearize about the undeformed wing, the static aeroelastic equilibrium at "
+                        "--equilibrium-speed, or each speed's own equilibrium (each: a static solve per "
+                        "speed, ~1-3 s each; fewer --points keep it short)")
     p.add_argument("--equilibrium-speed", type=float, default=None,
                    help="m/s, speed of the static equilibrium for --about deformed (default: tunnel.speed)")
     p.add_argument("--modes", type=int, default=5, help="structural modes retained (default 5, as the paper)")
@@ -62,6 +64,8 @@ def _run(args: argparse.Namespace) -> int:
         eq_speed = cfg.tunnel.speed
     plots = plots_dir(args.plots)
     speeds = np.linspace(lo, hi, args.points)
+    if args.about == "each":
+        return _run_each(args, cfg, speeds, plots)
     progress = Progress("p-k sweep", args.points)
     t0 = time.perf_counter()
     setup, result = run_linear_flutter(
@@ -94,6 +98,50 @@ def _run(args: argparse.Namespace) -> int:
     print(f"  damping g = 2 Re(s)/Im(s) (p-k); wall time {wall:.1f} s")
     if plots is not None:
         _plot(result, plots, cfg.name)
+        print(f"  figures in {plots}", file=sys.stderr)
+    return 0
+
+
+def _run_each(args: argparse.Namespace, cfg: object, speeds: np.ndarray, plots: Path | None) -> int:
+    from types import SimpleNamespace
+
+    from flexwing_ros.analysis.linear_flutter import each_result_json, run_linear_flutter_each
+
+    progress = Progress("equilibria and p-k", speeds.size)
+    t0 = time.perf_counter()
+    result = run_linear_flutter_each(cfg, speeds, n_modes=args.modes, aero_model=args.aero,  # type: ignore[arg-type]
+                                     progress=lambda done, total: progress.update(done))
+    progress.close()
+    wall = time.perf_counter() - t0
+    doc = each_result_json(result)
+    doc["aero_model"] = args.aero
+    doc["wall_time_s"] = wall
+    write_json(args.json, with_units(doc))
+    print(f"{cfg.name}: linear flutter ({args.aero}) about each speed's own static aeroelastic equilibrium, "  # type: ignore[attr-defined]
+          f"{args.modes} modes, {speeds.size} speeds")
+    for c in result.crossings:
+        what = "onset" if c.onset else "restabilization"
+        if c.speed is None:
+            print(f"  {what} of branch {c.branch + 1} ({c.kind} at the first speed) between {c.bracket[0]:g} and "
+                  f"{c.bracket[1]:g} m/s (the branch could not be followed in between: bracket only)")
+            continue
+        print(f"  {what} of branch {c.branch + 1} ({c.kind} at the first speed): {c.speed:.3f} m/s, "
+              f"{c.frequency_hz:.3f} Hz (between {c.bracket[0]:g} and {c.bracket[1]:g} m/s)")
+    if result.flutter is None:
+        print(f"  no flutter between {speeds[0]:g} and {speeds[-1]:g} m/s")
+    for br in result.branches:
+        if br.lost_at():
+            print(f"  note: branch {br.index + 1}'s shape could not be followed at "
+                  f"{', '.join(f'{v:g}' for v in br.lost_at())} m/s (no crossing is read there)")
+    print(f"  damping g = 2 Re(s)/Im(s) (p-k); wall time {wall:.1f} s")
+    if plots is not None:
+        fl = result.flutter
+        view = SimpleNamespace(
+            branches=[SimpleNamespace(mode=b.index, kind=b.kind, speed=b.speed, damping=b.damping,
+                                      frequency_hz=b.frequency_hz) for b in result.branches],
+            flutter=None if fl is None or fl.speed is None else SimpleNamespace(speed=fl.speed,
+                                                                                 frequency_hz=fl.frequency_hz))
+        _plot(view, plots, f"{cfg.name}, about each equilibrium")  # type: ignore[attr-defined]
         print(f"  figures in {plots}", file=sys.stderr)
     return 0
 

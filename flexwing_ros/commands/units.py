@@ -43,6 +43,8 @@ KEY_UNITS: dict[str, str] = {
     "flutter_branch": "count (branch index)", "flutter_reduced_frequency": "1 (k = omega c / (2 V))",
     "divergence_speed": "m/s", "reduced_frequency_range": "1 (k)", "damping": "1 (g = 2 Re(s) / Im(s))",
     "mode": "count (mode index)", "below_speed": "m/s",
+    "restabilization_speed": "m/s", "restabilization_frequency_hz": "Hz", "mac": "1 (modal assurance criterion)",
+    "tracking_lost_at": "m/s", "flutter_bracket": "m/s", "restabilization_bracket": "m/s", "branch": "count (branch index)",
     # gust
     "gust_amplitude": "m/s", "tip_uz_amplitude": "m", "tip_uz_mean": "m", "curvature_amplitude": "1/m",
     "curvature_mean": "1/m", "fit_periods": "count",
