@@ -150,6 +150,8 @@ def flutter_search(
         "method": "time-domain",
         "status": b.status,
         "bracket": None if b.bracket is None else list(b.bracket),
+        # which mode the crossing was interpolated on, or why it was not ("mode-lost")
+        "mode_tracking": None if b.tracking is None else b.tracking.record(),
         "probes": [probe_record(p) for p in res.probes],
         # the limit-cycle amplitude only where the oscillation has saturated (the last two seconds
         # of the fastest unstable probe within 10 %); otherwise null, with the still-growing
@@ -242,10 +244,10 @@ def gust_campaign(
 
 
 def boundary_from_records(doc: dict[str, Any]) -> dict[str, Any]:
-    """Re-derive ``flutter_speed`` and ``flutter_frequency_hz`` of a flutter JSON from its probes
-    (the same bracketing and mode tracking as :func:`flutter_search`), e.g. for an older JSON."""
-    from flexwing_ros.core.aeroelastic.boundary import BoundaryResult, Probe
-    from flexwing_ros.core.aeroelastic.flutter import _flutter_mode_frequency
+    """Re-derive ``flutter_speed``, ``flutter_frequency_hz``, ``bracket``, ``status`` and
+    ``mode_tracking`` of a flutter JSON from its probes (the same bracketing and mode tracking as
+    :func:`flutter_search`), e.g. for an older JSON."""
+    from flexwing_ros.core.aeroelastic.boundary import Probe, tracked_boundary
 
     probes = tuple(Probe(p["speed"], p["growth_rate"], p["frequency_hz"],
                          {"signal": p["signal"], "rates": p["rates"], "frequencies": p["frequencies_hz"]})
@@ -259,12 +261,10 @@ def boundary_from_records(doc: dict[str, Any]) -> dict[str, Any]:
     if lo is None:
         return doc
     hi = min((p for p in unstable if p.speed > lo.speed), key=lambda p: p.speed)
-    w = -lo.growth_rate / (hi.growth_rate - lo.growth_rate)
-    b = BoundaryResult(lo.speed + w * (hi.speed - lo.speed), lo.frequency_hz + w * (hi.frequency_hz - lo.frequency_hz),
-                       (lo.speed, hi.speed), probes, "found")
-    b = _flutter_mode_frequency(b)
+    b = tracked_boundary((lo.speed, hi.speed), probes)
     out = dict(doc)
-    out.update(flutter_speed=b.speed, flutter_frequency_hz=b.frequency_hz, bracket=list(b.bracket or ()), status="found")
+    out.update(flutter_speed=b.speed, flutter_frequency_hz=b.frequency_hz, bracket=list(b.bracket or ()),
+               status=b.status, mode_tracking=None if b.tracking is None else b.tracking.record())
     return out
 
 

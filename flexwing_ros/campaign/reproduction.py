@@ -129,21 +129,30 @@ def linear_flutter_time_domain(cfg: Config, quick: bool) -> dict[str, Any]:
         p = run_probe(m, v, st)
         probes.append({"speed": v, "growth_rate": p.probe.growth_rate, "frequency_hz": p.probe.frequency_hz,
                        "signal": p.signal, "rates": p.rates, "frequencies_hz": p.frequencies})
-    lo = max((p for p in probes if p["growth_rate"] <= 0), key=lambda p: p["speed"], default=None)
-    hi = min((p for p in probes if p["growth_rate"] > 0), key=lambda p: p["speed"], default=None)
-    speed = freq = None
-    if lo is not None and hi is not None:
-        # follow the mode that goes unstable (its signal) down to the stable probe when that signal
-        # oscillated there too; else interpolate the probes' rates and take the unstable mode's frequency
-        sig = hi["signal"]
-        if sig in lo["rates"] and lo["rates"][sig] < 0:
-            r_lo, f_lo = lo["rates"][sig], lo["frequencies_hz"][sig]
-        else:
-            r_lo, f_lo = lo["growth_rate"], hi["frequency_hz"]
-        w = -r_lo / (hi["growth_rate"] - r_lo)
-        speed = lo["speed"] + w * (hi["speed"] - lo["speed"])
-        freq = f_lo + w * (hi["frequency_hz"] - f_lo)
-    return {"probes": probes, "flutter_speed": speed, "flutter_frequency_hz": freq}
+    return {"probes": probes, **linear_crossing(probes)}
+
+
+def linear_crossing(probes: list[dict[str, Any]]) -> dict[str, Any]:
+    """The crossing of the linear cross-check's probe records: bracketed by the last stable speed
+    below the first unstable one, interpolated on the mode unstable there, followed across the
+    probes (:func:`~flexwing_ros.core.aeroelastic.boundary.tracked_boundary`); ``flutter_speed``
+    None and status "mode-lost" (the bracket kept) when that mode cannot be followed."""
+    from flexwing_ros.core.aeroelastic.boundary import Probe, tracked_boundary
+
+    lo = hi = None
+    unstable = [p for p in probes if p["growth_rate"] > 0]
+    if unstable:
+        first = min(p["speed"] for p in unstable)
+        lo = max((p for p in probes if p["growth_rate"] <= 0 and p["speed"] < first), key=lambda p: p["speed"], default=None)
+        hi = min(unstable, key=lambda p: p["speed"])
+    if lo is None or hi is None:
+        return {"flutter_speed": None, "flutter_frequency_hz": None, "bracket": None,
+                "status": "unstable-at-low-end" if unstable else "stable-in-range", "mode_tracking": None}
+    b = tracked_boundary((lo["speed"], hi["speed"]), [
+        Probe(p["speed"], p["growth_rate"], p["frequency_hz"],
+              {"signal": p["signal"], "rates": p["rates"], "frequencies": p["frequencies_hz"]}) for p in probes])
+    return {"flutter_speed": b.speed, "flutter_frequency_hz": b.frequency_hz, "bracket": list(b.bracket or ()),
+            "status": b.status, "mode_tracking": None if b.tracking is None else b.tracking.record()}
 
 
 def static_stage(cfg: Config, speeds: tuple[float, ...], linear: bool, keep: dict[str, Any]) -> dict[str, Any]:
@@ -325,14 +334,24 @@ def _linear_flutter_section(lf: dict[str, Any], fli: dict[str, Any] | None) -> l
         "",
         *eig,
         "- Cross-check, time-domain probes about the undeformed wing (alpha 0, no gravity, so the",
-        f"  disturbance sees the linear system): crossing at **{_fmt(lf['flutter_speed'], '.1f')} m/s,"
-        f" {_fmt(lf['flutter_frequency_hz'], '.1f')} Hz**.",
+        *_linear_crossing_text(lf),
         "",
         "| speed (m/s) | growth rate (1/s) | frequency (Hz) | signal |",
         "|---|---|---|---|",
     ]
     lines += [f"| {p['speed']:.1f} | {p['growth_rate']:+.3f} | {p['frequency_hz']:.2f} | {p['signal']} |" for p in lf["probes"]]
     return lines
+
+
+def _linear_crossing_text(lf: dict[str, Any]) -> list[str]:
+    if lf.get("status") == "mode-lost":
+        lo, hi = lf["bracket"]
+        why = (lf.get("mode_tracking") or {}).get("reason", "")
+        return [f"  disturbance sees the linear system): the growth rate changes sign between **{lo:.1f} and {hi:.1f} m/s**,",
+                f"  but the mode that is unstable at {hi:.1f} m/s could not be followed to {lo:.1f} m/s ({why}), so no",
+                "  crossing is interpolated."]
+    return [f"  disturbance sees the linear system): crossing at **{_fmt(lf['flutter_speed'], '.1f')} m/s,"
+            f" {_fmt(lf['flutter_frequency_hz'], '.1f')} Hz**."]
 
 
 def _static_section(nl: dict[str, Any], li: dict[str, Any], span: float) -> list[str]:
@@ -466,6 +485,9 @@ def run_campaign(cfg: Config, out: Path, s: CampaignSettings, reuse: bool) -> di
     d["tip_load"], _ = _stage("tip_load", data, reuse, lambda: tip_load(cfg))
     d["modes"], _ = _stage("modes", data, reuse, lambda: modes(cfg))
     d["linear_flutter"], _ = _stage("linear_flutter", data, reuse, lambda: linear_flutter_time_domain(cfg, s.quick))
+    # re-derived from the probes (as the flutter stage's boundary is below): a reused older document
+    # gets the tracked crossing too
+    d["linear_flutter"] = {**d["linear_flutter"], **linear_crossing(d["linear_flutter"]["probes"])}
     # The eigenvalue analysis is the linear-flutter command's (`flexwing analyze flutter-linear CONFIG
     # --speeds 10 45 --json docs/figures/data/flutter_linear.json`); shown when its JSON is there.
     fl_path = data / "flutter_linear.json"

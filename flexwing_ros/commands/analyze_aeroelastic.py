@@ -4,8 +4,11 @@ JSON keys are an interface:
 
 * static-aero: ``{"points": [{"speed", "tip_displacement", "tip_twist_deg", "lift", "CL", "shape",
   "curvature_flap", ...}]}``
-* flutter: ``{"flutter_speed", "flutter_frequency_hz", "method": "time-domain", "probes": [{"speed",
-  "growth_rate", "frequency_hz", ...}], "lco_amplitude", ...}``
+* flutter: ``{"flutter_speed", "flutter_frequency_hz", "method": "time-domain", "status", "bracket",
+  "mode_tracking": {"status", "reason", "bracket", "signals", "stable", "unstable", "branch", ...},
+  "probes": [{"speed", "growth_rate", "frequency_hz", ...}], "lco_amplitude", ...}``; ``status``
+  "mode-lost" (``flutter_speed`` null, ``bracket`` the answer) when the unstable mode could not be
+  followed across the bracket
 * gust: ``{"cases": [{"frequency_hz", "tip_uz_amplitude", "tip_uz_mean", "curvature_amplitude", ...}]}``
 """
 
@@ -169,6 +172,11 @@ def _flutter(args: argparse.Namespace) -> int:
     b = res.boundary
     if b.speed is not None:
         print(f"  flutter speed {b.speed:.3f} m/s at {b.frequency_hz:.2f} Hz (bracket {b.bracket[0]:.3f}-{b.bracket[1]:.3f})")
+        if b.tracking is not None:
+            print(f"  mode tracked: {b.tracking.reason}")
+    elif b.status == "mode-lost" and b.bracket is not None:
+        print(f"  the growth rate changes sign between {b.bracket[0]:.3f} and {b.bracket[1]:.3f} m/s, but the unstable "
+              f"mode could not be followed across: no crossing interpolated ({b.tracking.reason if b.tracking else ''})")
     else:
         print(f"  no crossing in [{lo}, {hi}] m/s: {b.status}")
     if res.lco_amplitude is not None:

@@ -39,6 +39,8 @@ KEY_UNITS: dict[str, str] = {
     "flutter_speed": "m/s", "flutter_frequency_hz": "Hz", "bracket": "m/s", "growth_rate": "1/s", "rates": "1/s",
     "static_tip_displacement": "m (x, y, z in B)", "tip_uz": "m", "tip_uy": "m", "lco_amplitude": "m (tip Uz)",
     "scan_step": "m/s", "disturbance": "1/(m s) (initial bending strain rate)", "skip": "s",
+    "max_frequency_jump": "1 (fraction of the frequency)", "same_mode_fraction": "1 (fraction of the frequency)",
+    "unique_ratio": "1 (ratio of frequency distances)",
     # flutter-linear
     "flutter_branch": "count (branch index)", "flutter_reduced_frequency": "1 (k = omega c / (2 V))",
     "divergence_speed": "m/s", "reduced_frequency_range": "1 (k)", "damping": "1 (g = 2 Re(s) / Im(s))",

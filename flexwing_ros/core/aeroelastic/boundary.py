@@ -4,13 +4,21 @@ The nonlinear flutter boundary (the paper's section 4.2) is the speed where the 
 transient about the static equilibrium crosses zero. Each probe is expensive (a transient run), so
 the search brackets the crossing and narrows it with the Illinois variant of regula falsi, which
 keeps the bracket (like bisection) but converges superlinearly on a smooth growth-rate curve.
+
+The crossing is interpolated between the bracket ends on one mode only, the one unstable at the
+bracket's unstable end, followed across the probes by :func:`~.tracking.track_crossing`: a probe's
+own growth rate is its least damped signal's, which below the boundary may be another mode's. When
+that mode cannot be followed to the stable end, no crossing is interpolated (status
+``"mode-lost"``, the bracket is the answer).
 """
 
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+
+from .tracking import TrackedCrossing, track_crossing
 
 log = logging.getLogger(__name__)
 
@@ -27,13 +35,20 @@ class Probe:
 
 @dataclass(frozen=True)
 class BoundaryResult:
-    """The bracketed crossing and every probe made."""
+    """The bracketed crossing and every probe made.
 
-    speed: float | None  # None when the range holds no crossing
+    ``status`` is "found" (``speed`` and ``frequency_hz`` interpolated on the tracked mode),
+    "mode-lost" (a sign change in ``bracket`` but the unstable mode could not be followed across
+    it: ``speed`` and ``frequency_hz`` None), "stable-in-range" or "unstable-at-low-end".
+    ``tracking`` says which mode was followed where, or why it was lost.
+    """
+
+    speed: float | None  # None when the range holds no crossing or the mode was lost
     frequency_hz: float | None
     bracket: tuple[float, float] | None
     probes: tuple[Probe, ...]
-    status: str  # "found", "stable-in-range", "unstable-at-low-end"
+    status: str  # "found", "mode-lost", "stable-in-range", "unstable-at-low-end"
+    tracking: TrackedCrossing | None = None
 
 
 def find_boundary(
@@ -85,11 +100,19 @@ def find_boundary(
             if side == -1:
                 fb *= 0.5
             side = -1
-    # linear interpolation of the growth rate between the final bracket ends
-    w = -a.growth_rate / (b.growth_rate - a.growth_rate)
-    speed = a.speed + w * (b.speed - a.speed)
-    freq = a.frequency_hz + w * (b.frequency_hz - a.frequency_hz)
-    return BoundaryResult(speed, freq, (a.speed, b.speed), tuple(probes), "found")
+    return tracked_boundary((a.speed, b.speed), probes)
 
 
-__all__ = ["BoundaryResult", "Probe", "find_boundary"]
+def tracked_boundary(bracket: tuple[float, float], probes: Sequence[Probe]) -> BoundaryResult:
+    """The crossing in ``bracket`` (stable, unstable speeds) of the mode unstable at its unstable
+    end, followed across ``probes`` (:func:`~.tracking.track_crossing`): its growth rate
+    interpolated linearly between the bracket ends; status "mode-lost" and no speed when the mode
+    could not be followed there."""
+    t = track_crossing([(p.speed, p.growth_rate, p.frequency_hz, p.extra) for p in probes], bracket)
+    if t.status != "tracked":
+        log.warning("bracket %.3f-%.3f m/s: %s", bracket[0], bracket[1], t.reason)
+        return BoundaryResult(None, None, t.bracket, tuple(probes), "mode-lost", t)
+    return BoundaryResult(t.speed, t.frequency_hz, t.bracket, tuple(probes), "found", t)
+
+
+__all__ = ["BoundaryResult", "Probe", "find_boundary", "tracked_boundary"]

@@ -8,7 +8,10 @@ averaged over all cycles) of the tip vertical displacement, the tip chordwise di
 the tip twist, each about its static value; the probe's growth rate is the largest of the three
 (the least damped mode shows in at least one of them) and its frequency is that signal's
 oscillation frequency. The boundary is bracketed and narrowed with the Illinois regula falsi of
-:func:`~.boundary.find_boundary`. Above the boundary the oscillation grows until the geometric
+:func:`~.boundary.find_boundary`, and the crossing interpolated on the one mode that is unstable
+at the bracket's unstable end, followed across the probes by frequency continuity and signal
+identity (:func:`~.tracking.track_crossing`; status "mode-lost" and the bracket when it cannot be
+followed). Above the boundary the oscillation grows until the geometric
 nonlinearity limits it: the limit-cycle amplitude is read from the end of the unstable transient.
 """
 
@@ -23,7 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .boundary import BoundaryResult, Probe, find_boundary
+from .boundary import BoundaryResult, Probe, find_boundary, tracked_boundary
 from .dynamic import CoupledStepper, History, run_transient
 from .model import AeroelasticModel
 from .signals import growth_rate
@@ -194,28 +197,18 @@ class FlutterResult:
 
 
 def _flutter_mode_frequency(b: BoundaryResult) -> BoundaryResult:
-    """Speed and frequency of the mode that goes unstable.
+    """Speed and frequency of the mode that goes unstable, followed across ``b.probes``.
 
     Below the boundary the least-damped signal may belong to another mode (e.g. the structurally
     damped chordwise mode) than the one that flutters above it; interpolating between their rates
-    and frequencies would mix two modes. Then the unstable end's signal is followed down to the
-    stable end (its rate there is known: every probe measures every signal) and the crossing and
-    frequency are interpolated on that one signal.
+    and frequencies would mix two modes. The mode unstable at the bracket's unstable end is
+    followed down to the stable end by frequency continuity and signal identity
+    (:func:`~.tracking.track_crossing`) and the crossing is interpolated on it alone; where it
+    cannot be followed the result is the bracket, status "mode-lost".
     """
     if b.bracket is None:
         return b
-    lo, hi = (min(b.probes, key=lambda p: abs(p.speed - v)) for v in b.bracket)
-    sig = hi.extra.get("signal")
-    if lo.extra.get("signal") == sig:
-        return b
-    r_lo = lo.extra.get("rates", {}).get(sig)
-    f_lo = lo.extra.get("frequencies", {}).get(sig)
-    if r_lo is None or not r_lo < 0 < hi.growth_rate:
-        return BoundaryResult(b.speed, hi.frequency_hz, b.bracket, b.probes, b.status)
-    w = -r_lo / (hi.growth_rate - r_lo)
-    speed = lo.speed + w * (hi.speed - lo.speed)
-    freq = f_lo + w * (hi.frequency_hz - f_lo)
-    return BoundaryResult(speed, freq, b.bracket, b.probes, b.status)
+    return tracked_boundary(b.bracket, b.probes)
 
 
 def flutter_boundary(
@@ -290,9 +283,9 @@ def flutter_boundary(
         result = find_boundary(probe, low, high, tolerance=tolerance, max_probes=max_probes)
     else:
         result = find_boundary(probe, lo_v, hi_v, tolerance=tolerance, max_probes=max_probes + 2)
-    result = _flutter_mode_frequency(result)
-    result = BoundaryResult(result.speed, result.frequency_hz, result.bracket,
-                            tuple(p.probe for p in done), result.status)
+    # the mode followed across every probe made (the scan's too), not only the refinement's
+    result = _flutter_mode_frequency(BoundaryResult(result.speed, result.frequency_hz, result.bracket,
+                                                    tuple(p.probe for p in done), result.status))
     unstable = [p for p in done if p.probe.growth_rate > 0]
     lco, lco_v, sat = None, None, False
     if unstable:
