@@ -128,3 +128,57 @@ def test_the_committed_undeformed_wing_probes():
     assert t.stable.frequency_hz == pytest.approx(doc["probes"][1]["frequencies_hz"]["tip_twist"])
     # at 28 m/s no signal is within 15 % of 10.46 Hz (25.2 and 22.7 Hz): the branch starts at 30
     assert [p.speed for p in t.branch] == [30.0, 32.0]
+
+
+def _stub_probes(monkeypatch, make):  # noqa: ANN001, ANN202
+    """`flexwing analyze flutter` with every transient replaced by ``make(v) -> Probe``."""
+    import types
+
+    import numpy as np
+
+    import flexwing_ros.core.aeroelastic.flutter as fl
+
+    def fake(model, v, settings, q0=None):  # noqa: ANN001, ANN202
+        p = make(v)
+        h = types.SimpleNamespace(t=np.linspace(0, 3, 10), tip_displacement=np.zeros((10, 3)), wall_time=0.0)
+        return fl.FlutterProbe(p, p.extra["signal"], dict(p.extra["rates"]), dict(p.extra["frequencies"]),
+                               types.SimpleNamespace(q=None, tip_displacement=np.zeros(3)), h, np.zeros(3))
+
+    monkeypatch.setattr(fl, "run_probe", fake)
+
+
+def _cli_flutter(run_cli, out: Path) -> dict:  # noqa: ANN001
+    # scan 28, 30, 32 m/s; the 2 m/s bracket is within --tolerance, so no refinement probe
+    code, stdout, err = run_cli("analyze", "flutter", "config/meng2021.yaml", "--speeds", "28", "32", "--scan-step", "2",
+                                "--tolerance", "3", "--json", out)
+    assert code == 0, err
+    return json.loads(out.read_text()), stdout
+
+
+def test_cli_flutter_json_reports_the_tracked_crossing(run_cli, tmp_path, monkeypatch):
+    _stub_probes(monkeypatch, _two_mode_probe)
+    doc, stdout = _cli_flutter(run_cli, tmp_path / "f.json")
+    assert set(doc) >= {"flutter_speed", "flutter_frequency_hz", "method", "status", "bracket", "probes",
+                        "lco_amplitude", "mode_tracking"}
+    assert doc["status"] == "found" and doc["bracket"] == [30.0, 32.0]
+    assert doc["flutter_speed"] == pytest.approx(V_STAR, abs=1e-9)  # not the naive 30.857 m/s
+    mt = doc["mode_tracking"]
+    assert mt["status"] == "tracked" and mt["signals"] == ["tip_uz", "tip_uz"]
+    assert [p["speed"] for p in mt["branch"]] == [28.0, 30.0, 32.0]
+    assert {"max_frequency_jump", "same_mode_fraction", "unique_ratio"} <= set(doc["units"])
+    assert "mode tracked" in stdout
+
+
+def test_cli_flutter_json_reports_the_bracket_when_the_mode_is_lost(run_cli, tmp_path, monkeypatch):
+    lo, hi = _jumping_probes(12.5)
+
+    def make(v: float) -> Probe:
+        _, g, f, e = lo if v < 31.0 else hi
+        return Probe(v, g, f, e)
+
+    _stub_probes(monkeypatch, make)
+    doc, stdout = _cli_flutter(run_cli, tmp_path / "f.json")
+    assert doc["status"] == "mode-lost" and doc["bracket"] == [30.0, 32.0]
+    assert doc["flutter_speed"] is None and doc["flutter_frequency_hz"] is None
+    assert doc["mode_tracking"]["status"] == "lost" and "no signal within 15%" in doc["mode_tracking"]["reason"]
+    assert "could not be followed" in stdout and "30.000 and 32.000 m/s" in stdout
