@@ -182,3 +182,26 @@ def test_cli_flutter_json_reports_the_bracket_when_the_mode_is_lost(run_cli, tmp
     assert doc["flutter_speed"] is None and doc["flutter_frequency_hz"] is None
     assert doc["mode_tracking"]["status"] == "lost" and "no signal within 15%" in doc["mode_tracking"]["reason"]
     assert "could not be followed" in stdout and "30.000 and 32.000 m/s" in stdout
+
+
+def test_the_reproductions_linear_cross_check_uses_the_tracked_crossing():
+    from flexwing_ros.campaign import reproduction
+
+    doc = json.loads((ROOT / "docs" / "figures" / "data" / "linear_flutter.json").read_text())
+    c = reproduction.linear_crossing(doc["probes"])
+    assert c["status"] == "found" and c["bracket"] == [30.0, 32.0]
+    assert c["mode_tracking"]["signals"] == ["tip_twist", "tip_twist"]
+    t = track_crossing([(p["speed"], p["growth_rate"], p["frequency_hz"],
+                         {"signal": p["signal"], "rates": p["rates"], "frequencies": p["frequencies_hz"]})
+                        for p in doc["probes"]], (30.0, 32.0))
+    assert c["flutter_speed"] == t.speed and c["flutter_frequency_hz"] == t.frequency_hz
+    # the mixed-mode line through the probes' own rates (-1.559 at 30, chordwise; +1.072 at 32)
+    lo, hi = doc["probes"][1], doc["probes"][2]
+    naive = 30.0 - lo["growth_rate"] * 2.0 / (hi["growth_rate"] - lo["growth_rate"])
+    assert c["flutter_speed"] - naive > 0.4
+    # a lost mode: the report gives the bracket, no speed
+    lost = {"probes": doc["probes"], "flutter_speed": None, "flutter_frequency_hz": None, "status": "mode-lost",
+            "bracket": [30.0, 32.0], "mode_tracking": {"reason": "lost at 30 m/s: no signal within 15% of 9.949 Hz"}}
+    text = "\n".join(reproduction._linear_flutter_section(lost, None))
+    assert "between **30.0 and 32.0 m/s**" in text and "no\n  crossing is interpolated" in text
+    assert "crossing at" not in text
