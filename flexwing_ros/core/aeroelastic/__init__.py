@@ -9,10 +9,11 @@
 * :mod:`.dynamic`: the loosely coupled time stepping (:class:`CoupledStepper`, explicit
   :class:`CoupledState`, ``step(state) -> CoupledStepResult``);
 * :mod:`.flutter`: the time-domain nonlinear flutter boundary; :mod:`.gust_response`: gust response;
-* :mod:`.signals`, :mod:`.boundary`: growth rates, harmonic amplitudes, bracketing.
+* :mod:`.signals`, :mod:`.boundary`: growth rates, harmonic amplitudes, bracketing;
+  :mod:`.tracking`: the unstable mode followed across the probes, its crossing interpolated on it alone.
 """
 
-from .boundary import BoundaryResult, Probe, find_boundary
+from .boundary import BoundaryResult, Probe, find_boundary, tracked_boundary
 from .coupling import AeroLoads, AeroPart, StructurePart, WingKinematics
 from .dynamic import CoupledState, CoupledStepper, CoupledStepResult, History, run_transient
 from .flutter import FlutterProbe, FlutterResult, FlutterSettings, flutter_boundary, run_probe
@@ -21,12 +22,14 @@ from .mapping import ChordwiseLayout, StripTransfer, surface_grid, transfer_load
 from .model import STREAM_DIRECTION, AeroelasticModel
 from .signals import GrowthEstimate, Harmonic, dominant_frequency, growth_rate, harmonic_at, spectrum
 from .static import LinearStructure, StaticAeroResult, pitch_angle, solve_static_aero
+from .tracking import TrackedCrossing, track_crossing
 
 __all__ = [
     "CURVATURE_STATIONS", "STREAM_DIRECTION", "AeroLoads", "AeroPart", "AeroelasticModel", "BoundaryResult",
     "ChordwiseLayout", "CoupledState", "CoupledStepResult", "CoupledStepper", "FlutterProbe", "FlutterResult",
     "FlutterSettings", "GrowthEstimate", "GustCase", "Harmonic", "History", "LinearStructure", "Probe",
-    "StaticAeroResult", "StripTransfer", "StructurePart", "WingKinematics", "curvature_at", "dominant_frequency",
+    "StaticAeroResult", "StripTransfer", "StructurePart", "TrackedCrossing", "WingKinematics", "curvature_at", "dominant_frequency",
     "find_boundary", "flutter_boundary", "growth_rate", "gust_response", "harmonic_at", "pitch_angle",
-    "run_probe", "run_transient", "solve_static_aero", "spectrum", "surface_grid", "transfer_loads",
+    "run_probe", "run_transient", "solve_static_aero", "spectrum", "surface_grid", "track_crossing", "tracked_boundary",
+    "transfer_loads",
 ]
