@@ -490,6 +490,9 @@ class DdsConfig:
 #: how a paced run waits between steps (run.pacing)
 PACINGS = ("spin", "sleep")
 
+#: what state a tunnel run starts from (run.initial_state)
+INITIAL_STATES = ("equilibrium", "undeformed")
+
 
 @dataclass(frozen=True)
 class RunConfig:
@@ -498,6 +501,7 @@ class RunConfig:
     duration: float = opt(10.0, "s, simulated time", positive, at_most(DURATION_MAX, "11.6 simulated days; the run is also bounded to %d steps" % STEPS_MAX))
     dt: float = opt(0.002, "s, coupled time step", positive, no_less_than(DT_MIN, "bag stamps are integer nanoseconds"))
     seed: int = opt(0, "seed of every random number stream (sensor noise, dropouts)", non_negative)
+    initial_state: str = opt("equilibrium", "what the run starts from at t = 0: equilibrium = the static aeroelastic equilibrium at the starting speed, gravity included (the wing at rest in its steady state, the wake holding the steady solution; without aero, the static sag under gravity), undeformed = the undeformed wing at rest with an empty wake, the flow and gravity applied at t = 0 (an impulsive start: the wing then swings to its equilibrium)", one_of(*INITIAL_STATES))
     transport: str = opt("inproc", "node transport", one_of(*TRANSPORTS))
     realtime_factor: float = opt(0.0, "pace the run at this real-time factor; 0 = as fast as possible", non_negative)
     pacing: str = opt("spin", "how a paced run (realtime_factor > 0) waits for each step's due time: spin = poll the clock (holds one core; the processor stays warm, so steps stay on time), sleep = sleep until 0.2 ms before it (frees the core; a woken processor runs the next step up to 2x slower, and steps with a 3-D frame can fall late: docs/graph.md)", one_of(*PACINGS))

@@ -7,9 +7,10 @@ The beam comes from ``wing`` through :func:`flexwing_ros.assembly.structure.buil
 B's X): it raises the leading edge toward +Z, so C_BG(root) has columns G1 = X,
 G2 = (0, cos a, -sin a), G3 = (0, sin a, cos a).
 
-The initial condition of a tunnel run is the paper's: the static aeroelastic equilibrium at the
-starting speed (with gravity), so the run starts from rest in its steady state; a structural-only
-config starts from the static deflection under gravity.
+The initial condition of a tunnel run is by default the paper's: the static aeroelastic
+equilibrium at the starting speed (with gravity), so the run starts from rest in its steady state;
+a structural-only config starts from the static deflection under gravity. With
+``run.initial_state: undeformed`` it is the undeformed wing at rest (an impulsive start).
 """
 
 from __future__ import annotations
@@ -55,11 +56,17 @@ def build_model(cfg: Config, *, root_alpha_deg: float | None = None, elements: i
 
 
 def initial_condition(cfg: Config, model: Structure) -> BeamState:
-    """The state a tunnel run starts from (at rest, t = 0), with consistent accelerations."""
+    """The state a tunnel run starts from (at rest, t = 0), with consistent accelerations.
+
+    ``run.initial_state: undeformed``: the undeformed wing, under gravity and the loads of the
+    UVLM at rest (zero: no circulation yet), so the accelerations at t = 0 are gravity's alone.
+    """
     beam = model.beam
     speed = tunnel_speed(cfg.tunnel, 0.0) if cfg.tunnel is not None else 0.0
     part = model.structure_part()
     n_nodes = beam.n_elements + 1
+    if cfg.run.initial_state == "undeformed":
+        return part.initial_state(np.zeros(beam.n_dof), None, AeroLoads.zero(n_nodes), 0.0)
     if cfg.aero is not None and speed > 0.0 and not cfg.wing.rigid:
         from flexwing_ros.core.aeroelastic.static import solve_static_aero
 

@@ -3,8 +3,11 @@
 It pairs /wing/state and /gust/field of the same stamp (an exact-time synchronizer), maps the beam
 to the lattice (Eq. 56), makes one unsteady vortex-lattice step with the fixed wake and publishes
 the loads transferred to the beam nodes (Eqs. 57-58) on /aero/loads with that stamp. The first
-state starts the wake from the steady solution on the initial (equilibrium) shape. A change of
-tunnel speed restarts the wake from the steady solution at the new speed.
+state starts the wake from the steady solution on the initial (equilibrium) shape; with
+``run.initial_state: undeformed`` it starts the UVLM from rest instead (an empty wake, no
+circulation: zero loads at t = 0, and the next state's solve is the UVLM's first step of an
+impulsive start). A change of tunnel speed restarts the wake from the steady solution at the new
+speed.
 
 With ``viz.enabled`` it also publishes, every ``viz_interval`` steps, the lattice it solved on with
 its pressure jumps and the gust at the leading edge (/aero/lattice), which the viz node draws.
@@ -53,10 +56,14 @@ class AeroNode(Node):
         speed = tunnel_speed(self.cfg.tunnel, t)
         gust = ProfileGust(field_msg)
         if self.part is None or speed != self.speed:
+            impulsive = self.part is None and self.cfg.run.initial_state == "undeformed"
             self.speed = speed
             self.part = self.model.aero_part(speed)
-            self.aero_state, _ = self.part.initialize(kin, self.dt)
-            loads = self.part.steady_loads(kin, moving=True)  # the motion's downwash counts from the start
+            if impulsive:  # the wing at rest in an empty wake: the flow starts now; no load at t_0
+                self.aero_state, loads = self.part.initialize(kin, self.dt, steady=False)
+            else:
+                self.aero_state, _ = self.part.initialize(kin, self.dt)
+                loads = self.part.steady_loads(kin, moving=True)  # the motion's downwash counts from the start
         else:
             self.aero_state, loads = self.part.solve(self.aero_state, kin, gust if gust.active else None)
         step = int(state_msg.step)  # type: ignore[attr-defined]

@@ -1,8 +1,9 @@
 """The structure node: the strain-based beam, stepped by Newmark under the aerodynamic loads.
 
 At start it computes the initial condition (the static aeroelastic equilibrium at the starting
-speed, or the static deflection under gravity for a structural-only case) and publishes it as
-/wing/state step 0. Each /aero/loads of step n then advances the beam to t_(n+1) (the paper's
+speed, or the static deflection under gravity for a structural-only case; with
+``run.initial_state: undeformed`` the undeformed wing at rest) and publishes it as /wing/state
+step 0. Each /aero/loads of step n then advances the beam to t_(n+1) (the paper's
 loosely coupled scheme: loads held over the step) and publishes /wing/state step n+1, the truth
 every sensor samples. A structural-only config (no ``aero``) steps on /clock with no air load;
 a rigid wing (``wing.rigid: true``, an aerodynamics-only case) stays undeformed and only its time

@@ -611,6 +611,21 @@ class UnsteadyVLM:
             smooth=smooth, wake_grid=wake, gamma_wake=gamma_wake,
         )
 
+    def rest_loads(self, state: AeroState, grid: FloatArray) -> AeroResult:
+        """The loads of a state started from rest (``initialize(..., steady=False)``) before its
+        first step: all circulations and their rates are zero, so are the Eq. 55 loads (the result
+        carries the lattice's panel points and zero pressure jumps, spanwise lift and coefficients).
+
+        Raises:
+            ValueError: the state holds circulation (it is not at rest).
+        """
+        if np.any(state.gamma != 0.0) or np.any(state.gamma_wake != 0.0):
+            raise ValueError("the state holds circulation: it is not at rest")
+        lat = VortexLattice.from_grid(check_grid(grid))
+        zero = np.zeros(lat.shape)
+        velocity = _kinematic(lat, state.freestream, None, None, state.t)
+        return self._engine.loads(lat, zero, zero, velocity, state.freestream, state.t)
+
     def induced_velocity(self, state: AeroState, grid: FloatArray, points: FloatArray) -> FloatArray:
         """(P, 3) velocity, m/s, induced at ``points`` (P, 3) by the bound lattice on ``grid``
         with ``state.gamma`` and by the whole wake of ``state`` (every row, with the image

@@ -173,10 +173,14 @@ class AeroPart:
         res = self.steady.solve(grid, self.freestream, vel if moving else None, t=kin.t)
         return self._loads(res, kin)
 
-    def initialize(self, kin: WingKinematics, dt: float) -> tuple[AeroState, AeroLoads]:
-        """Unsteady state at ``kin.t`` started from the steady solution, and its loads."""
+    def initialize(self, kin: WingKinematics, dt: float, *, steady: bool = True) -> tuple[AeroState, AeroLoads]:
+        """Unsteady state at ``kin.t`` and its loads: started from the steady solution (``steady``),
+        or from rest (an empty wake, all circulations zero: the loads at ``kin.t`` are zero and the
+        flow starts impulsively, the first :meth:`solve` being the UVLM's first step from rest)."""
         grid, _ = self.grid(kin)
-        state = self.unsteady.initialize(grid, self.freestream, dt=dt, t=kin.t, steady=True)
+        state = self.unsteady.initialize(grid, self.freestream, dt=dt, t=kin.t, steady=steady)
+        if not steady:
+            return state, self._loads(self.unsteady.rest_loads(state, grid), kin)
         return state, self.steady_loads(kin)
 
     def solve(self, state: AeroState, kin: WingKinematics, gust: Gust | None = None) -> tuple[AeroState, AeroLoads]:
