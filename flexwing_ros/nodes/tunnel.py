@@ -1,11 +1,11 @@
 """The tunnel node: the simulated clock, the test schedule, the tunnel condition.
 
 It drives the lock-step loop: /clock t_n goes out once /wing/state of step n has arrived (the
-structure publishes step 0, the initial equilibrium, when the graph starts). It publishes
+structure publishes step 0, the initial state, when the graph starts). It publishes
 /tunnel/condition (latched) at the start and whenever the speed or the test phase changes, and
 stops the clock after ``run.duration``. With ``run.realtime_factor`` > 0 it paces the clock to
-that many simulated seconds per wall second from step 1 on (step 0 starts the wake from the steady
-solution: set-up, not a step) and counts the steps that fell behind (overruns).
+that many simulated seconds per wall second from step 1 on (step 0 starts the wake, from the steady
+solution by default: set-up, not a step) and counts the steps that fell behind (overruns).
 """
 
 from __future__ import annotations
