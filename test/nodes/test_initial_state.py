@@ -209,3 +209,19 @@ def test_flexible_wing_starts_undeformed_and_settles_to_the_equilibrium(small_cf
     assert 0.0 < offset < 0.02 * z_eq
     assert np.abs(z[late] - z_eq).max() < offset + transient
     assert np.ptp(z[late]) < 2 * transient
+
+
+def test_rest_loads_refuse_a_state_with_circulation(small_cfg):
+    """UnsteadyVLM.rest_loads are the zero loads of a start from rest, and only of one."""
+    from flexwing_ros.assembly import build_model
+    from flexwing_ros.core.aeroelastic.coupling import WingKinematics
+
+    model = build_model(small_cfg)
+    part = model.aero_part(SPEED)
+    kin = WingKinematics.of_beam(model.beam, np.zeros(model.beam.n_dof))
+    grid = part.grid(kin)[0]
+    rest, loads = part.initialize(kin, small_cfg.run.dt, steady=False)
+    assert loads.lift == 0.0 and np.all(loads.forces == 0.0) and np.all(loads.result.delta_p == 0.0)
+    steady, _ = part.initialize(kin, small_cfg.run.dt)
+    with pytest.raises(ValueError, match="not at rest"):
+        part.unsteady.rest_loads(steady, grid)
