@@ -6,9 +6,11 @@ with the core results, so that the CLI, the reproduction report and the tests sh
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import logging
 import math
+import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -22,7 +24,8 @@ from flexwing_ros.core.aeroelastic.flutter import (
 from flexwing_ros.core.aeroelastic.gust_response import CURVATURE_STATIONS, GustCase, curvature_at, gust_response
 from flexwing_ros.core.aeroelastic.model import AeroelasticModel
 from flexwing_ros.core.aeroelastic.static import StaticAeroResult, solve_static_aero
-from flexwing_ros.errors import UsageError
+from flexwing_ros.core.richardson import richardson
+from flexwing_ros.errors import ConvergenceError, UsageError
 
 from flexwing_ros.assembly import build_model, gust_amplitude
 
@@ -168,6 +171,118 @@ def flutter_search(
     return doc, res
 
 
+#: The dt refinement of :func:`flutter_convergence`: each step half the previous one.
+REFINEMENT_RATIO = 2.0
+#: The coupled scheme's order of accuracy in dt: the loose coupling lags the loads by one step, and
+#: with the predictor-corrector what stays first order is the UVLM's time discretization (the wake
+#: shed in rows |V| dt long); docs/reproduction.md measures 0.93 with 3 sub-iterations on meng2021.
+FORMAL_ORDER = 1.0
+
+
+def convergence_steps(dt: float) -> tuple[float, float, float]:
+    """The three time steps of :func:`flutter_convergence` about ``dt``: 2 dt, dt, dt / 2.
+
+    The given step stays in the sequence (the search the user would run anyway, whose keys the JSON
+    keeps), one coarser step costs half of it and one finer twice: 3.5 searches' worth of time
+    steps, where dt, dt / 2, dt / 4 would cost 7."""
+    r = REFINEMENT_RATIO
+    return (dt * r, dt, dt / r)
+
+
+def flutter_convergence(
+    cfg: Config,
+    low: float,
+    high: float,
+    settings: FlutterSettings,
+    *,
+    model: AeroelasticModel | None = None,
+    on_search: Callable[[int, float], Callable[[FlutterProbe], None] | None] | None = None,
+    **search: Any,
+) -> tuple[dict[str, Any], FlutterResult | None]:
+    """The flutter boundary at dt = 2, 1 and 1/2 ``settings.dt`` and its Richardson limit dt -> 0.
+
+    Each step runs :func:`flutter_search` (the same range, search options ``search`` and
+    sub-iterations); :func:`~flexwing_ros.core.richardson.richardson` gives the observed order,
+    the extrapolated speed and frequency and their uncertainty. A search that finds no crossing,
+    or fails, leaves its step without a value: nothing is extrapolated then, and the reason is
+    recorded. Returns the document of the search at ``settings.dt`` (every key of
+    :func:`flutter_search`) with ``converged_flutter_speed``, ``converged_flutter_frequency_hz``,
+    ``numerical_uncertainty`` (m/s), ``numerical_uncertainty_frequency_hz`` and ``convergence``
+    (the steps, one record per search, the orders, corrections, safety factors and statuses),
+    and that search's result (None when it failed).
+
+    ``on_search(k, dt)`` is called before the k-th search and returns its ``on_probe`` (or None).
+    """
+    model = build_model(cfg) if model is None else model
+    steps = convergence_steps(settings.dt)
+    runs: list[dict[str, Any]] = []
+    base: tuple[dict[str, Any], FlutterResult] | None = None
+    for k, dt in enumerate(steps):
+        st = dataclasses.replace(settings, dt=dt)
+        on_probe = None if on_search is None else on_search(k, dt)
+        t0 = time.perf_counter()
+        try:
+            doc, res = flutter_search(cfg, low, high, st, model=model, on_probe=on_probe, **search)
+        except UsageError:
+            raise
+        except (ConvergenceError, ValueError, FloatingPointError) as exc:  # a computation that failed
+            log.warning("flutter search at dt = %g s failed: %s", dt, exc)
+            runs.append({"dt": dt, "speed": None, "frequency_hz": None, "status": "failed", "reason": str(exc),
+                         "bracket": None, "probe_count": 0, "search_wall_time": time.perf_counter() - t0})
+            continue
+        if k == 1:
+            base = (doc, res)
+        found = doc["flutter_speed"] is not None
+        runs.append({"dt": dt, "speed": doc["flutter_speed"], "frequency_hz": doc["flutter_frequency_hz"],
+                     "status": doc["status"],
+                     "reason": None if found else f"no crossing in [{low:g}, {high:g}] m/s ({doc['status']})",
+                     "bracket": doc["bracket"], "probe_count": len(doc["probes"]),
+                     "search_wall_time": time.perf_counter() - t0})
+    speed = richardson([r["speed"] for r in runs], ratio=REFINEMENT_RATIO, formal_order=FORMAL_ORDER)
+    freq = richardson([r["frequency_hz"] for r in runs], ratio=REFINEMENT_RATIO, formal_order=FORMAL_ORDER)
+    warnings = []
+    for r in runs:
+        if r["reason"]:
+            warnings.append(f"dt = {r['dt']:g} s: {r['reason']}")
+    tol = search.get("tolerance")
+    diffs = [abs(b["speed"] - a["speed"]) for a, b in zip(runs, runs[1:])
+             if a["speed"] is not None and b["speed"] is not None]
+    if tol is not None and diffs and min(diffs) < tol:
+        warnings.append(f"the speeds at consecutive steps differ by {min(diffs):.3g} m/s, less than the search "
+                        f"tolerance {tol:g} m/s: the observed order is at the mercy of the search; give a smaller "
+                        "--tolerance")
+    convergence = {
+        "dt_sequence": list(steps),
+        "refinement_ratio": REFINEMENT_RATIO,
+        "formal_order": FORMAL_ORDER,
+        "subiterations": settings.subiterations,
+        "runs": runs,
+        "speed_status": speed.status, "speed_reason": speed.reason, "speed_order": speed.order,
+        "speed_order_used": speed.order_used, "speed_correction": speed.correction,
+        "speed_safety_factor": speed.safety_factor,
+        "frequency_status": freq.status, "frequency_reason": freq.reason, "frequency_order": freq.order,
+        "frequency_order_used": freq.order_used, "frequency_correction_hz": freq.correction,
+        "frequency_safety_factor": freq.safety_factor,
+        "uncertainty_definition": "safety factor x |extrapolated - finest-step value| (Roache's grid convergence "
+                                  "index of the finest step): 1.25 where the observed order is within 10 % of the "
+                                  "formal one, else 3 with the order min(max(0.5, p), formal)",
+        "warnings": warnings,
+    }
+    if base is not None:
+        out, res = dict(base[0]), base[1]
+    else:  # the search at the given step failed: its keys, empty
+        out, res = {"config": cfg.name, "flutter_speed": None, "flutter_frequency_hz": None, "method": "time-domain",
+                    "status": "failed", "bracket": None, "probes": [], "lco_amplitude": None, "lco_saturated": False,
+                    "lco": None, "scan_step": search.get("scan_step"),
+                    "settings": {"duration": settings.duration, "dt": settings.dt, "disturbance": settings.disturbance,
+                                 "skip": settings.skip, "subiterations": settings.subiterations},
+                    "wall_time": 0.0}, None
+    out.update(converged_flutter_speed=speed.value, converged_flutter_frequency_hz=freq.value,
+               numerical_uncertainty=speed.uncertainty, numerical_uncertainty_frequency_hz=freq.uncertainty,
+               convergence=convergence)
+    return out, res
+
+
 # ------------------------------------------------------------------------------------ gust
 def gust_campaign(
     cfg: Config,
@@ -268,4 +383,5 @@ def boundary_from_records(doc: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-__all__ = ["boundary_from_records", "flutter_search", "gust_campaign", "probe_record", "static_point", "static_sweep"]
+__all__ = ["FORMAL_ORDER", "REFINEMENT_RATIO", "boundary_from_records", "convergence_steps", "flutter_convergence",
+           "flutter_search", "gust_campaign", "probe_record", "static_point", "static_sweep"]

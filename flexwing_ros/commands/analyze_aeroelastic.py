@@ -5,7 +5,10 @@ JSON keys are an interface:
 * static-aero: ``{"points": [{"speed", "tip_displacement", "tip_twist_deg", "lift", "CL", "shape",
   "curvature_flap", ...}]}``
 * flutter: ``{"flutter_speed", "flutter_frequency_hz", "method": "time-domain", "probes": [{"speed",
-  "growth_rate", "frequency_hz", ...}], "lco_amplitude", ...}``
+  "growth_rate", "frequency_hz", ...}], "lco_amplitude", ...}``; with ``--converged`` also
+  ``{"converged_flutter_speed", "converged_flutter_frequency_hz", "numerical_uncertainty",
+  "numerical_uncertainty_frequency_hz", "convergence": {"runs": [{"dt", "speed", "frequency_hz", "status",
+  ...}], "speed_order", "speed_status", ...}}``
 * gust: ``{"cases": [{"frequency_hz", "tip_uz_amplitude", "tip_uz_mean", "curvature_amplitude", ...}]}``
 """
 
@@ -45,7 +48,16 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     f.add_argument("--max-probes", type=int, default=8, help="probes of the refinement after the scan (default 8)")
     f.add_argument("--scan-step", type=float, default=1.0,
                    help="m/s between the scan probes from LO up (default 1; 0 = bracket from LO and HI only)")
-    f.add_argument("--subiterations", type=int, default=0, help="predictor-corrector passes per step (default 0)")
+    f.add_argument("--subiterations", type=int, default=None,
+                   help="predictor-corrector passes per step (default 0, the paper's loose coupling; "
+                        "3, strong coupling, with --converged)")
+    f.add_argument("--converged", action="store_true",
+                   help="the boundary converged in the time step: the search at 2 dt, dt and dt/2 (4, 2, 1 ms for "
+                        "run.dt = 2 ms), strongly coupled (--subiterations 3 unless given), the observed order "
+                        "and the Richardson extrapolation to dt -> 0 with its numerical uncertainty (1.25 x the "
+                        "extrapolation's correction, 3 x where the observed order is not within 10 %% of 1); "
+                        "JSON: converged_flutter_speed, converged_flutter_frequency_hz, numerical_uncertainty "
+                        "and convergence (one record per dt). Takes about 3.5 times as long as one search")
     f.add_argument("--alpha-deg", type=float, default=None, help="root angle of attack, deg (default: the config's)")
     f.add_argument("--workers", type=int, default=None,
                    help="Dask workers for the scan's transients (default 1: serial in this process, the fastest on "
@@ -135,10 +147,13 @@ def _flutter(args: argparse.Namespace) -> int:
     from flexwing_ros.analysis.aeroelastic import flutter_search
     from flexwing_ros.core.aeroelastic.flutter import FlutterSettings
 
+    if args.subiterations is not None and args.subiterations < 0:
+        raise UsageError(f"--subiterations must be >= 0, got {args.subiterations}")
+    subiterations = args.subiterations if args.subiterations is not None else (3 if args.converged else 0)
     cfg, model = _model(args)
     try:
         st = FlutterSettings(duration=args.duration, dt=cfg.run.dt if args.dt is None else args.dt, disturbance=args.disturbance,
-                             skip=args.skip, subiterations=args.subiterations)
+                             skip=args.skip, subiterations=subiterations)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     workers = 1 if args.workers is None else args.workers
@@ -147,6 +162,8 @@ def _flutter(args: argparse.Namespace) -> int:
     if args.scheduler and args.workers is not None:
         raise UsageError("--workers sizes the embedded Dask cluster; with --scheduler the cluster has its own workers")
     lo, hi = args.speeds
+    if args.converged:
+        return _flutter_converged(args, cfg, model, st, workers)
     n_scan = int((hi - lo) / args.scan_step) + 1 if args.scan_step else 2
     prog = Progress("flutter", n_scan + args.max_probes)
     count = [0]
@@ -177,6 +194,64 @@ def _flutter(args: argparse.Namespace) -> int:
     write_json(args.json, with_units(doc))
     out = plots_dir(args.plots)
     if out is not None:
+        from flexwing_ros.analysis.aeroelastic_plots import plot_flutter
+
+        for path in plot_flutter(out, res):
+            print(f"  figure: {path}")
+    return 0
+
+
+def _flutter_converged(args: argparse.Namespace, cfg, model, st, workers: int) -> int:  # type: ignore[no-untyped-def]
+    """``analyze flutter --converged``: the search at 2 dt, dt, dt/2 and the extrapolation to dt -> 0."""
+    from flexwing_ros.analysis.aeroelastic import convergence_steps, flutter_convergence
+
+    lo, hi = args.speeds
+    n_scan = int((hi - lo) / args.scan_step) + 1 if args.scan_step else 2
+    steps = convergence_steps(st.dt)
+    prog: list[Progress] = []
+
+    def on_search(k: int, dt: float):  # type: ignore[no-untyped-def]
+        if prog:
+            prog[-1].close()
+        prog.append(Progress(f"flutter dt {dt * 1e3:g} ms ({k + 1}/{len(steps)})", n_scan + args.max_probes))
+        count = [0]
+
+        def on_probe(p) -> None:  # type: ignore[no-untyped-def]
+            count[0] += 1
+            prog[-1].update(count[0], f"{p.probe.speed:.3f} m/s growth {p.probe.growth_rate:+.3f} 1/s")
+
+        return on_probe
+
+    t0 = time.perf_counter()
+    doc, res = flutter_convergence(cfg, lo, hi, st, model=model, on_search=on_search, tolerance=args.tolerance,
+                                   max_probes=args.max_probes, scan_step=args.scan_step or None, workers=workers,
+                                   scheduler=args.scheduler)
+    if prog:
+        prog[-1].close()
+    doc["search_wall_time"] = time.perf_counter() - t0
+    doc["workers"] = workers if args.scheduler is None else args.scheduler
+    c = doc["convergence"]
+    print(f"time-domain flutter boundary under dt refinement, {cfg.name} ({st.subiterations} sub-iterations, "
+          f"{doc['search_wall_time']:.0f} s):")
+    for r in c["runs"]:
+        if r["speed"] is not None:
+            print(f"  dt {r['dt'] * 1e3:7.3f} ms  flutter speed {r['speed']:.3f} m/s at {r['frequency_hz']:.2f} Hz "
+                  f"({r['probe_count']} probes, {r['search_wall_time']:.0f} s)")
+        else:
+            print(f"  dt {r['dt'] * 1e3:7.3f} ms  {r['reason']}")
+    for what, key, unc, unit, fmt in (("speed", "converged_flutter_speed", "numerical_uncertainty", "m/s", ".3f"),
+                                      ("frequency", "converged_flutter_frequency_hz",
+                                       "numerical_uncertainty_frequency_hz", "Hz", ".2f")):
+        v, status = doc[key], c[f"{what}_status"]
+        if v is None:
+            print(f"  {what}: not extrapolated ({status}): {c[f'{what}_reason']}")
+        else:
+            print(f"  {what} dt -> 0: {v:{fmt}} +- {doc[unc]:{fmt}} {unit} ({status}: {c[f'{what}_reason']})")
+    for w in c["warnings"]:
+        print(f"  warning: {w}", file=sys.stderr)
+    write_json(args.json, with_units(doc))
+    out = plots_dir(args.plots)
+    if out is not None and res is not None:
         from flexwing_ros.analysis.aeroelastic_plots import plot_flutter
 
         for path in plot_flutter(out, res):

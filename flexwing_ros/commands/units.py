@@ -39,6 +39,13 @@ KEY_UNITS: dict[str, str] = {
     "flutter_speed": "m/s", "flutter_frequency_hz": "Hz", "bracket": "m/s", "growth_rate": "1/s", "rates": "1/s",
     "static_tip_displacement": "m (x, y, z in B)", "tip_uz": "m", "tip_uy": "m", "lco_amplitude": "m (tip Uz)",
     "scan_step": "m/s", "disturbance": "1/(m s) (initial bending strain rate)", "skip": "s",
+    # flutter --converged (the dt refinement and its Richardson extrapolation)
+    "converged_flutter_speed": "m/s", "converged_flutter_frequency_hz": "Hz",
+    "numerical_uncertainty": "m/s (of converged_flutter_speed)", "numerical_uncertainty_frequency_hz": "Hz",
+    "dt_sequence": "s", "refinement_ratio": "1", "formal_order": "1 (order of accuracy in dt)",
+    "probe_count": "count", "speed_order": "1 (observed order in dt)", "speed_order_used": "1 (order in dt)",
+    "speed_correction": "m/s", "speed_safety_factor": "1", "frequency_order": "1 (observed order in dt)",
+    "frequency_order_used": "1 (order in dt)", "frequency_correction_hz": "Hz", "frequency_safety_factor": "1",
     # flutter-linear
     "flutter_branch": "count (branch index)", "flutter_reduced_frequency": "1 (k = omega c / (2 V))",
     "divergence_speed": "m/s", "reduced_frequency_range": "1 (k)", "damping": "1 (g = 2 Re(s) / Im(s))",

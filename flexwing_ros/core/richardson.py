@@ -107,7 +107,7 @@ def richardson(values: Sequence[float | None], *, ratio: float = 2.0, formal_ord
     else:
         p_used, fs, status = min(max(MIN_ORDER, p), formal_order), SAFETY_UNCONFIRMED, "order-mismatch"
         reason = (f"observed order {p:.2f} differs from the formal order {formal_order:g} by more than "
-                  f"{ORDER_AGREEMENT:.0%}: extrapolated with order {p_used:g} and safety factor {fs:g}")
+                  f"{ORDER_AGREEMENT:.0%}: extrapolated with order {p_used:.3g} and safety factor {fs:g}")
     correction = e32 / (ratio ** p_used - 1.0)
     return Extrapolation(f3 + correction, p, p_used, fs * abs(correction), correction,
                          fs, status, reason)
