@@ -65,8 +65,8 @@ class Extrapolation:
     reason: str
 
 
-def _none(status: str, reason: str, order: float | None = None) -> Extrapolation:
-    return Extrapolation(None, order, None, None, None, None, status, reason)
+def _none(status: str, reason: str) -> Extrapolation:
+    return Extrapolation(None, None, None, None, None, None, status, reason)
 
 
 def richardson(values: Sequence[float | None], *, ratio: float = 2.0, formal_order: float = 1.0) -> Extrapolation:
@@ -109,8 +109,7 @@ def richardson(values: Sequence[float | None], *, ratio: float = 2.0, formal_ord
         reason = (f"observed order {p:.2f} differs from the formal order {formal_order:g} by more than "
                   f"{ORDER_AGREEMENT:.0%}: extrapolated with order {p_used:.3g} and safety factor {fs:g}")
     correction = e32 / (ratio ** p_used - 1.0)
-    return Extrapolation(f3 + correction, p, p_used, fs * abs(correction), correction,
-                         fs, status, reason)
+    return Extrapolation(f3 + correction, p, p_used, fs * abs(correction), correction, fs, status, reason)
 
 
 __all__ = ["MIN_ORDER", "ORDER_AGREEMENT", "SAFETY_CONFIRMED", "SAFETY_UNCONFIRMED", "Extrapolation", "richardson"]
