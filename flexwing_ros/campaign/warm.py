@@ -21,9 +21,7 @@ from __future__ import annotations
 import contextlib
 import io
 import logging
-import tempfile
 import time
-from pathlib import Path
 from typing import Any
 
 log = logging.getLogger(__name__)
@@ -32,15 +30,12 @@ log = logging.getLogger(__name__)
 def warm() -> float:
     """Import and load what a case needs; returns the seconds it took."""
     t0 = time.perf_counter()
-    from flexwing_ros.commands.campaign_cmd import _call
     from flexwing_ros.config import DEFAULT_CONFIG, load_config
+    from flexwing_ros.tunnel_graph import run_tunnel
 
     cfg = load_config(DEFAULT_CONFIG)
-    steps = 2
-    with tempfile.TemporaryDirectory(prefix="flexwing-warm-") as tmp, \
-            contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
-        _call(["run", str(DEFAULT_CONFIG), "--duration", f"{steps * cfg.run.dt:g}", "--no-bag", "--quiet",
-               "--json", str(Path(tmp) / "warm.json")])
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+        run_tunnel(cfg, None, transport="inproc", duration=2 * cfg.run.dt)  # two steps, no bag
     return time.perf_counter() - t0
 
 
