@@ -8,7 +8,9 @@
 name: flutter-uq
 base: ../meng2021.yaml
 analysis: flutter
-args: {speeds: [14.0, 26.0], duration: 3.0}
+# strongly coupled (3 sub-iterations) at dt = 1 ms: within 0.1 m/s of the dt -> 0 limit on the
+# reconstruction (analyze flutter --converged); the paper's scheme (loose, 2 ms) sits 0.6 m/s higher
+args: {speeds: [14.0, 26.0], duration: 3.0, dt: 0.001, subiterations: 3}
 sample:
   method: latin_hypercube
   n: 64

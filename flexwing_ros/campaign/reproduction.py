@@ -263,6 +263,82 @@ def gust_stage(cfg: Config, s: CampaignSettings, fig: Path) -> dict[str, Any]:
     return {"speed": s.gust_speed, "cases": docs, "settings": {"duration": s.gust_duration, "dt": s.gust_dt}}
 
 
+#: the speeds of the eigenvalue analysis about each speed's own equilibrium
+EACH_SPEEDS = (15.0, 24.0, 19)
+#: where the reproduction's campaigns keep their results (``--resume`` reuses them)
+CAMPAIGNS = ROOT / "campaigns"
+
+
+def linear_each_stage(cfg: Config, s: CampaignSettings) -> dict[str, Any]:
+    """p-k about each speed's own static aeroelastic equilibrium (analyze flutter-linear --about each)."""
+    from flexwing_ros.analysis.linear_flutter import each_result_json, run_linear_flutter_each
+
+    lo, hi, n = EACH_SPEEDS
+    doc = each_result_json(run_linear_flutter_each(cfg, np.linspace(lo, hi, 5 if s.quick else n)))
+    return {**doc, "command": f"flexwing analyze flutter-linear CONFIG --speeds {lo:g} {hi:g} --points {n} --about each"}
+
+
+def _campaign(name: str) -> Path:
+    """Run (or resume) config/campaigns/<name>.yaml into campaigns/<name> with the command line
+    (a subprocess: the campaign's case runner belongs to the commands layer); returns its directory."""
+    import subprocess
+    import sys
+
+    out = CAMPAIGNS / name
+    cmd = [sys.executable, "-m", "flexwing_ros.cli", "campaign", str(ROOT / "config" / "campaigns" / f"{name}.yaml"),
+           "--out", str(out)] + (["--resume"] if (out / "results.parquet").exists() else [])
+    log.info("campaign %s: %s", name, " ".join(cmd[2:]))
+    done = subprocess.run(cmd, cwd=ROOT)
+    if done.returncode not in (0, 1):  # 1: some case failed, which the summary counts
+        raise RuntimeError(f"`flexwing campaign {name}` exited with status {done.returncode}")
+    return out
+
+
+def uq_stage(s: CampaignSettings, fig: Path) -> dict[str, Any]:
+    """The nonlinear boundary over the estimated inputs: config/campaigns/flutter-uq.yaml (64 cases)."""
+    from flexwing_ros.campaign import uq
+
+    if s.quick:
+        return {"skipped": "a quick run does not run the 64-case campaign"}
+    out = _campaign("flutter-uq")
+    summary = uq.summarize(out, ["flutter_speed", "flutter_frequency_hz"])
+    import pyarrow.parquet as pq
+
+    uq.plot(summary, pq.read_table(out / "results.parquet").to_pylist(), fig / "flutter_uq.png")
+    return {**summary, "campaign": "config/campaigns/flutter-uq.yaml"}
+
+
+def linear_targets_stage(s: CampaignSettings, fig: Path) -> dict[str, Any]:
+    """Both linear targets: config/campaigns/linear-targets.yaml (GJ x tip-bar inertia, eigenvalues)."""
+    from flexwing_ros.campaign import linear_targets as lt
+
+    if s.quick:
+        return {"skipped": "a quick run does not run the sweep"}
+    import pyarrow.parquet as pq
+
+    out = _campaign("linear-targets")
+    cells = lt._cells(pq.read_table(out / "results.parquet").to_pylist())
+    lt.plot(cells, fig / "linear_targets.png")
+    return {"cells": cells, "meets_both": sum(c["meets_both"] for c in cells),
+            "defensible_and_both": sum(c["meets_both"] and c["defensible"] for c in cells),
+            "campaign": "config/campaigns/linear-targets.yaml"}
+
+
+def converged_boundary(rows: list[dict[str, Any]]) -> dict[str, Any] | None:
+    """The strongly coupled boundary at dt = 4, 2, 1 ms extrapolated to dt -> 0 (core.richardson)."""
+    from flexwing_ros.core.richardson import richardson
+
+    by = {r["case"]: r for r in rows}
+    seq = [by.get(f"strong coupling, dt = {ms} ms") for ms in (4, 2, 1)]
+    if any(r is None for r in seq):
+        return None
+    v = richardson([r["flutter_speed"] for r in seq])
+    f = richardson([r["flutter_frequency_hz"] for r in seq])
+    return {"speeds": [r["flutter_speed"] for r in seq], "frequencies_hz": [r["flutter_frequency_hz"] for r in seq],
+            "speed": v.value, "speed_uncertainty": v.uncertainty, "speed_order": v.order, "speed_status": v.status,
+            "frequency_hz": f.value, "frequency_uncertainty_hz": f.uncertainty, "frequency_status": f.status}
+
+
 def _fmt(x: Any, spec: str = ".3g") -> str:
     return "n/a" if x is None else format(x, spec)
 
@@ -281,6 +357,62 @@ def _intro(cfg: Config) -> list[str]:
         "not survive in our copy, so where it gives only a figure we compare with what its text states.",
         "",
     ]
+
+
+def _headline_section(d: dict[str, dict[str, Any]]) -> list[str]:
+    """What the model predicts, first: the converged boundary with its numerical uncertainty, its
+    band over the estimated inputs, the frequency beside the test's, and what was calibrated."""
+    th, te = PAPER["nonlinear_flutter_theory"], PAPER["nonlinear_flutter_test"]
+    conv = converged_boundary((d.get("convergence") or {}).get("rows", []))
+    base = next((r for r in (d.get("convergence") or {}).get("rows", []) if r["case"] == "baseline"), None)
+    lines = ["## The prediction, first", ""]
+    lines += ["The model is calibrated on three of the paper's results (first bending near 1 Hz, the linear",
+              "flutter speed 31 m/s, the ~20 % tip deflection at 18 m/s: docs/meng2021.md), so those are not",
+              "predictions, and the nonlinear boundary is conditional on them: the deflection target nearly",
+              "fixes it. Nothing was tuned to the nonlinear boundary or to any frequency.", ""]
+    if conv and conv["speed"] is not None:
+        lines.append(f"- **Nonlinear flutter boundary (converged in the time step): {conv['speed']:.1f} m/s "
+                     f"+- {conv['speed_uncertainty']:.1f} m/s, at {conv['frequency_hz']:.1f} Hz "
+                     f"+- {conv['frequency_uncertainty_hz']:.1f} Hz.** Strongly coupled (3 sub-iterations) at dt = 4, 2, 1 ms: "
+                     + ", ".join(f"{v:.2f}" for v in conv["speeds"]) + f" m/s (observed order {conv['speed_order']:.2f}); "
+                     "the Richardson limit, with Roache's grid convergence index (1.25 x the extrapolation's "
+                     "correction) as its numerical uncertainty (`flexwing analyze flutter CONFIG --speeds 15 22 --converged`).")
+    if base:
+        lines.append(f"- The paper's scheme (loosely coupled, dt = 2 ms) gives {base['flutter_speed']:.2f} m/s at "
+                     f"{base['flutter_frequency_hz']:.2f} Hz: the converged value above is the model's answer, this one "
+                     "the same model's with the scheme's time-step error.")
+    uq = d.get("flutter_uq") or {}
+    outs = {o["output"]: o for o in uq.get("outputs", [])}
+    if "flutter_speed" in outs and outs["flutter_speed"]["cases"]:
+        o, of = outs["flutter_speed"], outs.get("flutter_frequency_hz")
+        top = ", ".join(f"{x['input']} ({x['rank_correlation']:+.2f})" for x in o["sensitivities"] if x["significant"])
+        lines.append(f"- **Over the ranges of the estimated inputs** (a {o['cases']}-case Latin hypercube, strongly coupled "
+                     f"at dt = 1 ms; docs/meng2021.md gives the ranges): median {o['median']:.1f} m/s, 5-95 % band "
+                     f"{o['band_5_95'][0]:.1f}-{o['band_5_95'][1]:.1f} m/s"
+                     + (f"; frequency median {of['median']:.1f} Hz, band {of['band_5_95'][0]:.1f}-{of['band_5_95'][1]:.1f} Hz"
+                        if of and of["cases"] else "")
+                     + f". Most sensitive to (rank correlation): {top or 'none significant'}.")
+    if conv and conv["frequency_hz"] is not None:
+        f = conv["frequency_hz"]
+        lines.append(f"- **Frequency, the comparison the calibration did not pin:** {f:.1f} Hz against the test's "
+                     f"{te[1]} Hz ({100 * (f / te[1] - 1):+.0f} %) and the paper's theory {th[1]} Hz "
+                     f"({100 * (f / th[1] - 1):+.0f} %).")
+        lines.append(f"- Speed against the paper: theory {th[0]} m/s, test {te[0]} m/s. The agreement in speed lies "
+                     "inside the calibration's own ambiguity (docs/meng2021.md), so it is not evidence by itself.")
+    each = d.get("flutter_linear_each") or {}
+    if each.get("flutter_speed") is not None:
+        rs = each.get("restabilization_bracket")
+        lines.append(f"- Cross-check by eigenvalues about each speed's own equilibrium (`{each.get('command', 'analyze flutter-linear --about each')}`): "
+                     f"onset {each['flutter_speed']:.2f} m/s at {each['flutter_frequency_hz']:.2f} Hz"
+                     + (f", restabilization between {rs[0]:g} and {rs[1]:g} m/s" if rs else "") + " (docs/linear_flutter.md).")
+    lt = d.get("linear_targets") or {}
+    if "cells" in lt:
+        lines.append(f"- The paper's linear flutter speed and frequency cannot both be met by a defensible reconstruction "
+                     f"({lt['defensible_and_both']} of {len(lt['cells'])} swept cases; docs/meng2021.md): the model keeps "
+                     "the speed (calibrated) and gives up the frequency (12.0 Hz against 14.2 Hz).")
+    if "flutter_speed" in outs:
+        lines += ["", "![the boundary over the estimated inputs](figures/flutter_uq.png)"]
+    return lines + [""]
 
 
 def _tip_load_section(tl: dict[str, Any]) -> list[str]:
@@ -328,7 +460,8 @@ def _linear_flutter_section(lf: dict[str, Any], fli: dict[str, Any] | None) -> l
         "",
         "## Linear flutter (Fig. 17)",
         "",
-        "Paper: 31 m/s at 14.2 Hz (Nastran SOL 145, five modes, doublet lattice). Regenerate the",
+        "Paper: 31 m/s at 14.2 Hz (Nastran SOL 145, five modes, doublet lattice); the speed is a calibration",
+        "target of our model (docs/meng2021.md), so ours is not a prediction of it. Regenerate the",
         "eigenvalue result with `flexwing analyze flutter-linear config/meng2021.yaml --speeds 10 45",
         "--json docs/figures/data/flutter_linear.json`.",
         "",
@@ -410,7 +543,8 @@ def _flutter_section(fl: dict[str, Any], lc: dict[str, Any] | None, conv: dict[s
         "",
         f"Paper: theory {th[0]} m/s at {th[1]} Hz, test {te[0]} m/s at {te[1]} Hz; far below the linear 31 m/s.",
         "",
-        f"**Ours (a prediction, nothing tuned to it): {_fmt(fl['flutter_speed'], '.2f')} m/s at "
+        f"**Ours at the paper's scheme (loosely coupled, dt = 2 ms; conditional on the calibration, not tuned to it): "
+        f"{_fmt(fl['flutter_speed'], '.2f')} m/s at "
         f"{_fmt(fl['flutter_frequency_hz'], '.2f')} Hz** (status `{fl['status']}`, {len(fl['probes'])} probes of "
         f"{fl['settings']['duration']:g} s at dt = {fl['settings']['dt']:g} s; search wall time "
         f"{fl.get('stage_wall_time', fl.get('wall_time', float('nan'))) / 60:.1f} min).",
@@ -457,6 +591,7 @@ def _gust_section(gu: dict[str, Any], blade_amplitude_deg: float) -> list[str]:
 def render_report(cfg: Config, d: dict[str, dict[str, Any]], discussion: str | None = None) -> str:
     """docs/reproduction.md from the stage documents ``d`` (and the config's description of the wing)."""
     lines = _intro(cfg)
+    lines += _headline_section(d)
     lines += _tip_load_section(d["tip_load"])
     lines += _modes_section(d["modes"])
     lines += _linear_flutter_section(d["linear_flutter"], d.get("flutter_linear"))
@@ -507,6 +642,9 @@ def run_campaign(cfg: Config, out: Path, s: CampaignSettings, reuse: bool) -> di
     strong, _ = _stage("flutter_convergence_strong", data, reuse, lambda: convergence_strong_stage(cfg, s))
     d["convergence"] = {"rows": conv["rows"] + strong["rows"]}
     d["gust"], _ = _stage("gust", data, reuse, lambda: gust_stage(cfg, s, fig))
+    d["flutter_linear_each"], _ = _stage("flutter_linear_each", data, reuse, lambda: linear_each_stage(cfg, s))
+    d["flutter_uq"], _ = _stage("flutter_uq", data, reuse, lambda: uq_stage(s, fig))
+    d["linear_targets"], _ = _stage("linear_targets", data, reuse, lambda: linear_targets_stage(s, fig))
     return d
 
 

@@ -38,7 +38,7 @@ KEY_UNITS: dict[str, str] = {
     # flutter (time domain)
     "flutter_speed": "m/s", "flutter_frequency_hz": "Hz", "bracket": "m/s", "growth_rate": "1/s", "rates": "1/s",
     "static_tip_displacement": "m (x, y, z in B)", "tip_uz": "m", "tip_uy": "m", "lco_amplitude": "m (tip Uz)",
-    "scan_step": "m/s", "disturbance": "1/(m s) (initial bending strain rate)", "skip": "s",
+    "scan_step": "m/s", "fit_window_s": "s", "disturbance": "1/(m s) (initial bending strain rate)", "skip": "s",
     "max_frequency_jump": "1 (fraction of the frequency)", "same_mode_fraction": "1 (fraction of the frequency)",
     "unique_ratio": "1 (ratio of frequency distances)",
     # flutter --converged (the dt refinement and its Richardson extrapolation)

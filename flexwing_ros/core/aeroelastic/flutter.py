@@ -171,7 +171,8 @@ def probe_from_static(
         0.5 * np.ptp(hist.tip_displacement[last, 1]),
         0.5 * np.ptp(hist.tip_twist[last]),
     ])
-    probe = Probe(speed, rates[best], freqs[best], {"signal": best, "rates": dict(rates), "frequencies": dict(freqs)})
+    probe = Probe(speed, rates[best], freqs[best], {"signal": best, "rates": dict(rates), "frequencies": dict(freqs),
+                                                   "fit_window_s": float(hist.t[-1] - hist.t[0] - settings.skip)})
     return FlutterProbe(probe, best, rates, freqs, static, hist, amp)
 
 

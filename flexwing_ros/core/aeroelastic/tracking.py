@@ -57,6 +57,12 @@ UNIQUE_RATIO = 2.0
 #: 32 m/s about the undeformed wing, docs/figures/data/linear_flutter.json), while the wing's
 #: natural modes lie at least 15 % apart (18.4 and 21.1 Hz, docs/reproduction.md Table 2).
 SAME_MODE_FRACTION = 0.02
+#: ... and a short probe reads one mode less sharply: fitted over a window of T s, one mode seen in
+#: two signals (each mixing in the others' modes) can read up to about half a cycle per window
+#: apart, 1 / (2 f T) relative. The 3 s probes of the committed searches (T = 2.5 s, 9-12 Hz) give
+#: 1.7-2.2 %, the fraction above; 1 s probes (T = 0.8 s, 9 Hz) 7 %, still half the 15 % between
+#: the natural modes. Applied where a probe says its fit window (``extra["fit_window_s"]``).
+HALF_CYCLE = 0.5
 
 #: Said in every result: what a mode's identity rests on.
 BASIS = "signal identity and frequency continuity (the probes carry per-signal rates and frequencies, no mode shapes)"
@@ -69,6 +75,12 @@ class Reading:
     signal: str
     growth_rate: float
     frequency_hz: float
+    window_s: float = math.inf  # the fit window the frequency was measured over (s)
+
+    def same_mode_fraction(self, floor: float) -> float:
+        """The relative frequency difference within which another reading shows this one's mode."""
+        f = self.frequency_hz
+        return max(floor, HALF_CYCLE / (f * self.window_s)) if f > 0 and self.window_s > 0 else floor
 
 
 @dataclass(frozen=True)
@@ -153,16 +165,19 @@ def readings_of(speed: float, growth_rate: float, frequency_hz: float, extra: di
     extra = extra or {}
     rates = extra.get("rates") or {}
     freqs = extra.get("frequencies") or extra.get("frequencies_hz") or {}
-    out = [Reading(str(s), float(r), float(freqs.get(s, math.nan))) for s, r in rates.items()]
+    window = float(extra.get("fit_window_s") or math.inf)
+    out = [Reading(str(s), float(r), float(freqs.get(s, math.nan)), window) for s, r in rates.items()]
     if not out:
-        out = [Reading(str(extra.get("signal", "probe")), float(growth_rate), float(frequency_hz))]
+        out = [Reading(str(extra.get("signal", "probe")), float(growth_rate), float(frequency_hz), window)]
     return out
 
 
 def _group(readings: Sequence[Reading], centre: Reading, same_mode: float) -> tuple[Reading, ...]:
-    """The readings that show the mode of ``centre`` (frequencies within ``same_mode`` of its)."""
+    """The readings that show the mode of ``centre``: frequencies within ``same_mode`` of its, or
+    within what its fit window resolves (:meth:`Reading.same_mode_fraction`)."""
+    tol = centre.same_mode_fraction(same_mode)
     return tuple(r for r in readings if math.isfinite(r.frequency_hz)
-                 and abs(r.frequency_hz - centre.frequency_hz) <= same_mode * centre.frequency_hz)
+                 and abs(r.frequency_hz - centre.frequency_hz) <= tol * centre.frequency_hz)
 
 
 def _point(speed: float, group: tuple[Reading, ...]) -> ModePoint:
