@@ -372,8 +372,8 @@ def _headline_section(d: dict[str, dict[str, Any]]) -> list[str]:
               "fixes it. Nothing was tuned to the nonlinear boundary or to any frequency.", ""]
     if conv and conv["speed"] is not None:
         lines.append(f"- **Nonlinear flutter boundary (converged in the time step): {conv['speed']:.1f} m/s "
-                     f"+- {conv['speed_uncertainty']:.1f} m/s, at {conv['frequency_hz']:.1f} Hz "
-                     f"+- {conv['frequency_uncertainty_hz']:.1f} Hz.** Strongly coupled (3 sub-iterations) at dt = 4, 2, 1 ms: "
+                     f"+- {conv['speed_uncertainty']:.2f} m/s, at {conv['frequency_hz']:.1f} Hz "
+                     f"+- {conv['frequency_uncertainty_hz']:.2f} Hz.** Strongly coupled (3 sub-iterations) at dt = 4, 2, 1 ms: "
                      + ", ".join(f"{v:.2f}" for v in conv["speeds"]) + f" m/s (observed order {conv['speed_order']:.2f}); "
                      "the Richardson limit, with Roache's grid convergence index (1.25 x the extrapolation's "
                      "correction) as its numerical uncertainty (`flexwing analyze flutter CONFIG --speeds 15 22 --converged`).")
