@@ -1,0 +1,167 @@
+"""Limit-cycle classification against the Hopf normal form, and the ``analyze lco`` command.
+
+The normal form r' = mu r + a r^3 - b r^5, theta' = 2 pi f is integrated directly and its signal
+x = r cos(theta) fed to the classification. Its answers are known: for a < 0 (b = 0) the cycle is
+born at mu = 0 with r = sqrt(-mu / a) (supercritical); for a > 0, b > 0 a stable cycle
+r^2 = (a + sqrt(a^2 + 4 b mu)) / (2 b) exists from the fold mu_f = -a^2 / (4 b) up, beside the
+stable rest state for mu_f < mu < 0 (subcritical, with hysteresis between mu_f and 0).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from flexwing_ros.core.aeroelastic.lco import (
+    BranchPoint, classify_bifurcation, classify_envelope, validity, window_amplitudes,
+)
+
+F_HZ = 4.7    # not a divisor of the 500 Hz sampling: the sampled peaks miss the true ones
+DT = 0.002
+DURATION = 40.0  # the slowest approach to a cycle here is at rate 2 mu = 0.4 1/s: e^-11 by the end
+SPEEDS = [8.0, 9.0, 10.0, 11.0, 12.0]
+SMALL, LARGE = 0.05, 0.8
+#: the sampled peak of r cos(2 pi f t) is within half a sample of the true one: relative error at
+#: most 1 - cos(pi f dt) = 4.4e-4; the approach to the cycle leaves < 1e-4 (e^-11 of the initial
+#: distance, as above); 1e-3 holds both with margin and is far below the 10 % that would let a
+#: wrong branch (the nearest other answer differs by > 20 %) pass.
+AMP_RTOL = 1e-3
+#: amplitudes at or below this are nothing: the integrator's atol (1e-14) keeps a decayed r at
+#: ~1e-13 noise, whose envelope neither grows nor falls; every cycle here is above 0.4
+FLOOR = 1e-9
+
+
+def mu_of(v: float) -> float:
+    return 0.4 * (v - 10.5)  # the onset at 10.5, between the sweep's speeds 10 and 11
+
+
+def integrate(mu: float, a: float, b: float, r0: float) -> tuple[np.ndarray, np.ndarray, float]:
+    t = np.arange(0.0, DURATION + 0.5 * DT, DT)
+    sol = solve_ivp(lambda _t, r: mu * r + a * r**3 - b * r**5, (0.0, DURATION), [r0], t_eval=t,
+                    rtol=1e-10, atol=1e-14, method="DOP853")
+    r = sol.y[0]
+    return t, r * np.cos(2 * np.pi * F_HZ * t), float(r[-1])
+
+
+def sweep(a: float, b: float, amplitudes=(SMALL, LARGE), down: bool = True) -> list[BranchPoint]:
+    """Up from each r0 at each speed; down, each chain continued from its previous speed's end."""
+    pts, end = [], {}
+    for v in SPEEDS:
+        for r0 in amplitudes:
+            t, x, rend = integrate(mu_of(v), a, b, r0)
+            env = classify_envelope(t, x, floor=FLOOR)
+            pts.append(BranchPoint("up", v, r0, env.state, env.amplitude))
+            end[r0] = rend
+    if down:
+        for v in reversed(SPEEDS[:-1]):
+            for r0 in amplitudes:
+                t, x, rend = integrate(mu_of(v), a, b, end[r0])
+                env = classify_envelope(t, x, floor=FLOOR)
+                pts.append(BranchPoint("down", v, r0, env.state, env.amplitude))
+                end[r0] = rend
+    return pts
+
+
+def test_supercritical_normal_form_amplitudes_and_kind():
+    a = -1.0
+    pts = sweep(a, 0.0)
+    for p in pts:
+        mu = mu_of(p.speed)
+        if mu < 0:
+            assert p.state == "decay", p
+        else:
+            assert p.state == "lco", p
+            # the same cycle from both disturbances and both directions: r = sqrt(-mu / a)
+            assert p.amplitude == pytest.approx(math.sqrt(-mu / a), rel=AMP_RTOL), p
+    bif = classify_bifurcation(pts)
+    assert bif.kind == "supercritical", bif.reason
+    assert bif.onset_speed == 11.0 and bif.last_decay_speed == 10.0
+    # A^2 = 0.4 (V - 10.5) exactly: the line through 11 and 12 reaches zero at the onset 10.5; the
+    # amplitudes carry < 1e-3 relative error (AMP_RTOL), i.e. < 2e-3 on A^2, which moves the zero by
+    # < 2e-3 x A^2 / slope = 2e-3 x 0.2 / 0.4 = 1e-3 (m/s), so 0.01 holds it with margin
+    assert bif.zero_amplitude_speed == pytest.approx(10.5, abs=0.01)
+    assert bif.hysteresis["present"] is False
+
+
+def test_subcritical_normal_form_fold_and_hysteresis():
+    a, b = 1.0, 1.0  # fold at mu = -1/4 (speed 9.875); the rest state loses stability at mu = 0 (10.5)
+    pts = sweep(a, b)
+    stable = {v: math.sqrt((a + math.sqrt(a * a + 4 * b * mu_of(v))) / (2 * b)) for v in SPEEDS
+              if a * a + 4 * b * mu_of(v) >= 0}
+    at = {(p.direction, p.speed, p.amplitude_in): p for p in pts}
+    # at 10 (mu = -0.2, between the fold and 0) the small disturbance decays, the large one (above the
+    # unstable cycle r = 0.526) reaches the stable cycle, and so does the down sweep from the cycle at 11
+    assert at[("up", 10.0, SMALL)].state == "decay"
+    for key in (("up", 10.0, LARGE), ("down", 10.0, SMALL), ("down", 10.0, LARGE)):
+        assert at[key].state == "lco", at[key]
+        assert at[key].amplitude == pytest.approx(stable[10.0], rel=AMP_RTOL)
+    for v in (11.0, 12.0):
+        for r0 in (SMALL, LARGE):
+            assert at[("up", v, r0)].amplitude == pytest.approx(stable[v], rel=AMP_RTOL)
+    # below the fold (9 and 8) nothing survives, up or down
+    assert all(p.state == "decay" for p in pts if p.speed < 9.875)
+    bif = classify_bifurcation(pts)
+    assert bif.kind == "subcritical", bif.reason
+    assert bif.onset_speed == 11.0
+    h = bif.hysteresis
+    assert h["present"] is True and h["up_down_differ_speeds"] == [10.0] and h["coexisting_speeds"] == [10.0]
+    assert h["down_lowest_sustained_speed"] == 10.0
+
+
+def test_subcritical_jump_is_seen_from_small_disturbances_alone():
+    """Without a large disturbance or a down sweep, the finite amplitude at the onset tells: A^2 is
+    (1 + sqrt(1 + 4 mu)) / 2, 1.17 at 11 and 1.42 at 12, whose line reaches zero near 6.3, far
+    below the last decaying speed 10 (a supercritical branch would reach it between 9 and 11)."""
+    pts = sweep(1.0, 1.0, amplitudes=(SMALL,), down=False)
+    bif = classify_bifurcation(pts)
+    assert bif.kind == "subcritical", bif.reason
+    assert bif.zero_amplitude_speed < 9.0
+
+
+def test_no_cycle_anywhere_is_none_and_growth_without_saturation_is_unknown():
+    decays = [BranchPoint("up", v, SMALL, "decay", 0.0) for v in SPEEDS]
+    assert classify_bifurcation(decays).kind == "none"
+    growing = decays[:3] + [BranchPoint("up", v, SMALL, "growing", 1.0) for v in SPEEDS[3:]]
+    bif = classify_bifurcation(growing)
+    assert bif.kind == "unknown" and bif.onset_speed == 11.0
+
+
+def test_envelope_states_and_rates_of_exponentials():
+    t = np.arange(0.0, 6.0 + DT / 2, DT)
+    for sigma, state in ((0.5, "growing"), (-0.5, "decay"), (0.0, "lco")):
+        x = 0.01 * np.exp(sigma * t) * np.cos(2 * np.pi * F_HZ * t) + 0.3  # a static offset does not count
+        env = classify_envelope(t, x)
+        assert env.state == state
+        # the window's peak may fall anywhere in its last period: the log-amplitude of each window is
+        # off by at most |sigma| / f = 0.106, and by the sampled peak's 4.4e-4 (AMP_RTOL's note), so the
+        # slope over the fitted 2 s by at most 0.106 + 4.4e-4 1/s
+        assert env.growth_rate == pytest.approx(sigma, abs=abs(sigma) / F_HZ + 5e-4)
+        assert len(env.window_amplitudes) == 6
+
+
+def test_window_amplitudes_count_back_from_the_end():
+    t = np.arange(0.0, 2.5 + DT / 2, DT)
+    x = np.where(t > 1.5, 2.0, 0.0) * np.cos(2 * np.pi * F_HZ * t)
+    a = window_amplitudes(t, x, 1.0)
+    assert a.size == 2 and a[-1] == pytest.approx(2.0, rel=1e-3) and a[0] < 2.0
+
+
+def test_validity_flags_the_angle_of_attack_and_the_wake_excursion():
+    t = np.arange(0.0, 2.0, DT)
+    w = 2 * np.pi * F_HZ
+    speed, dt = 20.0, DT  # wake rows of 40 mm
+    twist = math.radians(4.0) * np.sin(w * t)
+    uz = np.zeros_like(t)
+    calm = validity(t, uz, twist, np.full_like(t, 0.01), root_alpha=math.radians(3.0), speed=speed, dt=dt, window=1.0)
+    assert calm.valid and calm.alpha_max_deg == pytest.approx(7.0, abs=0.01)  # 3 + 4 deg, sampled peak
+    # heave 0.05 m at 4.7 Hz: the plunge adds atan(w h / V) = 4.2 deg of incidence; with 7 deg of
+    # pitch in phase quadrature the peak is sqrt(7^2 + 4.2^2)-ish above 3: beyond 10 deg
+    uz = 0.05 * np.cos(w * t)
+    wild = validity(t, uz, twist, np.full_like(t, 0.05), root_alpha=math.radians(3.0), speed=speed, dt=dt, window=1.0)
+    assert not wild.valid and len(wild.reasons) == 2
+    assert wild.alpha_geometric_max_deg == pytest.approx(7.0, abs=0.01) and wild.alpha_max_deg > 10.0
+    assert wild.wake_row_length == pytest.approx(0.04)
