@@ -21,6 +21,9 @@ from flexwing_ros.core.aero import SinusoidalGust
 from flexwing_ros.core.aeroelastic.flutter import (
     FlutterProbe, FlutterResult, FlutterSettings, flutter_boundary, probe_from_static,
 )
+from flexwing_ros.core.aeroelastic.lco import (
+    ATTACHED_FLOW_ALPHA_DEG, WAKE_ROW_EXCURSION, LCORun, LCOSettings, LCOSweep, lco_sweep, run_lco,
+)
 from flexwing_ros.core.aeroelastic.gust_response import CURVATURE_STATIONS, GustCase, curvature_at, gust_response
 from flexwing_ros.core.aeroelastic.model import AeroelasticModel
 from flexwing_ros.core.aeroelastic.static import StaticAeroResult, solve_static_aero
@@ -358,6 +361,167 @@ def gust_campaign(
     return doc, cases
 
 
+# ------------------------------------------------------------------------------------ limit cycles
+#: How the down sweep starts each speed (the JSON's ``down_sweep``).
+DOWN_SWEEP_START = ("each speed continued from the previous (faster) speed's final state of the same disturbance's "
+                    "chain, taken at mid-stroke of its last window (the tip nearest its mean); the UVLM restarted "
+                    "steady on the wing there, its fixed wake laid at the new speed's static equilibrium; the first "
+                    "down speed continues from the up sweep's fastest")
+
+
+def lco_record(model: AeroelasticModel, run: LCORun) -> dict[str, Any]:
+    """The JSON record of one transient of :func:`lco_analysis` (a ``branches`` entry)."""
+    v = run.validity
+    static_warnings = static_point(model, run.static)["warnings"]
+    reasons = list(v.reasons) + [f"static equilibrium: {w}" for w in static_warnings]
+    h = run.history
+    return {
+        "direction": run.direction,
+        "speed": run.speed,
+        "amplitude_in": run.amplitude_in,
+        "dt": run.dt,
+        "state": run.heave.state,
+        "tip_uz_amplitude": run.heave.amplitude,
+        "twist_amplitude_deg": math.degrees(run.twist_amplitude),
+        "growth_rate": run.heave.growth_rate if math.isfinite(run.heave.growth_rate) else None,
+        "window_amplitudes": list(run.heave.window_amplitudes),
+        "static_tip_displacement": run.static.tip_displacement.tolist(),
+        "static_tip_twist_deg": math.degrees(run.static.tip_twist),
+        "alpha_max_deg": v.alpha_max_deg,
+        "alpha_geometric_max_deg": v.alpha_geometric_max_deg,
+        "te_excursion": v.te_excursion,
+        "wake_row_length": v.wake_row_length,
+        "te_excursion_rows": v.te_excursion / v.wake_row_length,
+        "valid": not reasons,
+        "invalid_reason": "; ".join(reasons) if reasons else None,
+        "failure": h.failure,
+        "wall_time": h.wall_time,
+    }
+
+
+def lco_analysis(
+    cfg: Config,
+    speeds: Sequence[float],
+    amplitudes: Sequence[float],
+    settings: LCOSettings,
+    *,
+    model: AeroelasticModel | None = None,
+    convergence_speed: float | None = None,
+    check_convergence: bool = True,
+    on_run: Callable[[LCORun], None] | None = None,
+) -> tuple[dict[str, Any], LCOSweep, list[LCORun]]:
+    """Limit-cycle amplitude against speed, up and down (:func:`~flexwing_ros.core.aeroelastic.lco.lco_sweep`),
+    the kind of bifurcation and the hysteresis, the model's validity along each cycle, and the
+    amplitude's time-step convergence at one speed (dt and dt / 2).
+
+    The convergence check runs at ``convergence_speed`` (default: the lowest up-sweep speed where
+    the smallest disturbance ends on a limit cycle, else the lowest where any does), from its
+    static equilibrium with the smallest disturbance, at dt / 2, beside the sweep's run at dt.
+    Returns the JSON document, the sweep and the convergence runs ([dt run, dt / 2 run] or []).
+    """
+    speeds = [float(v) for v in speeds]
+    if not speeds or any(not v > 0 for v in speeds) or any(b <= a for a, b in zip(speeds, speeds[1:])):
+        raise UsageError(f"speeds must be positive and increasing, got {speeds}")
+    if not amplitudes or any(not (math.isfinite(a) and a > 0) for a in amplitudes):
+        raise UsageError(f"amplitudes must be positive, got {list(amplitudes)}")
+    if convergence_speed is not None and not any(abs(v - convergence_speed) < 1e-9 for v in speeds):
+        raise UsageError(f"--convergence-speed {convergence_speed:g} is not one of the sweep's speeds {speeds}")
+    model = build_model(cfg) if model is None else model
+    amplitudes = sorted(float(a) for a in amplitudes)
+    t0 = time.perf_counter()
+    sweep = lco_sweep(model, speeds, amplitudes, settings, on_run=on_run)
+    bif = sweep.bifurcation()
+    records = [lco_record(model, r) for r in sweep.runs]
+    conv: dict[str, Any]
+    conv_runs: list[LCORun] = []
+    small = amplitudes[0]
+    ups = [r for r in sweep.runs if r.direction == "up"]
+    if convergence_speed is None:
+        pick = [r for r in ups if r.heave.state == "lco" and r.amplitude_in == small] or \
+               [r for r in ups if r.heave.state == "lco"]
+        base = min(pick, key=lambda r: r.speed) if pick else None
+    else:
+        base = next((r for r in ups if abs(r.speed - convergence_speed) < 1e-9 and r.amplitude_in == small), None)
+    if not check_convergence:
+        conv = {"status": "skipped", "reason": "not asked for"}
+    elif base is None:
+        conv = {"status": "skipped", "reason": "no transient of the up sweep ended on a limit cycle"}
+    else:
+        fine_settings = dataclasses.replace(settings, dt=settings.dt / 2)
+        fine = run_lco(model, base.speed, fine_settings, base.static, amplitude_in=base.amplitude_in)
+        if on_run is not None:
+            on_run(fine)
+        conv_runs = [base, fine]
+
+        def rel(a: float, b: float) -> float | None:
+            return abs(b - a) / max(abs(a), abs(b)) if max(abs(a), abs(b)) > 0 else None
+
+        a1, a2 = base.heave.amplitude, fine.heave.amplitude
+        w1, w2 = base.twist_amplitude, fine.twist_amplitude
+        same = base.heave.state == fine.heave.state == "lco"
+        if same:
+            status, reason = "compared", None
+        elif base.heave.state == fine.heave.state:
+            status, reason = "not-a-cycle", f"both runs end '{base.heave.state}': the amplitudes are transients'"
+        else:
+            status, reason = "state-changed", (f"the run at dt / 2 ends '{fine.heave.state}', at dt "
+                                               f"'{base.heave.state}': the time step decides the state here")
+        conv = {
+            "status": status,
+            "reason": reason,
+            "speed": base.speed,
+            "amplitude_in": base.amplitude_in,
+            "runs": [{"dt": r.dt, "state": r.heave.state, "tip_uz_amplitude": r.heave.amplitude,
+                      "twist_amplitude_deg": math.degrees(r.twist_amplitude),
+                      "growth_rate": r.heave.growth_rate if math.isfinite(r.heave.growth_rate) else None,
+                      "wall_time": r.history.wall_time} for r in conv_runs],
+            "relative_change_tip_uz": rel(a1, a2),
+            "relative_change_twist": rel(w1, w2),
+            # first order in dt (the coupled scheme's, FORMAL_ORDER), not verified by a third step
+            "extrapolated_tip_uz_amplitude": 2 * a2 - a1 if same else None,
+            "extrapolated_twist_amplitude_deg": math.degrees(2 * w2 - w1) if same else None,
+        }
+    sustained_invalid = [r for r in records if r["direction"] == "up" and r["state"] != "decay" and not r["valid"]]
+    sustained_valid = [r for r in records if r["direction"] == "up" and r["state"] != "decay" and r["valid"]]
+    doc = {
+        "config": cfg.name,
+        "speeds": speeds,
+        "amplitudes": amplitudes,
+        "settings": {"duration": settings.duration, "dt": settings.dt, "subiterations": settings.subiterations,
+                     "window": settings.window, "rate_tolerance": settings.rate_tolerance,
+                     "decay_fraction": settings.decay_fraction, "fit_windows": settings.fit_windows,
+                     "floor": settings.floor},
+        "disturbance": "initial rate of every bending strain (kappa2, kappa3), 1/(m s), about the static equilibrium",
+        "down_sweep": DOWN_SWEEP_START,
+        "criteria": {
+            "attached_flow_alpha_deg": ATTACHED_FLOW_ALPHA_DEG,
+            "attached_flow": "the tip section's effective angle of attack (root angle + tip twist - atan(tip heave "
+                             "rate / V)) stays within this over the last window: a thin section near Re 1e5 stalls "
+                             "statically at 8-11 deg, and the UVLM has no separation",
+            "wake_row_excursion": WAKE_ROW_EXCURSION,
+            "fixed_wake": "the trailing edge's largest excursion across the stream from where the fixed wake was "
+                          "laid stays within this many wake rows (|V| dt): the first row, joining the moving edge "
+                          "to the fixed sheet, is then tilted less than 45 deg",
+            "static": "the static equilibrium's own warnings (tip slope beyond 45 deg, tip folded back)",
+        },
+        "branches": records,
+        "bifurcation": bif.kind,
+        "bifurcation_reason": bif.reason,
+        "onset_speed": bif.onset_speed,
+        "last_decay_speed": bif.last_decay_speed,
+        "zero_amplitude_speed": bif.zero_amplitude_speed,
+        "hysteresis": bif.hysteresis,
+        "validity": {
+            "first_invalid_speed": min((r["speed"] for r in sustained_invalid), default=None),
+            "last_valid_speed": max((r["speed"] for r in sustained_valid), default=None),
+            "invalid_count": sum(1 for r in records if not r["valid"]),
+        },
+        "dt_convergence": conv,
+        "wall_time": time.perf_counter() - t0,
+    }
+    return doc, sweep, conv_runs
+
+
 def boundary_from_records(doc: dict[str, Any]) -> dict[str, Any]:
     """Re-derive ``flutter_speed``, ``flutter_frequency_hz``, ``bracket``, ``status`` and
     ``mode_tracking`` of a flutter JSON from its probes (the same bracketing and mode tracking as
@@ -384,4 +548,4 @@ def boundary_from_records(doc: dict[str, Any]) -> dict[str, Any]:
 
 
 __all__ = ["FORMAL_ORDER", "REFINEMENT_RATIO", "boundary_from_records", "convergence_steps", "flutter_convergence",
-           "flutter_search", "gust_campaign", "probe_record", "static_point", "static_sweep"]
+           "flutter_search", "gust_campaign", "lco_analysis", "lco_record", "probe_record", "static_point", "static_sweep"]

@@ -175,3 +175,57 @@ def plot_gust(out: Path, cases: Sequence[GustCase]) -> list[Path]:
 
 
 __all__ = ["plot_lco", "plot_vg", "plot_flutter", "plot_gust", "plot_static"]
+
+
+def plot_lco_branches(out: Path, doc: dict, sweep, conv: Sequence = ()) -> list[Path]:  # type: ignore[type-arg, no-untyped-def]
+    """Limit-cycle amplitude (tip Uz, twist) against speed from an ``analyze lco`` document: the up
+    sweep filled, the down sweep open; circles saturated, triangles down decayed, triangles up still
+    growing; a red cross on every transient outside the model's validity (``invalid_reason``). And
+    the tip Uz transients of the smallest disturbance on the up sweep (with the dt / 2 check)."""
+    plt = _plt()
+    paths = []
+    marker = {"lco": "o", "decay": "v", "growing": "^"}
+    amps = sorted({b["amplitude_in"] for b in doc["branches"]})
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))
+    for key, ax, label in (("tip_uz_amplitude", axes[0], "tip Uz amplitude (m)"),
+                           ("twist_amplitude_deg", axes[1], "tip twist amplitude (deg)")):
+        for i, a in enumerate(amps):
+            col = colours[i % len(colours)]
+            for direction, fill, ls in (("up", col, "-"), ("down", "none", "--")):
+                pts = sorted((b for b in doc["branches"] if b["amplitude_in"] == a and b["direction"] == direction),
+                             key=lambda b: b["speed"])
+                if not pts:
+                    continue
+                ax.plot([b["speed"] for b in pts], [b[key] for b in pts], ls, color=col, lw=0.8,
+                        label=f"{direction}, from {a:g} 1/(m s)")
+                for b in pts:
+                    ax.plot(b["speed"], b[key], marker[b["state"]], mfc=fill, mec=col, ms=6)
+                    if not b["valid"]:
+                        ax.plot(b["speed"], b[key], "x", color="red", ms=9, mew=1.2)
+        first = doc["validity"]["first_invalid_speed"]
+        if first is not None:
+            ax.axvspan(first, max(doc["speeds"]) + 1e-9, color="red", alpha=0.07, lw=0)
+        ax.set_xlabel("speed (m/s)")
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=6)
+    fig.suptitle(f"{doc['bifurcation']}; red x / shade: outside the model (attached flow, fixed wake)", fontsize=9)
+    paths.append(_save(fig, out / "lco_amplitude.png"))
+    small = amps[0] if amps else None
+    runs = [r for r in sweep.runs if r.direction == "up" and r.amplitude_in == small]
+    if runs:
+        fig, ax = plt.subplots(figsize=(8, 3.6))
+        for r in runs:
+            h = r.history
+            ax.plot(h.t, h.tip_displacement[:, 2], lw=0.7, label=f"{r.speed:g} m/s ({r.heave.state})")
+        for r in list(conv)[1:]:
+            h = r.history
+            ax.plot(h.t, h.tip_displacement[:, 2], "k:", lw=0.7, label=f"{r.speed:g} m/s, dt {r.dt * 1e3:g} ms")
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("tip Uz (m)")
+        ax.set_title(f"up sweep from {small:g} 1/(m s)", fontsize=9)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=6)
+        paths.append(_save(fig, out / "lco_transients.png"))
+    return paths

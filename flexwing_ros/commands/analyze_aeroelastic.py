@@ -1,4 +1,4 @@
-"""``flexwing analyze static-aero | flutter | gust``: the paper's aeroelastic analyses.
+"""``flexwing analyze static-aero | flutter | lco | gust``: the paper's aeroelastic analyses.
 
 JSON keys are an interface:
 
@@ -13,6 +13,9 @@ JSON keys are an interface:
   "numerical_uncertainty_frequency_hz", "convergence": {"runs": [{"dt", "speed", "frequency_hz", "status",
   ...}], "speed_order", "speed_status", ...}}``
 * gust: ``{"cases": [{"frequency_hz", "tip_uz_amplitude", "tip_uz_mean", "curvature_amplitude", ...}]}``
+* lco: ``{"branches": [{"direction", "speed", "amplitude_in", "state", "tip_uz_amplitude",
+  "twist_amplitude_deg", "growth_rate", "valid", "invalid_reason", ...}], "bifurcation", "bifurcation_reason",
+  "onset_speed", "hysteresis": {"present", ...}, "validity", "criteria", "dt_convergence", ...}``
 """
 
 from __future__ import annotations
@@ -31,7 +34,7 @@ from flexwing_ros.outputs import plots_dir, write_json
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    """Add the static-aero, flutter and gust subcommands to ``flexwing analyze``."""
+    """Add the static-aero, flutter, lco and gust subcommands to ``flexwing analyze``."""
     p = sub.add_parser("static-aero", help="static aeroelastic equilibrium at a list of speeds (paper Figs. 18-20)")
     p.add_argument("config", metavar="CONFIG", help="YAML config file")
     p.add_argument("--speeds", type=float, nargs="+", required=True, metavar="V", help="m/s")
@@ -69,6 +72,28 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                    help="run the scan's transients on this Dask scheduler's workers (tcp://host:8786)")
     add_output_args(f)
     f.set_defaults(func=_flutter)
+
+    c = sub.add_parser("lco", help="limit-cycle amplitude against speed, up and down; super- or subcritical flutter")
+    c.add_argument("config", metavar="CONFIG", help="YAML config file")
+    c.add_argument("--speeds", type=float, nargs=2, required=True, metavar=("LO", "HI"), help="m/s sweep range")
+    c.add_argument("--step", type=float, required=True, help="m/s between the sweep's speeds")
+    c.add_argument("--amplitudes", type=float, nargs="+", default=[0.02, 0.2], metavar="A",
+                   help="initial bending strain rates, 1/(m s), each a transient at every speed (default 0.02 0.2; "
+                        "0.02 is the flutter probes' disturbance)")
+    c.add_argument("--duration", type=float, default=6.0, help="s of transient per speed and disturbance (default 6)")
+    c.add_argument("--dt", type=float, default=None, help="time step, s (default: run.dt)")
+    c.add_argument("--subiterations", type=int, default=0,
+                   help="predictor-corrector passes per step (default 0: the paper's loose coupling)")
+    c.add_argument("--window", type=float, default=1.0,
+                   help="s per envelope window: the amplitude is read over the last one, the end growth rate "
+                        "fitted over the last three (default 1)")
+    c.add_argument("--convergence-speed", type=float, default=None,
+                   help="m/s, one of the sweep's speeds, where the amplitude is recomputed at dt / 2 (default: the "
+                        "lowest speed whose smallest disturbance ends on a limit cycle)")
+    c.add_argument("--no-convergence", action="store_true", help="skip the dt / 2 check")
+    c.add_argument("--alpha-deg", type=float, default=None, help="root angle of attack, deg (default: the config's)")
+    add_output_args(c)
+    c.set_defaults(func=_lco)
 
     g = sub.add_parser("gust", help="sinusoidal gust response amplitudes (paper section 4.3)")
     g.add_argument("config", metavar="CONFIG", help="YAML config file")
@@ -263,6 +288,79 @@ def _flutter_converged(args: argparse.Namespace, cfg, model, st, workers: int) -
         from flexwing_ros.analysis.aeroelastic_plots import plot_flutter
 
         for path in plot_flutter(out, res):
+            print(f"  figure: {path}")
+    return 0
+
+
+def _lco(args: argparse.Namespace) -> int:
+    from flexwing_ros.analysis.aeroelastic import lco_analysis
+    from flexwing_ros.core.aeroelastic.lco import LCOSettings
+
+    _positive("--step", args.step)
+    _positive("--window", args.window)
+    for a in args.amplitudes:
+        _positive("--amplitudes", a)
+    if args.subiterations < 0:
+        raise UsageError(f"--subiterations must be >= 0, got {args.subiterations}")
+    lo, hi = args.speeds
+    if not hi >= lo:
+        raise UsageError(f"need LO <= HI, got {lo:g} {hi:g}")
+    cfg, model = _model(args)
+    n = int(math.floor((hi - lo) / args.step + 1e-9)) + 1
+    speeds = [lo + k * args.step for k in range(n)]
+    try:
+        st = LCOSettings(duration=args.duration, dt=cfg.run.dt if args.dt is None else args.dt,
+                         subiterations=args.subiterations, window=args.window)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    total = len(args.amplitudes) * (2 * n - 1) + (0 if args.no_convergence else 2)
+    prog = Progress("lco", total)
+    count = [0]
+
+    def on_run(r) -> None:  # type: ignore[no-untyped-def]
+        count[0] += 1
+        prog.update(count[0], f"{r.direction} {r.speed:g} m/s from {r.amplitude_in:g}: {r.heave.state}")
+
+    doc, sweep, conv = lco_analysis(cfg, speeds, args.amplitudes, st, model=model,
+                                    convergence_speed=args.convergence_speed,
+                                    check_convergence=not args.no_convergence, on_run=on_run)
+    prog.close()
+    print(f"limit cycles, {cfg.name} ({len(sweep.runs)} transients of {st.duration:g} s at dt {st.dt * 1e3:g} ms, "
+          f"{doc['wall_time']:.0f} s):")
+    print("  dir   speed m/s  dist 1/(m s)  state    tip Uz amp m  twist amp deg  rate 1/s  alpha max deg  "
+          "TE/row  valid")
+    for b in doc["branches"]:
+        rate = "-" if b["growth_rate"] is None else f"{b['growth_rate']:+.3f}"
+        print(f"  {b['direction']:<4} {b['speed']:9.3f}  {b['amplitude_in']:12.4g}  {b['state']:<7}  "
+              f"{b['tip_uz_amplitude']:12.4g}  {b['twist_amplitude_deg']:13.3f}  {rate:>8}  {b['alpha_max_deg']:13.1f}  "
+              f"{b['te_excursion_rows']:6.2f}  {'yes' if b['valid'] else 'no'}")
+    print(f"  bifurcation: {doc['bifurcation']} ({doc['bifurcation_reason']})")
+    h = doc["hysteresis"]
+    print(f"  hysteresis: {'yes' if h['present'] else 'no'} (up and down differ at {h['up_down_differ_speeds']} m/s; "
+          f"small and large disturbances differ at {h['coexisting_speeds']} m/s)")
+    v = doc["validity"]
+    if v["first_invalid_speed"] is not None:
+        print(f"  beyond the model's validity from {v['first_invalid_speed']:g} m/s (the sustained oscillations' "
+              "invalid_reason in the JSON)")
+    c = doc["dt_convergence"]
+    if c["status"] == "compared":
+        r1, r2 = c["runs"]
+        print(f"  dt convergence at {c['speed']:g} m/s: tip Uz amplitude {r1['tip_uz_amplitude']:.4g} m (dt "
+              f"{r1['dt'] * 1e3:g} ms), {r2['tip_uz_amplitude']:.4g} m (dt {r2['dt'] * 1e3:g} ms): "
+              f"{c['relative_change_tip_uz']:.1%} change; twist {r1['twist_amplitude_deg']:.2f} / "
+              f"{r2['twist_amplitude_deg']:.2f} deg")
+    else:
+        print(f"  dt convergence: {c['status']}: {c['reason']}")
+    for b in doc["branches"]:
+        if b["invalid_reason"] and b["state"] != "decay":
+            print(f"  {b['direction']} {b['speed']:g} m/s from {b['amplitude_in']:g}: {b['invalid_reason']}",
+                  file=sys.stderr)
+    write_json(args.json, with_units(doc))
+    out = plots_dir(args.plots)
+    if out is not None:
+        from flexwing_ros.analysis.aeroelastic_plots import plot_lco_branches
+
+        for path in plot_lco_branches(out, doc, sweep, conv):
             print(f"  figure: {path}")
     return 0
 

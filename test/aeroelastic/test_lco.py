@@ -165,3 +165,37 @@ def test_validity_flags_the_angle_of_attack_and_the_wake_excursion():
     assert not wild.valid and len(wild.reasons) == 2
     assert wild.alpha_geometric_max_deg == pytest.approx(7.0, abs=0.01) and wild.alpha_max_deg > 10.0
     assert wild.wake_row_length == pytest.approx(0.04)
+
+
+@pytest.mark.slow
+def test_lco_command_on_the_small_wing(run_cli, tmp_path):
+    """Well below the small wing's flutter (about 18 m/s, as the tunnel wing it coarsens), at 10 m/s
+    both disturbances decay, and they are small: the decaying response is linear in the disturbance,
+    so the tenfold disturbance gives the tenfold amplitude; the decay rate does not depend on it."""
+    out = tmp_path / "lco.json"
+    code, stdout, err = run_cli("analyze", "lco", "test/nodes/small.yaml", "--speeds", "10", "10", "--step", "1",
+                                "--amplitudes", "0.02", "0.2", "--duration", "3", "--convergence-speed", "10",
+                                "--json", out, "--plots", tmp_path)
+    assert code == 0, err
+    doc = json.loads(out.read_text())
+    assert [b["direction"] for b in doc["branches"]] == ["up", "up"]  # one speed: no down sweep
+    small, large = doc["branches"]
+    assert small["state"] == large["state"] == "decay"
+    assert doc["bifurcation"] == "none" and doc["hysteresis"]["present"] is False
+    # linear to O(disturbance^2): the 0.2 case's tip moves ~1e-4 m on a 0.9 m wing, its quadratic
+    # part ~1e-4 of its linear one; 1 % leaves room for the sampled peaks of the two windows
+    assert large["tip_uz_amplitude"] / small["tip_uz_amplitude"] == pytest.approx(10.0, rel=0.01)
+    assert large["growth_rate"] == pytest.approx(small["growth_rate"], rel=0.01)
+    assert small["growth_rate"] < -0.1  # well damped (the rate tolerance: below it, not "lco")
+    assert small["valid"] and large["valid"] and small["invalid_reason"] is None
+    assert small["wake_row_length"] == pytest.approx(10.0 * 0.002)
+    conv = doc["dt_convergence"]
+    assert conv["status"] == "not-a-cycle" and [r["dt"] for r in conv["runs"]] == [0.002, 0.001]
+    assert (tmp_path / "lco_amplitude.png").exists() and (tmp_path / "lco_transients.png").exists()
+    assert "bifurcation: none" in stdout
+
+
+def test_lco_command_rejects_a_convergence_speed_off_the_sweep(run_cli):
+    code, _, err = run_cli("analyze", "lco", "test/nodes/small.yaml", "--speeds", "10", "12", "--step", "1",
+                           "--convergence-speed", "10.5", "--duration", "3")
+    assert code == 2 and "convergence-speed" in err

@@ -22,11 +22,12 @@ from __future__ import annotations
 import math
 from collections import deque
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
+from .coupling import WingKinematics
 from .dynamic import CoupledState, CoupledStepper, History, run_transient
 from .flutter import bending_disturbance
 from .model import STREAM_DIRECTION, AeroelasticModel
@@ -309,7 +310,7 @@ class LCOSettings:
     floor: float = 1e-6
 
     def __post_init__(self) -> None:
-        if not (self.dt > 0 and self.window > 0 and self.duration >= self.fit_windows * self.window):
+        if not (self.dt > 0 and self.window > 0 and self.duration >= self.fit_windows * self.window * (1 - 1e-9)):
             raise ValueError(f"need dt > 0, window > 0 and duration >= fit_windows x window "
                              f"({self.fit_windows} x {self.window:g} s)")
         if self.subiterations < 0:
@@ -394,6 +395,26 @@ class LCORun:
     restart: CoupledState | None = None
 
 
+def continued_state(stepper: CoupledStepper, static: StaticAeroResult, q: Array, qd: Array) -> CoupledState:
+    """The state at strains ``q`` and rates ``qd`` with the fixed wake laid at the speed's static
+    equilibrium ``static`` (where the oscillation is about), not where the wing happens to be.
+
+    As :meth:`~.dynamic.CoupledStepper.initial_state` does for a start at ``q``: the bound
+    circulation is the steady solution on the wing at ``q`` (at rest), the loads those on the
+    moving wing; only the wake (its sheet and circulations) comes from the static equilibrium. A
+    chain continued from another speed's state would otherwise lay its wake where that speed's
+    mean shape was, off this speed's by the change of static deflection between the speeds."""
+    beam = stepper.model.beam
+    t = 0.0
+    aero, _ = stepper.aero.initialize(WingKinematics.of_beam(beam, static.q, None, t), stepper.dt)
+    grid, _ = stepper.aero.grid(WingKinematics.of_beam(beam, q, None, t))
+    gamma = stepper.aero.steady.solve(grid, stepper.aero.freestream, None, t=t).gamma
+    aero = replace(aero, gamma=np.array(gamma), gamma_prev=np.array(gamma))
+    kin = WingKinematics.of_beam(beam, q, qd, t)
+    loads = stepper.aero.steady_loads(kin, moving=True)
+    return CoupledState(stepper.structure.initial_state(q, qd, loads, t), aero, loads, kin)
+
+
 def run_lco(
     model: AeroelasticModel,
     speed: float,
@@ -406,21 +427,21 @@ def run_lco(
     callback: Callable[[int, int, object], None] | None = None,
 ) -> LCORun:
     """One transient at ``speed``: from ``static`` disturbed by ``amplitude_in`` (the flutter probes'
-    bending strain rate), or from ``start``'s strains and rates (the UVLM restarted steady about
-    them, the wake laid flat behind the wing there, as at any start)."""
+    bending strain rate), or from ``start``'s strains and rates (:func:`continued_state`: the wake
+    laid at this speed's static equilibrium). The trailing edge's excursion is measured from where
+    the wake was laid, the static equilibrium's trailing edge."""
     stepper = CoupledStepper(model, speed, settings.dt, subiterations=settings.subiterations)
     if start is None:
         state = stepper.initial_state(static.q, bending_disturbance(model, amplitude_in))
     else:
-        state = stepper.initial_state(start.beam.q, start.beam.qd)
+        state = continued_state(stepper, static, start.beam.q, start.beam.qd)
     xi_te = float(model.layout.xi[-1])
     across = np.eye(3) - np.outer(STREAM_DIRECTION, STREAM_DIRECTION)
 
-    def te_line(s: CoupledState) -> Array:
-        k = s.kinematics
+    def te_line(k: WingKinematics) -> Array:
         return k.positions + xi_te * k.rotations[:, :, 1]
 
-    te0 = te_line(state)
+    te0 = te_line(WingKinematics.of_beam(model.beam, static.q))  # where the fixed wake was laid
     n_steps = int(round(settings.duration / settings.dt))
     te_exc = np.zeros(n_steps + 1)
     keep = max(2, int(round(settings.window / settings.dt)))
@@ -428,11 +449,12 @@ def run_lco(
 
     def on_step(k: int, n: int, s: object) -> None:
         assert isinstance(s, CoupledState)
-        te_exc[k] = float(np.linalg.norm((te_line(s) - te0) @ across, axis=1).max())
+        te_exc[k] = float(np.linalg.norm((te_line(s.kinematics) - te0) @ across, axis=1).max())
         tail.append(s)
         if callback is not None:
             callback(k, n, s)
 
+    te_exc[0] = float(np.linalg.norm((te_line(state.kinematics) - te0) @ across, axis=1).max())
     _, hist = run_transient(stepper, state, settings.duration, callback=on_step, stop_on_failure=True)
     te_exc = te_exc[: hist.t.size]
     uz = hist.tip_displacement[:, 2]
@@ -455,8 +477,8 @@ def run_lco(
                        val.reasons + (f"the structural step failed at t = {hist.t[-1]:.3g} s",))
     restart = None
     if tail and hist.failure is None:
-        # the down sweep continues from mid-stroke of the last window (the tip nearest its mean), so
-        # that the wake the restart lays flat sits where the wing oscillates about, not at an extreme
+        # the down sweep continues from mid-stroke of the last window (the tip nearest its mean): the
+        # restart's steady bound circulation is then that of a wing near its mean shape
         states = list(tail)
         z = np.array([s.kinematics.positions[-1][2] for s in states])
         restart = states[int(np.argmin(np.abs(z - z.mean())))]
@@ -526,4 +548,4 @@ def lco_sweep(
 
 __all__ = ["ATTACHED_FLOW_ALPHA_DEG", "WAKE_ROW_EXCURSION", "Bifurcation", "BranchPoint", "EnvelopeResult", "LCORun",
            "LCOSettings", "LCOSweep", "Validity", "classify_bifurcation", "classify_envelope", "lco_sweep", "run_lco",
-           "validity", "window_amplitudes"]
+           "continued_state", "validity", "window_amplitudes"]
