@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 
-@pytest.mark.parametrize("analysis", ["static-aero", "flutter", "gust"])
+@pytest.mark.parametrize("analysis", ["static-aero", "flutter", "lco", "gust"])
 def test_every_config_argument_has_help(analysis, run_cli):
     code, out, _ = run_cli("analyze", analysis, "--help")
     assert code == 0

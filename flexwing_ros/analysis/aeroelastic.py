@@ -490,7 +490,8 @@ def lco_analysis(
         "settings": {"duration": settings.duration, "dt": settings.dt, "subiterations": settings.subiterations,
                      "window": settings.window, "rate_tolerance": settings.rate_tolerance,
                      "decay_fraction": settings.decay_fraction, "fit_windows": settings.fit_windows,
-                     "floor": settings.floor},
+                     "floor": settings.floor, "irregular_windows": settings.irregular_windows,
+                     "irregular_jump": settings.irregular_jump},
         "disturbance": "initial rate of every bending strain (kappa2, kappa3), 1/(m s), about the static equilibrium",
         "down_sweep": DOWN_SWEEP_START,
         "criteria": {
@@ -499,14 +500,17 @@ def lco_analysis(
                              "rate / V)) stays within this over the last window: a thin section near Re 1e5 stalls "
                              "statically at 8-11 deg, and the UVLM has no separation",
             "wake_row_excursion": WAKE_ROW_EXCURSION,
-            "fixed_wake": "the trailing edge's largest excursion across the stream from where the fixed wake was "
-                          "laid stays within this many wake rows (|V| dt): the first row, joining the moving edge "
+            "fixed_wake": "the trailing edge's largest excursion normal to the fixed wake's sheet from where the "
+                          "wake was laid (the static equilibrium's trailing edge) stays within this many wake rows (|V| dt): the first row, joining the moving edge "
                           "to the fixed sheet, is then tilted less than 45 deg",
             "static": "the static equilibrium's own warnings (tip slope beyond 45 deg, tip folded back)",
         },
         "branches": records,
         "bifurcation": bif.kind,
         "bifurcation_reason": bif.reason,
+        # whether every transient that did not decay stayed within the model: if not, the kind (and
+        # any hysteresis) is the model's, at amplitudes where it no longer stands for the wing
+        "bifurcation_within_validity": all(r["valid"] for r in records if r["state"] != "decay"),
         "onset_speed": bif.onset_speed,
         "last_decay_speed": bif.last_decay_speed,
         "zero_amplitude_speed": bif.zero_amplitude_speed,

@@ -180,11 +180,11 @@ __all__ = ["plot_lco", "plot_vg", "plot_flutter", "plot_gust", "plot_static"]
 def plot_lco_branches(out: Path, doc: dict, sweep, conv: Sequence = ()) -> list[Path]:  # type: ignore[type-arg, no-untyped-def]
     """Limit-cycle amplitude (tip Uz, twist) against speed from an ``analyze lco`` document: the up
     sweep filled, the down sweep open; circles saturated, triangles down decayed, triangles up still
-    growing; a red cross on every transient outside the model's validity (``invalid_reason``). And
+    growing, squares irregular (bursting); a red cross on every transient outside the model's validity (``invalid_reason``). And
     the tip Uz transients of the smallest disturbance on the up sweep (with the dt / 2 check)."""
     plt = _plt()
     paths = []
-    marker = {"lco": "o", "decay": "v", "growing": "^"}
+    marker = {"lco": "o", "decay": "v", "growing": "^", "irregular": "s"}
     amps = sorted({b["amplitude_in"] for b in doc["branches"]})
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))

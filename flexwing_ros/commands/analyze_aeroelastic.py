@@ -335,6 +335,9 @@ def _lco(args: argparse.Namespace) -> int:
               f"{b['tip_uz_amplitude']:12.4g}  {b['twist_amplitude_deg']:13.3f}  {rate:>8}  {b['alpha_max_deg']:13.1f}  "
               f"{b['te_excursion_rows']:6.2f}  {'yes' if b['valid'] else 'no'}")
     print(f"  bifurcation: {doc['bifurcation']} ({doc['bifurcation_reason']})")
+    if not doc["bifurcation_within_validity"]:
+        print("  (decided on oscillations outside the model's validity: the model's bifurcation, not necessarily "
+              "the wing's)")
     h = doc["hysteresis"]
     print(f"  hysteresis: {'yes' if h['present'] else 'no'} (up and down differ at {h['up_down_differ_speeds']} m/s; "
           f"small and large disturbances differ at {h['coexisting_speeds']} m/s)")

@@ -143,6 +143,23 @@ def test_envelope_states_and_rates_of_exponentials():
         assert len(env.window_amplitudes) == 6
 
 
+def test_bursting_envelope_is_irregular_not_a_decay():
+    """An envelope that swells and collapses (0.005 to 0.195 at 0.15 Hz, crest at 5 s) is neither a
+    cycle nor a decay, though its last three windows (5-8 s) all fall: the burst test sees the rise
+    into the crest before them (window 3-4 s to 4-5 s: 0.156 to 0.195, +25 %, beyond the 20 % jump)."""
+    t = np.arange(0.0, 8.0 + DT / 2, DT)
+    env_true = 0.1 + 0.095 * np.sin(2 * np.pi * 0.15 * t - np.pi)
+    env = classify_envelope(t, env_true * np.cos(2 * np.pi * F_HZ * t))
+    a = np.asarray(env.window_amplitudes)
+    assert np.all(np.diff(a[-3:]) < 0)  # the last three windows fall: a 3-window fit would say "decay"
+    assert env.growth_rate < -0.1
+    assert env.state == "irregular"
+    # the reported amplitude is the envelope's bound over the last five windows (3-8 s): the true
+    # envelope's crest, 0.195; the sampled peak is within 4.4e-4 of it (AMP_RTOL's note) and the
+    # envelope moves < 1e-3 of itself within a period of the crest
+    assert env.amplitude == pytest.approx(env_true[t >= 3.0].max(), rel=2e-3)
+
+
 def test_window_amplitudes_count_back_from_the_end():
     t = np.arange(0.0, 2.5 + DT / 2, DT)
     x = np.where(t > 1.5, 2.0, 0.0) * np.cos(2 * np.pi * F_HZ * t)

@@ -57,8 +57,11 @@ class EnvelopeResult:
 
     Attributes:
         state: "lco" (the envelope has stopped changing: a limit cycle), "decay" (it falls, or has
-            fallen to nothing) or "growing" (it still grows at the end).
-        amplitude: half peak-to-peak of the signal over the last window (its unit).
+            fallen to nothing), "growing" (it still grows at the end) or "irregular" (a bounded
+            oscillation whose envelope rises and falls from window to window: bursts, no single
+            cycle).
+        amplitude: half peak-to-peak of the signal over the last window (its unit); for
+            "irregular", the largest over the windows the irregularity was seen in.
         growth_rate: log-slope of the window amplitudes over the last ``fit_windows`` windows, 1/s.
         window_amplitudes: half peak-to-peak of every whole window from the start (its unit).
         window: the window length, s.
@@ -96,6 +99,8 @@ def classify_envelope(
     decay_fraction: float = 0.02,
     fit_windows: int = 3,
     floor: float = 0.0,
+    irregular_windows: int = 5,
+    irregular_jump: float = 0.2,
 ) -> EnvelopeResult:
     """Limit cycle, decay or growth from the envelope of ``x(t)`` over its last windows.
 
@@ -104,8 +109,13 @@ def classify_envelope(
     over the last ``fit_windows`` windows. The state:
 
     * "decay" when the last amplitude is at most ``decay_fraction`` of the largest window
-      amplitude or at most ``floor`` (the oscillation has died out: its rate is then noise), or
-      when the rate is below ``-rate_tolerance``;
+      amplitude or at most ``floor`` (the oscillation has died out: its rate is then noise);
+    * "irregular" when, over the last ``irregular_windows`` windows, the amplitude both rises and
+      falls by more than ``irregular_jump`` (a fifth by default: twice the 10 % a second the
+      saturation test lets an envelope drift) from one window to the next: a settling, growing or
+      decaying envelope is monotone, a bursting one is not, and three windows alone can catch a
+      burst's falling flank and call it a decay;
+    * "decay" also when the rate is below ``-rate_tolerance``;
     * "growing" when the rate is above ``+rate_tolerance``;
     * "lco" otherwise: the envelope changes by less than ``rate_tolerance`` per second. The default
       0.1 1/s is the flutter search's saturation test (the last two 1 s windows within 10 %).
@@ -125,7 +135,14 @@ def classify_envelope(
         rate = float(np.polyfit(centres, np.log(tail), 1)[0])
     else:
         rate = -math.inf
-    if last <= decay_fraction * float(a.max()) or last <= floor or rate < -rate_tolerance:
+    recent = a[-min(a.size, irregular_windows):]
+    ratios = recent[1:] / np.where(recent[:-1] > 0, recent[:-1], np.inf)
+    bursts = bool(np.any(ratios > 1 + irregular_jump) and np.any(ratios < 1 / (1 + irregular_jump)))
+    if last <= decay_fraction * float(a.max()) or last <= floor:
+        state = "decay"
+    elif bursts:
+        state, last = "irregular", float(recent.max())
+    elif rate < -rate_tolerance:
         state = "decay"
     elif rate > rate_tolerance:
         state = "growing"
@@ -140,8 +157,8 @@ class BranchPoint:
 
     Attributes:
         direction: "up" or "down". speed: the parameter (m/s for the wing). amplitude_in: the
-        initial disturbance (its size orders the disturbances). state: "lco", "decay" or "growing"
-        (:func:`classify_envelope`). amplitude: the saturated amplitude (meaningful for "lco").
+        initial disturbance (its size orders the disturbances). state: "lco", "decay", "growing" or
+        "irregular" (:func:`classify_envelope`). amplitude: the saturated amplitude (meaningful for "lco").
     """
 
     direction: str
@@ -176,7 +193,7 @@ class Bifurcation:
     hysteresis: dict[str, object] = field(default_factory=dict)
 
 
-SUSTAINED = ("lco", "growing")
+SUSTAINED = ("lco", "growing", "irregular")
 
 
 def _same(a: float, b: float, rtol: float) -> bool:
@@ -296,6 +313,7 @@ class LCOSettings:
         rate_tolerance: 1/s, the envelope's saturation test (:func:`classify_envelope`).
         decay_fraction: end amplitude below this fraction of the largest = decayed.
         fit_windows: windows of the end growth-rate fit.
+        irregular_windows, irregular_jump: the burst test of :func:`classify_envelope`.
         floor: tip Uz amplitude (m) at or below which the oscillation is nothing (decayed): a
             micron at the tip is far below any cycle and far above round-off.
     """
@@ -308,6 +326,8 @@ class LCOSettings:
     decay_fraction: float = 0.02
     fit_windows: int = 3
     floor: float = 1e-6
+    irregular_windows: int = 5
+    irregular_jump: float = 0.2
 
     def __post_init__(self) -> None:
         if not (self.dt > 0 and self.window > 0 and self.duration >= self.fit_windows * self.window * (1 - 1e-9)):
@@ -325,8 +345,8 @@ class Validity:
         alpha_max_deg: the largest |effective angle of attack| of the tip section, deg: root angle
             + tip twist - atan(tip heave rate / V) (the plunge's induced incidence).
         alpha_geometric_max_deg: the largest |root angle + tip twist|, deg.
-        te_excursion: the trailing edge's largest excursion across the stream from where the
-            fixed wake was laid (any span station), m.
+        te_excursion: the trailing edge's largest excursion normal to the fixed wake's sheet from
+            where the wake was laid (any span station), m.
         wake_row_length: |V| dt, m.
         reasons: why the transient is outside the model (empty: within it).
     """
@@ -349,8 +369,8 @@ def validity(
     """Attached flow and the fixed wake over the last ``window`` s (module constants say why).
 
     ``twist`` (rad) is the tip's pitch relative to the root, ``root_alpha`` (rad) the root's;
-    ``te_excursion`` (m) the trailing edge's distance across the stream from where the wake was
-    laid, per sample."""
+    ``te_excursion`` (m) the trailing edge's distance normal to the wake's sheet from where the
+    wake was laid, per sample."""
     last = t >= t[-1] - window - 1e-12
     uz_rate = np.gradient(tip_uz, t) if t.size > 1 else np.zeros_like(tip_uz)
     geo = root_alpha + twist
@@ -436,12 +456,18 @@ def run_lco(
     else:
         state = continued_state(stepper, static, start.beam.q, start.beam.qd)
     xi_te = float(model.layout.xi[-1])
-    across = np.eye(3) - np.outer(STREAM_DIRECTION, STREAM_DIRECTION)
 
     def te_line(k: WingKinematics) -> Array:
         return k.positions + xi_te * k.rotations[:, :, 1]
 
     te0 = te_line(WingKinematics.of_beam(model.beam, static.q))  # where the fixed wake was laid
+    # the sheet's normal at each station: across the stream and the trailing-edge line (a motion
+    # along the edge or downstream keeps the edge on the sheet)
+    normal = np.cross(np.gradient(te0, axis=0), STREAM_DIRECTION)
+    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
+
+    def excursion(k: WingKinematics) -> float:
+        return float(np.abs(np.einsum("ki,ki->k", te_line(k) - te0, normal)).max())
     n_steps = int(round(settings.duration / settings.dt))
     te_exc = np.zeros(n_steps + 1)
     keep = max(2, int(round(settings.window / settings.dt)))
@@ -449,19 +475,20 @@ def run_lco(
 
     def on_step(k: int, n: int, s: object) -> None:
         assert isinstance(s, CoupledState)
-        te_exc[k] = float(np.linalg.norm((te_line(s.kinematics) - te0) @ across, axis=1).max())
+        te_exc[k] = excursion(s.kinematics)
         tail.append(s)
         if callback is not None:
             callback(k, n, s)
 
-    te_exc[0] = float(np.linalg.norm((te_line(state.kinematics) - te0) @ across, axis=1).max())
+    te_exc[0] = excursion(state.kinematics)
     _, hist = run_transient(stepper, state, settings.duration, callback=on_step, stop_on_failure=True)
     te_exc = te_exc[: hist.t.size]
     uz = hist.tip_displacement[:, 2]
     try:
         env = classify_envelope(hist.t, uz, window=settings.window, rate_tolerance=settings.rate_tolerance,
                                 decay_fraction=settings.decay_fraction, fit_windows=settings.fit_windows,
-                                floor=settings.floor)
+                                floor=settings.floor, irregular_windows=settings.irregular_windows,
+                                irregular_jump=settings.irregular_jump)
     except ValueError:
         if hist.failure is None:
             raise
