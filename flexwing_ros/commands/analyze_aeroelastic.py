@@ -345,6 +345,9 @@ def _lco(args: argparse.Namespace) -> int:
     if v["first_invalid_speed"] is not None:
         print(f"  beyond the model's validity from {v['first_invalid_speed']:g} m/s (the sustained oscillations' "
               "invalid_reason in the JSON)")
+    if v["smallest_invalid_tip_uz_amplitude"] is not None:
+        print(f"  the model is left at oscillations of {v['smallest_invalid_tip_uz_amplitude']:.3g} m tip Uz / "
+              f"{v['smallest_invalid_twist_amplitude_deg']:.2f} deg twist (the smallest, over every transient)")
     c = doc["dt_convergence"]
     if c["status"] == "compared":
         r1, r2 = c["runs"]

@@ -66,7 +66,11 @@ KEY_UNITS: dict[str, str] = {
     "onset_speed": "m/s", "last_decay_speed": "m/s", "zero_amplitude_speed": "m/s",
     "up_down_differ_speeds": "m/s", "coexisting_speeds": "m/s", "up_lowest_sustained_speed": "m/s",
     "down_lowest_sustained_speed": "m/s", "first_invalid_speed": "m/s", "last_valid_speed": "m/s",
-    "invalid_count": "count", "relative_change_tip_uz": "1 (|A(dt/2) - A(dt)| / max)",
+    "invalid_count": "count", "validity_lost_at": "s",
+    "validity_lost_tip_uz_amplitude": "m (half peak-to-peak over the window ending then)",
+    "validity_lost_twist_amplitude_deg": "deg (half peak-to-peak over the window ending then)",
+    "smallest_invalid_tip_uz_amplitude": "m (half peak-to-peak)",
+    "smallest_invalid_twist_amplitude_deg": "deg (half peak-to-peak)", "relative_change_tip_uz": "1 (|A(dt/2) - A(dt)| / max)",
     "relative_change_twist": "1 (|A(dt/2) - A(dt)| / max)", "extrapolated_tip_uz_amplitude": "m (first order in dt)",
     "extrapolated_twist_amplitude_deg": "deg (first order in dt)",
     # gust

@@ -182,6 +182,25 @@ def test_validity_flags_the_angle_of_attack_and_the_wake_excursion():
     assert not wild.valid and len(wild.reasons) == 2
     assert wild.alpha_geometric_max_deg == pytest.approx(7.0, abs=0.01) and wild.alpha_max_deg > 10.0
     assert wild.wake_row_length == pytest.approx(0.04)
+    assert calm.lost_at is None and calm.lost_at_tip_uz_amplitude is None
+    # every sample's trailing edge is 0.05 m off (> 0.04 m): the model is left at the first sample,
+    # where the window holds that one sample (half peak-to-peak 0)
+    assert wild.lost_at == 0.0 and wild.lost_at_tip_uz_amplitude == 0.0
+    # an oscillation that grows through the limit: twist A(t) sin(w t), A = 1 + 4.5 t deg, with 3 deg
+    # of root angle passes 10 deg just before its crest at t = 7.25 / f (A there 7.9 deg); the window
+    # ending then reaches from +7 deg (the crossing) down to the trough at 6.75 / f, -A(6.75 / f)
+    amp_deg = 1.0 + 4.5 * t
+    growth = np.radians(amp_deg) * np.sin(w * t)
+    grown = validity(t, np.zeros_like(t), growth, np.zeros_like(t), root_alpha=math.radians(3.0), speed=speed,
+                     dt=dt, window=1.0)
+    crossing = np.flatnonzero(3.0 + np.degrees(growth) > 10.0)[0]
+    assert grown.lost_at == pytest.approx(t[crossing]) and 7.0 / F_HZ < grown.lost_at < 7.25 / F_HZ
+    expected = 0.5 * (7.0 + (1.0 + 4.5 * 6.75 / F_HZ))
+    # the first sample past 10 deg overshoots 7 deg by at most one step's rise there: at the crossing
+    # sin = 7 / 7.9, so the twist rises at about A w cos = 7.9 x 2 pi f x 0.46 = 108 deg/s, 0.22 deg a
+    # step, half of it in the half-span; the sampled trough misses by 4.4e-4 of 7.5 deg
+    rise = 7.9 * w * math.sqrt(1 - (7.0 / 7.9) ** 2) * dt
+    assert math.degrees(grown.lost_at_twist_amplitude) == pytest.approx(expected + rise / 4, abs=rise / 4 + 0.01)
 
 
 @pytest.mark.slow

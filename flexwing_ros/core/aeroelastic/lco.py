@@ -349,6 +349,10 @@ class Validity:
             where the wake was laid (any span station), m.
         wake_row_length: |V| dt, m.
         reasons: why the transient is outside the model (empty: within it).
+        lost_at: the first time (s) either limit is passed anywhere in the transient, or None.
+        lost_at_tip_uz_amplitude, lost_at_twist_amplitude: half peak-to-peak of tip Uz (m) and of
+            the tip twist (rad) over the window ending then: the oscillation's size where the
+            model stops standing for the wing (None with ``lost_at``).
     """
 
     alpha_max_deg: float
@@ -356,6 +360,9 @@ class Validity:
     te_excursion: float
     wake_row_length: float
     reasons: tuple[str, ...]
+    lost_at: float | None = None
+    lost_at_tip_uz_amplitude: float | None = None
+    lost_at_twist_amplitude: float | None = None
 
     @property
     def valid(self) -> bool:
@@ -386,7 +393,14 @@ def validity(
     if te > row_limit * row:
         reasons.append(f"trailing edge moves {te * 1e3:.1f} mm from the fixed wake, {te / row:.2f} wake rows "
                        f"of {row * 1e3:.1f} mm: beyond the fixed-wake assumption ({row_limit:g} row)")
-    return Validity(a_eff, a_geo, te, row, tuple(reasons))
+    beyond = np.flatnonzero((np.abs(eff) > math.radians(alpha_limit_deg)) | (te_excursion > row_limit * row))
+    lost = amp = tw = None
+    if beyond.size:
+        i = int(beyond[0])
+        lost = float(t[i])
+        sel = (t >= lost - window - 1e-12) & (t <= lost + 1e-12)
+        amp, tw = 0.5 * float(np.ptp(tip_uz[sel])), 0.5 * float(np.ptp(twist[sel]))
+    return Validity(a_eff, a_geo, te, row, tuple(reasons), lost, amp, tw)
 
 
 @dataclass(frozen=True, eq=False)
@@ -500,8 +514,7 @@ def run_lco(
     val = validity(hist.t, uz, hist.tip_twist, te_exc, root_alpha=root_alpha, speed=speed, dt=settings.dt,
                    window=settings.window)
     if hist.failure is not None:
-        val = Validity(val.alpha_max_deg, val.alpha_geometric_max_deg, val.te_excursion, val.wake_row_length,
-                       val.reasons + (f"the structural step failed at t = {hist.t[-1]:.3g} s",))
+        val = replace(val, reasons=val.reasons + (f"the structural step failed at t = {hist.t[-1]:.3g} s",))
     restart = None
     if tail and hist.failure is None:
         # the down sweep continues from mid-stroke of the last window (the tip nearest its mean): the
