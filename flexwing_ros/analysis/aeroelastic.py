@@ -394,6 +394,7 @@ def lco_record(model: AeroelasticModel, run: LCORun) -> dict[str, Any]:
         "te_excursion_rows": v.te_excursion / v.wake_row_length,
         # when (s) and at what size of oscillation the transient first left the model, anywhere in it
         "validity_lost_at": v.lost_at,
+        "validity_lost_by": v.lost_by,
         "validity_lost_tip_uz_amplitude": v.lost_at_tip_uz_amplitude,
         "validity_lost_twist_amplitude_deg": None if v.lost_at_twist_amplitude is None
         else math.degrees(v.lost_at_twist_amplitude),
@@ -523,10 +524,13 @@ def lco_analysis(
         "validity": {
             # the smallest oscillation (tip Uz, half peak-to-peak over a window) at which any transient
             # left the model: the amplitudes the model can be trusted with lie below it
+            # (over the up sweep: its transients start from rest at the equilibrium and grow through it)
             "smallest_invalid_tip_uz_amplitude": min((r["validity_lost_tip_uz_amplitude"] for r in records
-                                                      if r["validity_lost_tip_uz_amplitude"] is not None), default=None),
+                                                      if r["direction"] == "up"
+                                                      and r["validity_lost_tip_uz_amplitude"] is not None), default=None),
             "smallest_invalid_twist_amplitude_deg": min((r["validity_lost_twist_amplitude_deg"] for r in records
-                                                         if r["validity_lost_twist_amplitude_deg"] is not None),
+                                                         if r["direction"] == "up"
+                                                         and r["validity_lost_twist_amplitude_deg"] is not None),
                                                         default=None),
             "first_invalid_speed": min((r["speed"] for r in sustained_invalid), default=None),
             "last_valid_speed": max((r["speed"] for r in sustained_valid), default=None),

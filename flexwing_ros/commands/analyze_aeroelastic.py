@@ -347,7 +347,8 @@ def _lco(args: argparse.Namespace) -> int:
               "invalid_reason in the JSON)")
     if v["smallest_invalid_tip_uz_amplitude"] is not None:
         print(f"  the model is left at oscillations of {v['smallest_invalid_tip_uz_amplitude']:.3g} m tip Uz / "
-              f"{v['smallest_invalid_twist_amplitude_deg']:.2f} deg twist (the smallest, over every transient)")
+              f"{v['smallest_invalid_twist_amplitude_deg']:.2f} deg twist (the smallest over the up sweep's "
+              "transients, which grow from the equilibrium through the limits)")
     c = doc["dt_convergence"]
     if c["status"] == "compared":
         r1, r2 = c["runs"]

@@ -183,9 +183,8 @@ def test_validity_flags_the_angle_of_attack_and_the_wake_excursion():
     assert wild.alpha_geometric_max_deg == pytest.approx(7.0, abs=0.01) and wild.alpha_max_deg > 10.0
     assert wild.wake_row_length == pytest.approx(0.04)
     assert calm.lost_at is None and calm.lost_at_tip_uz_amplitude is None
-    # every sample's trailing edge is 0.05 m off (> 0.04 m): the model is left at the first sample,
-    # where the window holds that one sample (half peak-to-peak 0)
-    assert wild.lost_at == 0.0 and wild.lost_at_tip_uz_amplitude == 0.0
+    # every sample's trailing edge is 0.05 m off (> 0.04 m): beyond from the first sample, no size to read
+    assert wild.lost_at == 0.0 and wild.lost_at_tip_uz_amplitude is None and "fixed wake" in wild.lost_by
     # an oscillation that grows through the limit: twist A(t) sin(w t), A = 1 + 4.5 t deg, with 3 deg
     # of root angle passes 10 deg just before its crest at t = 7.25 / f (A there 7.9 deg); the window
     # ending then reaches from +7 deg (the crossing) down to the trough at 6.75 / f, -A(6.75 / f)
@@ -201,6 +200,7 @@ def test_validity_flags_the_angle_of_attack_and_the_wake_excursion():
     # step, half of it in the half-span; the sampled trough misses by 4.4e-4 of 7.5 deg
     rise = 7.9 * w * math.sqrt(1 - (7.0 / 7.9) ** 2) * dt
     assert math.degrees(grown.lost_at_twist_amplitude) == pytest.approx(expected + rise / 4, abs=rise / 4 + 0.01)
+    assert grown.lost_by == "attached flow"
 
 
 @pytest.mark.slow

@@ -352,7 +352,9 @@ class Validity:
         lost_at: the first time (s) either limit is passed anywhere in the transient, or None.
         lost_at_tip_uz_amplitude, lost_at_twist_amplitude: half peak-to-peak of tip Uz (m) and of
             the tip twist (rad) over the window ending then: the oscillation's size where the
-            model stops standing for the wing (None with ``lost_at``).
+            model stops standing for the wing (None with ``lost_at``, or when it is the first sample:
+            a start already beyond the limits).
+        lost_by: which limit was passed first ("attached flow", "fixed wake" or both).
     """
 
     alpha_max_deg: float
@@ -363,6 +365,7 @@ class Validity:
     lost_at: float | None = None
     lost_at_tip_uz_amplitude: float | None = None
     lost_at_twist_amplitude: float | None = None
+    lost_by: str | None = None
 
     @property
     def valid(self) -> bool:
@@ -393,14 +396,18 @@ def validity(
     if te > row_limit * row:
         reasons.append(f"trailing edge moves {te * 1e3:.1f} mm from the fixed wake, {te / row:.2f} wake rows "
                        f"of {row * 1e3:.1f} mm: beyond the fixed-wake assumption ({row_limit:g} row)")
-    beyond = np.flatnonzero((np.abs(eff) > math.radians(alpha_limit_deg)) | (te_excursion > row_limit * row))
-    lost = amp = tw = None
+    stall = np.abs(eff) > math.radians(alpha_limit_deg)
+    off_wake = te_excursion > row_limit * row
+    beyond = np.flatnonzero(stall | off_wake)
+    lost = amp = tw = by = None
     if beyond.size:
         i = int(beyond[0])
         lost = float(t[i])
-        sel = (t >= lost - window - 1e-12) & (t <= lost + 1e-12)
-        amp, tw = 0.5 * float(np.ptp(tip_uz[sel])), 0.5 * float(np.ptp(twist[sel]))
-    return Validity(a_eff, a_geo, te, row, tuple(reasons), lost, amp, tw)
+        by = " and ".join(name for name, hit in (("attached flow", stall[i]), ("fixed wake", off_wake[i])) if hit)
+        if i > 0:  # beyond from the first sample (a start inside a large cycle): no size to read
+            sel = (t >= lost - window - 1e-12) & (t <= lost + 1e-12)
+            amp, tw = 0.5 * float(np.ptp(tip_uz[sel])), 0.5 * float(np.ptp(twist[sel]))
+    return Validity(a_eff, a_geo, te, row, tuple(reasons), lost, amp, tw, by)
 
 
 @dataclass(frozen=True, eq=False)
