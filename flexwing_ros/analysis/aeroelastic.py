@@ -398,6 +398,9 @@ def lco_record(model: AeroelasticModel, run: LCORun) -> dict[str, Any]:
         "validity_lost_tip_uz_amplitude": v.lost_at_tip_uz_amplitude,
         "validity_lost_twist_amplitude_deg": None if v.lost_at_twist_amplitude is None
         else math.degrees(v.lost_at_twist_amplitude),
+        "validity_limits": {name: {"t": lt, "tip_uz_amplitude": la,
+                                   "twist_amplitude_deg": None if lw is None else math.degrees(lw)}
+                            for name, (lt, la, lw) in v.limits.items()},
         "valid": not reasons,
         "invalid_reason": "; ".join(reasons) if reasons else None,
         "failure": h.failure,

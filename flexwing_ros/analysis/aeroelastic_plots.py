@@ -180,7 +180,9 @@ __all__ = ["plot_lco", "plot_vg", "plot_flutter", "plot_gust", "plot_static"]
 def plot_lco_branches(out: Path, doc: dict, sweep, conv: Sequence = ()) -> list[Path]:  # type: ignore[type-arg, no-untyped-def]
     """Limit-cycle amplitude (tip Uz, twist) against speed from an ``analyze lco`` document: the up
     sweep filled, the down sweep open; circles saturated, triangles down decayed, triangles up still
-    growing, squares irregular (bursting); a red cross on every transient outside the model's validity (``invalid_reason``). And
+    growing, squares irregular (bursting); a red cross on every transient outside the model's validity
+    (``invalid_reason``), the speeds of the sustained ones shaded, and a red dotted line at the
+    smallest oscillation at which a transient left the model. And
     the tip Uz transients of the smallest disturbance on the up sweep (with the dt / 2 check)."""
     plt = _plt()
     paths = []
@@ -203,14 +205,19 @@ def plot_lco_branches(out: Path, doc: dict, sweep, conv: Sequence = ()) -> list[
                     ax.plot(b["speed"], b[key], marker[b["state"]], mfc=fill, mec=col, ms=6)
                     if not b["valid"]:
                         ax.plot(b["speed"], b[key], "x", color="red", ms=9, mew=1.2)
-        first = doc["validity"]["first_invalid_speed"]
-        if first is not None:
-            ax.axvspan(first, max(doc["speeds"]) + 1e-9, color="red", alpha=0.07, lw=0)
+        bad = [b["speed"] for b in doc["branches"] if b["state"] != "decay" and not b["valid"]]
+        if bad:
+            ax.axvspan(min(bad), max(bad) + 1e-9, color="red", alpha=0.07, lw=0)
+        limit = doc["validity"][{"tip_uz_amplitude": "smallest_invalid_tip_uz_amplitude",
+                                 "twist_amplitude_deg": "smallest_invalid_twist_amplitude_deg"}[key]]
+        if limit is not None:  # the size of oscillation at which the transients left the model
+            ax.axhline(limit, color="red", ls=":", lw=1.0)
         ax.set_xlabel("speed (m/s)")
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize=6)
-    fig.suptitle(f"{doc['bifurcation']}; red x / shade: outside the model (attached flow, fixed wake)", fontsize=9)
+    fig.suptitle(f"{doc['bifurcation']}; red x / shade: outside the model (attached flow, fixed wake); "
+                 "red dotted: the size at which the model was left", fontsize=8)
     paths.append(_save(fig, out / "lco_amplitude.png"))
     small = amps[0] if amps else None
     runs = [r for r in sweep.runs if r.direction == "up" and r.amplitude_in == small]

@@ -201,6 +201,7 @@ def test_validity_flags_the_angle_of_attack_and_the_wake_excursion():
     rise = 7.9 * w * math.sqrt(1 - (7.0 / 7.9) ** 2) * dt
     assert math.degrees(grown.lost_at_twist_amplitude) == pytest.approx(expected + rise / 4, abs=rise / 4 + 0.01)
     assert grown.lost_by == "attached flow"
+    assert grown.limits["attached_flow"][0] == grown.lost_at and grown.limits["fixed_wake"] == (None, None, None)
 
 
 @pytest.mark.slow

@@ -355,6 +355,8 @@ class Validity:
             model stops standing for the wing (None with ``lost_at``, or when it is the first sample:
             a start already beyond the limits).
         lost_by: which limit was passed first ("attached flow", "fixed wake" or both).
+        limits: per limit ("attached_flow", "fixed_wake"), (time, tip Uz amplitude, twist
+            amplitude) when it was first passed, as ``lost_at`` and its amplitudes.
     """
 
     alpha_max_deg: float
@@ -366,6 +368,7 @@ class Validity:
     lost_at_tip_uz_amplitude: float | None = None
     lost_at_twist_amplitude: float | None = None
     lost_by: str | None = None
+    limits: dict[str, tuple[float | None, float | None, float | None]] = field(default_factory=dict)
 
     @property
     def valid(self) -> bool:
@@ -398,16 +401,24 @@ def validity(
                        f"of {row * 1e3:.1f} mm: beyond the fixed-wake assumption ({row_limit:g} row)")
     stall = np.abs(eff) > math.radians(alpha_limit_deg)
     off_wake = te_excursion > row_limit * row
-    beyond = np.flatnonzero(stall | off_wake)
-    lost = amp = tw = by = None
-    if beyond.size:
-        i = int(beyond[0])
-        lost = float(t[i])
+
+    def first(mask: Array) -> tuple[float | None, float | None, float | None]:
+        hit = np.flatnonzero(mask)
+        if not hit.size:
+            return None, None, None
+        i = int(hit[0])
+        if i == 0:  # beyond from the first sample (a start inside a large cycle): no size to read
+            return float(t[0]), None, None
+        sel = (t >= t[i] - window - 1e-12) & (t <= t[i] + 1e-12)
+        return float(t[i]), 0.5 * float(np.ptp(tip_uz[sel])), 0.5 * float(np.ptp(twist[sel]))
+
+    limits = {"attached_flow": first(stall), "fixed_wake": first(off_wake)}
+    lost, amp, tw = first(stall | off_wake)
+    by = None
+    if lost is not None:
+        i = int(np.flatnonzero(stall | off_wake)[0])
         by = " and ".join(name for name, hit in (("attached flow", stall[i]), ("fixed wake", off_wake[i])) if hit)
-        if i > 0:  # beyond from the first sample (a start inside a large cycle): no size to read
-            sel = (t >= lost - window - 1e-12) & (t <= lost + 1e-12)
-            amp, tw = 0.5 * float(np.ptp(tip_uz[sel])), 0.5 * float(np.ptp(twist[sel]))
-    return Validity(a_eff, a_geo, te, row, tuple(reasons), lost, amp, tw, by)
+    return Validity(a_eff, a_geo, te, row, tuple(reasons), lost, amp, tw, by, limits)
 
 
 @dataclass(frozen=True, eq=False)
