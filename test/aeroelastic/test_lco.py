@@ -204,7 +204,6 @@ def test_validity_flags_the_angle_of_attack_and_the_wake_excursion():
     assert grown.limits["attached_flow"][0] == grown.lost_at and grown.limits["fixed_wake"] == (None, None, None)
 
 
-@pytest.mark.slow
 def test_lco_command_on_the_small_wing(run_cli, tmp_path):
     """Well below the small wing's flutter (about 18 m/s, as the tunnel wing it coarsens), at 10 m/s
     both disturbances decay, and they are small: the decaying response is linear in the disturbance,
@@ -236,3 +235,34 @@ def test_lco_command_rejects_a_convergence_speed_off_the_sweep(run_cli):
     code, _, err = run_cli("analyze", "lco", "test/nodes/small.yaml", "--speeds", "10", "12", "--step", "1",
                            "--convergence-speed", "10.5", "--duration", "3")
     assert code == 2 and "convergence-speed" in err
+
+
+def test_a_chain_continued_from_the_equilibrium_stays_there():
+    """continued_state lays the wake at the speed's static equilibrium and the bound circulation on
+    the wing where it is: started at that equilibrium at rest it is the fixed point of the coupled
+    step that initial_state gives (test_coupled.py), so nothing moves."""
+    from wings import tunnel_wing
+
+    from flexwing_ros.core.aeroelastic import CoupledStepper, run_transient, solve_static_aero
+    from flexwing_ros.core.aeroelastic import WingKinematics as WingKin
+    from flexwing_ros.core.aeroelastic.lco import continued_state
+
+    m = tunnel_wing(gravity=True)
+    r = solve_static_aero(m, 14.0, tol=1e-11)
+    st = CoupledStepper(m, 14.0, 0.004)
+    s0 = continued_state(st, r, r.q, np.zeros_like(r.q))
+    ref = st.initial_state(r.q)
+    assert np.array_equal(s0.aero.wake_grid, ref.aero.wake_grid)
+    _, h = run_transient(st, s0, 0.1)
+    drift = np.abs(h.tip_displacement - h.tip_displacement[0]).max()
+    # as for initial_state: the drift is set by the static tolerance and the Newton tolerance (1e-10),
+    # far below the 0.1 m deflection
+    assert drift < 1e-8 and r.tip_displacement[2] > 0.05
+    assert abs(h.lift[-1] - h.lift[0]) < 1e-7 * abs(h.lift[0])
+    # continued from the 13 m/s equilibrium, the wake is still the 14 m/s equilibrium's, not laid
+    # behind the wing where it starts (the 13 m/s shape, 17 mm lower at the tip)
+    r13 = solve_static_aero(m, 13.0, tol=1e-11)
+    s13 = continued_state(st, r, r13.q, np.zeros_like(r.q))
+    assert np.array_equal(s13.aero.wake_grid, ref.aero.wake_grid)
+    off = np.abs(st.initial_state(r13.q).aero.wake_grid - ref.aero.wake_grid).max()
+    assert off > 1e-3 and np.allclose(s13.kinematics.positions, WingKin.of_beam(m.beam, r13.q).positions)
