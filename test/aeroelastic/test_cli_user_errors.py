@@ -18,6 +18,11 @@ CONFIG = Path(__file__).resolve().parents[2] / "config" / "meng2021.yaml"
     (["flutter", CONFIG, "--speeds", "14", "20", "--scan-step", "-1"], "--scan-step must be >= 0"),
     (["flutter", CONFIG, "--speeds", "14", "20", "--duration", "0"], "--duration must be a positive number"),
     (["static-aero", CONFIG, "--speeds", "-3"], "--speeds must be a positive number"),
+    (["lco", CONFIG, "--speeds", "17", "21", "--step", "0"], "--step must be a positive number"),
+    (["lco", CONFIG, "--speeds", "17", "21", "--step", "1", "--amplitudes", "-0.1"],
+     "--amplitudes must be a positive number"),
+    (["lco", CONFIG, "--speeds", "21", "17", "--step", "1"], "need LO <= HI"),
+    (["lco", CONFIG, "--speeds", "17", "21", "--step", "1", "--duration", "2"], "duration >= fit_windows x window"),
     (["flutter-linear", CONFIG, "--speeds", "10", "40", "--about", "deformed", "--equilibrium-speed", "-3"],
      "--equilibrium-speed must be a positive number"),
 ])

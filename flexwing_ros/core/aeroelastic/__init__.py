@@ -9,6 +9,8 @@
 * :mod:`.dynamic`: the loosely coupled time stepping (:class:`CoupledStepper`, explicit
   :class:`CoupledState`, ``step(state) -> CoupledStepResult``);
 * :mod:`.flutter`: the time-domain nonlinear flutter boundary; :mod:`.gust_response`: gust response;
+* :mod:`.lco`: limit cycles against speed (up and down sweeps), their classification (limit cycle,
+  decay, growth, bursts; super- or subcritical, hysteresis) and the model's validity along them;
 * :mod:`.signals`, :mod:`.boundary`: growth rates, harmonic amplitudes, bracketing;
   :mod:`.tracking`: the unstable mode followed across the probes, its crossing interpolated on it alone.
 """
