@@ -483,6 +483,12 @@ def lco_analysis(
             "runs": [{"dt": r.dt, "state": r.heave.state, "tip_uz_amplitude": r.heave.amplitude,
                       "twist_amplitude_deg": math.degrees(r.twist_amplitude),
                       "growth_rate": r.heave.growth_rate if math.isfinite(r.heave.growth_rate) else None,
+                      # the size at which the growing oscillation left the model: read in the growth,
+                      # before any saturation, so comparable even where the end states differ
+                      "validity_lost_at": r.validity.lost_at,
+                      "validity_lost_tip_uz_amplitude": r.validity.lost_at_tip_uz_amplitude,
+                      "validity_lost_twist_amplitude_deg": None if r.validity.lost_at_twist_amplitude is None
+                      else math.degrees(r.validity.lost_at_twist_amplitude),
                       "wall_time": r.history.wall_time} for r in conv_runs],
             "relative_change_tip_uz": rel(a1, a2),
             "relative_change_twist": rel(w1, w2),

@@ -358,6 +358,12 @@ def _lco(args: argparse.Namespace) -> int:
               f"{r2['twist_amplitude_deg']:.2f} deg")
     else:
         print(f"  dt convergence: {c['status']}: {c['reason']}")
+    if c["status"] != "skipped":
+        for r in c["runs"]:
+            if r["validity_lost_tip_uz_amplitude"] is not None:
+                print(f"    dt {r['dt'] * 1e3:g} ms: {r['state']}, tip Uz {r['tip_uz_amplitude']:.4g} m, twist "
+                      f"{r['twist_amplitude_deg']:.2f} deg; the model left at {r['validity_lost_at']:.2f} s, at "
+                      f"{r['validity_lost_tip_uz_amplitude']:.4g} m / {r['validity_lost_twist_amplitude_deg']:.2f} deg")
     for b in doc["branches"]:
         if b["invalid_reason"] and b["state"] != "decay":
             print(f"  {b['direction']} {b['speed']:g} m/s from {b['amplitude_in']:g}: {b['invalid_reason']}",
