@@ -391,7 +391,9 @@ def _headline_section(d: dict[str, dict[str, Any]]) -> list[str]:
                      f"{o['band_5_95'][0]:.1f}-{o['band_5_95'][1]:.1f} m/s"
                      + (f"; frequency median {of['median']:.1f} Hz, band {of['band_5_95'][0]:.1f}-{of['band_5_95'][1]:.1f} Hz"
                         if of and of["cases"] else "")
-                     + f". Most sensitive to (rank correlation): {top or 'none significant'}.")
+                     + f". Most sensitive to (rank correlation): {top or 'none significant'}. The band is several "
+                     "times the numerical uncertainty: the estimated inputs, not the numerics, bound what the model "
+                     "can say (dt = 1 ms sits about 0.1 m/s above the dt -> 0 limit).")
     if conv and conv["frequency_hz"] is not None:
         f = conv["frequency_hz"]
         lines.append(f"- **Frequency, the comparison the calibration did not pin:** {f:.1f} Hz against the test's "
@@ -526,13 +528,19 @@ def _lco_lines(lc: dict[str, Any]) -> list[str]:
         lines = ["", f"At {lc['speed']:.2f} m/s the oscillation had not saturated after {lc['duration']:.0f} s."]
     else:
         k = lc["saturation_window"]
-        lines = ["", f"Limit cycle: a {lc['duration']:.0f} s transient at {lc['speed']:.2f} m/s (5 % above the boundary; "
+        lines = ["", f"Large-amplitude oscillation (not a valid limit cycle of the model): a {lc['duration']:.0f} s transient at {lc['speed']:.2f} m/s (5 % above the boundary; "
                  f"growth {lc['growth_rate']:+.2f} 1/s at {lc['frequency_hz']:.2f} Hz) stops growing in the window "
                  f"{k}-{k + 1} s with a tip Uz amplitude of {lc['tip_uz_amplitude']:.4f} m, Uy {lc['tip_uy_amplitude']:.4f} m "
                  f"and twist {lc['tip_twist_amplitude_deg']:.1f} deg; later windows reach {lc['later_max_tip_uz']:.4f} m "
                  "(the limit cycle is not periodic: bursts, see the figure; 1 s window amplitudes "
                  + ", ".join(f"{a:.3f}" for a in lc["window_amplitudes"]["uz"]) + " m)"
                  + (f"; the run stopped early: {lc['failure']}" if lc.get("failure") else "") + "."]
+        lines += ["", "At that twist the tip is far past attached flow and the trailing edge several wake rows "
+                  "off the fixed wake, so the amplitude is outside what the model can predict. `flexwing analyze lco` "
+                  "sweeps the branch up and down and marks where each run leaves the model's validity "
+                  "(docs/aeroelastic.md, \"Limit cycles\"): on this wing the model's bifurcation is subcritical with "
+                  "hysteresis, but every sustained oscillation lies outside its validity, so it cannot tell the real "
+                  "wing's limit-cycle amplitude, nor whether its flutter is sub- or supercritical."]
     return lines + ["", "![limit cycle](figures/flutter_lco.png)"]
 
 
