@@ -25,7 +25,11 @@ def _committed_stages() -> dict[str, dict]:  # type: ignore[type-arg]
     d = {k: load(k) for k in ("tip_load", "modes", "linear_flutter", "flutter_linear", "static_nonlinear",
                               "static_linear", "lco", "gust")}
     d["flutter"] = boundary_from_records(load("flutter"))
+    # re-derived from the probes, as run_campaign does (the tracked crossing)
+    d["linear_flutter"] = {**d["linear_flutter"], **reproduction.linear_crossing(d["linear_flutter"]["probes"])}
     d["convergence"] = {"rows": load("flutter_convergence")["rows"] + load("flutter_convergence_strong")["rows"]}
+    for k in ("flutter_linear_each", "flutter_uq", "linear_targets"):
+        d[k] = load(k)
     return d
 
 
@@ -71,3 +75,19 @@ def test_a_quick_run_records_the_gust_duration_it_ran(tmp_path: Path, monkeypatc
     assert asked == [3.0, 3.0, 3.0]  # the quick transient
     assert doc["settings"]["duration"] == 3.0
     assert (tmp_path / "reproduction.md").exists()
+
+
+def test_the_headline_is_the_richardson_limit_of_the_strongly_coupled_rows() -> None:
+    """The report leads with the boundary extrapolated from the strong-coupling rows at 4, 2, 1 ms
+    (first order: 18.3, 18.0, 17.85 -> p = 1, limit 17.7, GCI 1.25 x 0.15 = 0.1875; frequencies
+    8.6, 9.0, 9.2 -> 9.4 +- 0.25), not with a stored number. The values keep every printed digit
+    clear of a rounding tie."""
+    cfg = load_config(ROOT / "config" / "meng2021.yaml")
+    d = _committed_stages()
+    rows = [{"case": f"strong coupling, dt = {ms} ms", "flutter_speed": v, "flutter_frequency_hz": f,
+             "probes": 5, "wall_time": 1.0} for ms, v, f in ((4, 18.3, 8.6), (2, 18.0, 9.0), (1, 17.85, 9.2))]
+    d["convergence"] = {"rows": rows}
+    conv = reproduction.converged_boundary(rows)
+    assert conv["speed"] == pytest.approx(17.7, abs=1e-9) and conv["speed_uncertainty"] == pytest.approx(0.1875, abs=1e-9)
+    text = reproduction.render_report(cfg, d)
+    assert "converged in the time step): 17.7 m/s +- 0.19 m/s, at 9.4 Hz +- 0.25 Hz." in text
