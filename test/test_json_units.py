@@ -7,35 +7,11 @@ from pathlib import Path
 
 import pytest
 
-from flexwing_ros.commands.units import KEY_UNITS, units_for, with_units
+from flexwing_ros.commands.units import KEY_UNITS, numeric_keys, units_for, with_units
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / "config" / "meng2021.yaml"
 SMALL = ROOT / "test" / "nodes" / "small.yaml"
-
-
-def _numeric(value) -> bool:
-    if isinstance(value, bool):
-        return False
-    if isinstance(value, (int, float)):
-        return True
-    if isinstance(value, list):
-        return any(_numeric(v) for v in value)
-    return False
-
-
-def _numeric_keys(doc, found: set[str]) -> set[str]:
-    if isinstance(doc, dict):
-        for key, value in doc.items():
-            if key == "units":
-                continue
-            if _numeric(value):
-                found.add(key)
-            _numeric_keys(value, found)
-    elif isinstance(doc, list):
-        for item in doc:
-            _numeric_keys(item, found)
-    return found
 
 
 CASES = {
@@ -66,7 +42,7 @@ def test_analysis_json_has_a_unit_for_every_number(name, run_cli, tmp_path):
     code, _, err = run_cli("analyze", *args, "--json", out)
     assert code == 0, err
     doc = json.loads(out.read_text())
-    missing = _numeric_keys(doc, set()) - set(doc["units"])
+    missing = numeric_keys(doc, set()) - set(doc["units"])
     assert not missing, f"{name}: no unit for {sorted(missing)}"
     assert all(doc["units"][k] == KEY_UNITS[k] for k in doc["units"])
 

@@ -98,6 +98,31 @@ def _keys(doc: Any, found: dict[str, None]) -> None:
             _keys(item, found)
 
 
+def _numeric(value: Any) -> bool:
+    if isinstance(value, bool):
+        return False
+    if isinstance(value, (int, float)):
+        return True
+    return isinstance(value, list) and any(_numeric(v) for v in value)
+
+
+def numeric_keys(doc: Any, found: set[str] | None = None) -> set[str]:
+    """Every key of a JSON document (nested too, ``units`` left out) that holds a number or numbers:
+    the keys its ``units`` map must name."""
+    found = set() if found is None else found
+    if isinstance(doc, Mapping):
+        for key, value in doc.items():
+            if key == "units":
+                continue
+            if _numeric(value):
+                found.add(str(key))
+            numeric_keys(value, found)
+    elif isinstance(doc, (list, tuple)):
+        for item in doc:
+            numeric_keys(item, found)
+    return found
+
+
 def units_for(doc: Mapping[str, Any]) -> dict[str, str]:
     """The unit of every key of ``doc`` (nested too) that :data:`KEY_UNITS` knows, in order."""
     found: dict[str, None] = {}
@@ -110,4 +135,4 @@ def with_units(doc: Mapping[str, Any]) -> dict[str, Any]:
     return {**doc, "units": units_for(doc)}
 
 
-__all__ = ["KEY_UNITS", "units_for", "with_units"]
+__all__ = ["KEY_UNITS", "numeric_keys", "units_for", "with_units"]

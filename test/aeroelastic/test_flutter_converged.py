@@ -8,7 +8,7 @@ import math
 import pytest
 
 from flexwing_ros.analysis import aeroelastic
-from flexwing_ros.commands.units import KEY_UNITS
+from flexwing_ros.commands.units import KEY_UNITS, numeric_keys
 from flexwing_ros.core.aeroelastic.flutter import FlutterSettings
 from flexwing_ros.errors import ConvergenceError
 
@@ -18,23 +18,6 @@ SEARCH_KEYS = {"config", "flutter_speed", "flutter_frequency_hz", "method", "sta
                "lco_amplitude", "lco_saturated", "lco", "scan_step", "settings", "wall_time"}
 NEW_KEYS = {"converged_flutter_speed", "converged_flutter_frequency_hz", "numerical_uncertainty",
             "numerical_uncertainty_frequency_hz", "convergence"}
-
-
-def _numeric_keys(doc, found: set[str]) -> set[str]:
-    def numeric(v) -> bool:
-        return not isinstance(v, bool) and (isinstance(v, (int, float)) or
-                                            (isinstance(v, list) and any(numeric(x) for x in v)))
-
-    if isinstance(doc, dict):
-        for key, value in doc.items():
-            if key != "units":
-                if numeric(value):
-                    found.add(key)
-                _numeric_keys(value, found)
-    elif isinstance(doc, list):
-        for item in doc:
-            _numeric_keys(item, found)
-    return found
 
 
 class _Config:
@@ -146,7 +129,7 @@ def test_cli_converged_end_to_end(run_cli, tmp_path):
         assert doc["converged_flutter_speed"] is None and doc["numerical_uncertainty"] is None
     assert "dt -> 0" in stdout or "not extrapolated" in stdout
     # the keys --converged adds each have their unit (the probes' own keys are the plain search's)
-    added = _numeric_keys({k: doc[k] for k in NEW_KEYS}, set())
+    added = numeric_keys({k: doc[k] for k in NEW_KEYS}, set())
     assert added >= {"converged_flutter_speed", "numerical_uncertainty", "dt", "speed", "speed_order"}
     missing = added - set(doc["units"])
     assert not missing, f"no unit for {sorted(missing)}"

@@ -6,23 +6,7 @@ import json
 
 import numpy as np
 
-
-def _numeric_keys(doc, found: set[str]) -> set[str]:
-    """Every key of a JSON document (nested too, ``units`` left out) holding a number or numbers."""
-    def numeric(v):
-        return (isinstance(v, (int, float)) and not isinstance(v, bool)) or (
-            isinstance(v, list) and any(numeric(x) for x in v))
-
-    if isinstance(doc, dict):
-        for key, value in doc.items():
-            if key != "units":
-                if numeric(value):
-                    found.add(key)
-                _numeric_keys(value, found)
-    elif isinstance(doc, list):
-        for item in doc:
-            _numeric_keys(item, found)
-    return found
+from flexwing_ros.commands.units import numeric_keys
 
 
 def test_compare_draws_every_instrument_and_says_why_no_phase_lag(small_run, run_cli, tmp_path):
@@ -92,10 +76,10 @@ def test_run_and_compare_json_have_units(small_run, run_cli, tmp_path):
     bag, summary = small_run
     doc = summary.as_json()
     # (the keys under "topics" are topic names, each a count of messages: the map says so)
-    assert not _numeric_keys({k: v for k, v in doc.items() if k != "topics"}, set()) - set(doc["units"])
+    assert not numeric_keys({k: v for k, v in doc.items() if k != "topics"}, set()) - set(doc["units"])
     assert doc["units"]["sim_time"] == "s" and doc["dds_domain_id"] is None  # inproc: no DDS
     code, _, err = run_cli("compare", bag, "--json", tmp_path / "c.json")
     assert code == 0, err
     cmp_ = json.loads((tmp_path / "c.json").read_text())
     # (chordwise's keys are those of the top level, for Uy: the map says so under "chordwise")
-    assert not _numeric_keys({k: v for k, v in cmp_.items() if k != "chordwise"}, set()) - set(cmp_["units"])
+    assert not numeric_keys({k: v for k, v in cmp_.items() if k != "chordwise"}, set()) - set(cmp_["units"])
