@@ -324,6 +324,48 @@ def linear_targets_stage(s: CampaignSettings, fig: Path) -> dict[str, Any]:
             "campaign": "config/campaigns/linear-targets.yaml"}
 
 
+def plot_each_beside_time_domain(each: dict[str, Any], probes: list[dict[str, Any]], path: Path) -> Path:
+    """The V-g and V-f branches about each equilibrium beside the time-domain probes (their growth
+    rate sigma as damping g = 2 sigma / omega, the p-k convention), onset and restabilization marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax_g, ax_f) = plt.subplots(2, 1, sharex=True, figsize=(7.0, 7.0))
+    for br in each["branches"]:
+        g = np.array([np.nan if x is None else x for x in br["damping"]], float)
+        lost = set(br.get("tracking_lost_at") or [])
+        keep = np.array([v not in lost for v in br["speed"]])
+        v = np.array(br["speed"], float)
+        label = f"p-k branch {br['mode'] + 1} ({br['kind']} at {v[0]:g} m/s)"
+        ax_g.plot(np.where(keep, v, np.nan), np.where(keep, g, np.nan), ".-", label=label)
+        ax_f.plot(np.where(keep, v, np.nan), np.where(keep, np.array(br["frequency_hz"], float), np.nan), ".-")
+    td = sorted((p for p in probes if p.get("frequency_hz")), key=lambda p: p["speed"])
+    v_td = [p["speed"] for p in td]
+    ax_g.plot(v_td, [2 * p["growth_rate"] / (2 * np.pi * p["frequency_hz"]) for p in td], "ks", ms=5,
+              label="time domain (transient probes, g = 2 sigma / omega)")
+    ax_f.plot(v_td, [p["frequency_hz"] for p in td], "ks", ms=5)
+    for key, style in (("flutter_speed", "--"), ("restabilization_speed", ":")):
+        if each.get(key) is not None:
+            for ax in (ax_g, ax_f):
+                ax.axvline(each[key], color="r", ls=style, lw=0.9)
+    if each.get("restabilization_speed") is None and each.get("restabilization_bracket"):
+        ax_g.axvspan(*each["restabilization_bracket"], color="r", alpha=0.1, label="restabilization (bracket)")
+    ax_g.axhline(0.0, color="k", lw=0.8)
+    ax_g.set_ylim(-0.35, 0.15)
+    ax_g.set_ylabel("damping g")
+    ax_f.set_ylabel("frequency (Hz)")
+    ax_f.set_xlabel("speed (m/s)")
+    ax_g.legend(fontsize=7, loc="lower left")
+    ax_g.set_title("Flutter about each speed's own equilibrium: p-k branches and time-domain probes", fontsize=9)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def converged_boundary(rows: list[dict[str, Any]]) -> dict[str, Any] | None:
     """The strongly coupled boundary at dt = 4, 2, 1 ms extrapolated to dt -> 0 (core.richardson)."""
     from flexwing_ros.core.richardson import richardson
@@ -414,6 +456,11 @@ def _headline_section(d: dict[str, dict[str, Any]]) -> list[str]:
                      "the speed (calibrated) and gives up the frequency (12.0 Hz against 14.2 Hz).")
     if "flutter_speed" in outs:
         lines += ["", "![the boundary over the estimated inputs](figures/flutter_uq.png)"]
+    if each.get("branches"):
+        lines += ["", "The eigenvalues about each equilibrium beside the time-domain probes (their growth rate as "
+                  "g = 2 sigma / omega): the probes lie on the tracked torsion branch through the onset, the "
+                  "hump and its fall back through zero.", "",
+                  "![p-k about each equilibrium and the time-domain probes](figures/flutter_linear_each.png)"]
     return lines + [""]
 
 
@@ -651,6 +698,11 @@ def run_campaign(cfg: Config, out: Path, s: CampaignSettings, reuse: bool) -> di
     d["convergence"] = {"rows": conv["rows"] + strong["rows"]}
     d["gust"], _ = _stage("gust", data, reuse, lambda: gust_stage(cfg, s, fig))
     d["flutter_linear_each"], _ = _stage("flutter_linear_each", data, reuse, lambda: linear_each_stage(cfg, s))
+    td = list(d["flutter"]["probes"])
+    upper = data / "flutter_upper_branch.json"
+    if upper.exists():  # the probes of the search that bracketed from both ends (14-30 m/s)
+        td += json.loads(upper.read_text())["probes"]
+    plot_each_beside_time_domain(d["flutter_linear_each"], td, fig / "flutter_linear_each.png")
     d["flutter_uq"], _ = _stage("flutter_uq", data, reuse, lambda: uq_stage(s, fig))
     d["linear_targets"], _ = _stage("linear_targets", data, reuse, lambda: linear_targets_stage(s, fig))
     return d
