@@ -335,11 +335,16 @@ def run_linear_flutter_each(
         k = int(np.searchsorted(br.speed, c.low))
         ref_shape = br.shapes[k]
 
-        def matched(v: float, ref: ComplexArray = ref_shape) -> tuple[float, float, float]:
-            r, _ = roots_about_equilibrium(cfg, v, n_modes, aero_model)
-            M = mac(ref, r.shapes)[0]
-            j = int(np.argmax(M))
-            return float(r.damping[j]), float(r.frequency_hz[j]), float(M[j])
+        seen: dict[float, tuple[float, float, float]] = {}  # each trial speed's solve, once
+
+        def matched(v: float, ref: ComplexArray = ref_shape,
+                    seen: dict[float, tuple[float, float, float]] = seen) -> tuple[float, float, float]:
+            if v not in seen:  # brentq's answer is its last trial speed: its frequency needs no new solve
+                r, _ = roots_about_equilibrium(cfg, v, n_modes, aero_model)
+                M = mac(ref, r.shapes)[0]
+                j = int(np.argmax(M))
+                seen[v] = (float(r.damping[j]), float(r.frequency_hz[j]), float(M[j]))
+            return seen[v]
 
         speed, freq = None, None
         if refine:

@@ -52,6 +52,12 @@ def _cells(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return sorted(cells, key=lambda c: (c["GJ"], c["tip_inertia"]))
 
 
+def verdict(cells: list[dict[str, Any]]) -> dict[str, int]:
+    """How many cases meet both targets, and how many of those lie in the defensible region."""
+    return {"meets_both": sum(c["meets_both"] for c in cells),
+            "defensible_and_both": sum(c["meets_both"] and c["defensible"] for c in cells)}
+
+
 def table(cells: list[dict[str, Any]]) -> str:
     tips = sorted({c["tip_inertia"] for c in cells})
     gjs = sorted({c["GJ"] for c in cells})
@@ -92,10 +98,9 @@ def plot(cells: list[dict[str, Any]], path: Path) -> Path:
         ax.set_xlabel("GJ (N m^2)")
         ax.grid(alpha=0.3)
     ax_v.legend(fontsize=7)
-    fair = sum(1 for c in cells if c["meets_both"] and c["defensible"])
-    verdict = (f"{fair} defensible case(s) meet both targets" if fair else
-               "no defensible case meets both targets")
-    fig.suptitle(f"Eigenvalue flutter about the undeformed wing: {verdict}", fontsize=10)
+    fair = verdict(cells)["defensible_and_both"]
+    said = f"{fair} defensible case(s) meet both targets" if fair else "no defensible case meets both targets"
+    fig.suptitle(f"Eigenvalue flutter about the undeformed wing: {said}", fontsize=10)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
@@ -123,12 +128,11 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     cells = _cells(rows)
     print(table(cells))
-    both = [c for c in cells if c["meets_both"]]
-    fair = [c for c in both if c["defensible"]]
-    print(f"cases meeting both targets: {len(both)}; of them in the defensible region: {len(fair)}")
+    counts = verdict(cells)
+    print(f"cases meeting both targets: {counts['meets_both']}; of them in the defensible region: "
+          f"{counts['defensible_and_both']}")
     if args.json is not None:
-        args.json.write_text(json.dumps({"cells": cells, "meets_both": len(both), "defensible_and_both": len(fair)},
-                                        indent=1) + "\n")
+        args.json.write_text(json.dumps({"cells": cells, **counts}, indent=1) + "\n")
     if args.plot is not None:
         plot(cells, args.plot)
     return 0

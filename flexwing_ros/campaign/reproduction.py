@@ -319,9 +319,7 @@ def linear_targets_stage(s: CampaignSettings, fig: Path) -> dict[str, Any]:
     out = _campaign("linear-targets")
     cells = lt._cells(pq.read_table(out / "results.parquet").to_pylist())
     lt.plot(cells, fig / "linear_targets.png")
-    return {"cells": cells, "meets_both": sum(c["meets_both"] for c in cells),
-            "defensible_and_both": sum(c["meets_both"] and c["defensible"] for c in cells),
-            "campaign": "config/campaigns/linear-targets.yaml"}
+    return {"cells": cells, **lt.verdict(cells), "campaign": "config/campaigns/linear-targets.yaml"}
 
 
 def plot_each_beside_time_domain(each: dict[str, Any], probes: list[dict[str, Any]], path: Path) -> Path:
