@@ -15,7 +15,9 @@ and counted (:attr:`LiveServer.dropped`, the run summary's ``live_dropped``).
 from __future__ import annotations
 
 import collections
+import socket
 import threading
+import time
 from typing import Any
 
 from flexwing_ros import msgs
@@ -29,6 +31,9 @@ CLIENT_BACKLOG = 4096
 SEND_PERIOD = 0.02
 DEFAULT_PORT = 8765
 DEFAULT_HOST = "127.0.0.1"
+#: s that close() waits for the server's listening socket to be released (foxglove-sdk's stop
+#: returns before its runtime drops the socket: about 1 ms later on an idle host)
+RELEASE_TIMEOUT = 5.0
 
 
 class LiveServer:
@@ -110,6 +115,25 @@ class LiveServer:
         if linger > 0:
             threading.Event().wait(linger)
         self.server.stop()
+        _wait_released(self.host, self.port, RELEASE_TIMEOUT)
 
 
-__all__ = ["CLIENT_BACKLOG", "DEFAULT_HOST", "DEFAULT_PORT", "LiveServer", "QUEUE_SIZE"]
+def _wait_released(host: str, port: int, timeout: float) -> bool:
+    """Wait until nothing listens on ``host:port`` any more (so the next run may serve there),
+    at most ``timeout`` s; whether it was released. The probe sets SO_REUSEADDR, as a server
+    does, so a viewer's connection in TIME_WAIT does not count as a listener."""
+    family, kind, proto, _, address = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)[0]
+    deadline = time.monotonic() + timeout
+    while True:
+        with socket.socket(family, kind, proto) as probe:
+            probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            try:
+                probe.bind(address)
+                return True
+            except OSError:
+                if time.monotonic() > deadline:
+                    return False
+        time.sleep(0.001)
+
+
+__all__ = ["CLIENT_BACKLOG", "DEFAULT_HOST", "DEFAULT_PORT", "LiveServer", "QUEUE_SIZE", "RELEASE_TIMEOUT"]

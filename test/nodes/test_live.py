@@ -8,7 +8,6 @@ import json
 import socket
 import struct
 import threading
-import time
 
 import pytest
 
@@ -194,6 +193,19 @@ def test_a_port_in_use_is_a_one_line_error_before_the_run(run_cli, tmp_path):
     assert not (tmp_path / "bag").exists()  # nothing ran
 
 
+def test_a_closed_server_has_released_its_port() -> None:
+    """close() returns only once nothing listens on the port (foxglove-sdk's stop returns about
+    1 ms before its socket is dropped: an immediate bind failed 187 times in 200 without the
+    wait), so a run that follows in the same process can serve on the same port."""
+    from flexwing_ros.transport.live import LiveServer
+
+    for _ in range(20):
+        live = LiveServer(0)
+        live.close()
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", live.port))
+
+
 def test_the_cli_serves_and_reports(run_cli, tmp_path):
     port = _free_port()
     out = tmp_path / "bag"
@@ -203,6 +215,6 @@ def test_the_cli_serves_and_reports(run_cli, tmp_path):
     assert f"ws://localhost:{port}" in text and "dropped" in text
     data = json.loads((tmp_path / "run.json").read_text())
     assert data["live_dropped"] == 0 and data["live_sent"] == data["messages"]
-    time.sleep(0)  # the server is stopped: the port is free again
+    # the server is stopped and its socket released before the run returns: the port is free
     with socket.socket() as s:
         s.bind(("127.0.0.1", port))

@@ -254,6 +254,52 @@ def test_exact_time_synchronizer() -> None:
     assert pairs == [(10, 11), (30, 31)]
 
 
+@pytest.mark.parametrize("lossy", [False, True])
+def test_a_lagging_topic_loses_no_stamp_on_the_lockstep_qos(lossy: bool, caplog) -> None:
+    """/b lags /a by 250 stamps (an observer's topic on a busy host). On the lock-step QoS
+    (reliable, keep-all: the transport loses nothing) every stamp still pairs. On keep-last only
+    the newest LOSSY_QUEUE pending stamps are kept, and the first drop is logged (never silent)."""
+    import logging
+
+    from flexwing_ros.transport.api import LOCKSTEP, QoSProfile
+    from flexwing_ros.transport.sync import LOSSY_QUEUE, ExactTimeSynchronizer
+
+    n, lag = 400, 250
+    assert lag > LOSSY_QUEUE  # so the bounded queue would drop
+    qos = QoSProfile(depth=n + 1) if lossy else LOCKSTEP  # keep-last, deep enough that DDS keeps all
+    pairs: list = []
+    syncs: list = []
+
+    class Source(Node):
+        def __init__(self, context) -> None:
+            super().__init__("source", context)
+            self.a = self.create_publisher(POINT, "/a", qos)
+            self.b = self.create_publisher(POINT, "/b", qos)
+
+        def start(self) -> None:
+            for k in range(n + lag):
+                if k < n:
+                    self.a.publish(point(k * 1e-3, k))
+                if k >= lag:
+                    self.b.publish(point((k - lag) * 1e-3, k - lag))
+
+    class Pairer(Node):
+        def __init__(self, context) -> None:
+            super().__init__("pairer", context)
+            syncs.append(ExactTimeSynchronizer(self, [(POINT, "/a"), (POINT, "/b")],
+                                               lambda a, b: pairs.append((a.point.x, b.point.x)), qos=qos))
+
+    caplog.set_level(logging.WARNING)
+    assert run_graph([Source, Pairer]).reason == "quiescent"
+    warned = [r.getMessage() for r in caplog.records if "synchronizer dropped" in r.getMessage()]
+    if lossy:
+        # /b's stamps reach a queue that has already dropped their /a partners
+        assert syncs[0].dropped > 0 and len(pairs) < n and all(a == b for a, b in pairs)
+        assert len(warned) == 1 and "more than 100 stamps pending" in warned[0]
+    else:
+        assert pairs == [(k, k) for k in range(n)] and syncs[0].dropped == 0 and warned == []
+
+
 def test_build_errors() -> None:
     from flexwing_ros.errors import ConfigError
 

@@ -45,9 +45,9 @@ class DdsSettings:
             loop is (the rig's: they only observe it). On a busy host the loop's next hop then
             gets a core before them; they catch up in the loop's waits, and the transport loses
             nothing (their topics are keep-all). Off (0) by default: on a host loaded far beyond
-            its cores they fall behind the loop without bound, and a node that joins an
-            observer's topic with a loop topic in a bounded queue (an ExactTimeSynchronizer,
-            100 stamps) then drops stamps (the toy graph's fusion did at load 25 on 2 cores).
+            its cores they fall behind the loop without bound (a node that joins an
+            observer's topic with a loop topic in an ExactTimeSynchronizer still loses nothing:
+            on keep-all topics it keeps every pending stamp).
         containers: groups of node names, each group composed in one process (a ROS 2
             component container): its nodes keep their names and endpoints and talk over the
             same DDS topics (every sample is still written to DDS, so the recorder and a ROS 2
