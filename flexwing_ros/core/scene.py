@@ -72,6 +72,42 @@ def station_frame(positions: Array, rotations: Array, fractions: Array, s: float
     return p, rotation((1.0 - tau) * q0 + tau * q1)
 
 
+def station_weights(fractions: Array, stations: Array) -> tuple[NDArray[np.intp], Array]:
+    """For each span fraction in ``stations``: the index k of the node before it and its weight
+    tau on node k + 1 (as :func:`station_frame` chooses them; constant over a run)."""
+    fractions = np.asarray(fractions, dtype=float)
+    s = np.asarray(stations, dtype=float)
+    k = np.clip(np.searchsorted(fractions, s, side="right") - 1, 0, len(fractions) - 2)
+    tau = (s - fractions[k]) / (fractions[k + 1] - fractions[k])
+    return k, tau
+
+
+def station_quaternions(positions: Array, quaternions: Array, k: NDArray[np.intp], tau: Array) -> tuple[Array, Array]:
+    """Positions (n, 3) and unit quaternions (n, 4) [x, y, z, w] of the spar at n stations at
+    once, from the nodes' (K, 3) positions and (K, 4) quaternions and the stations'
+    :func:`station_weights`: :func:`station_frame`'s blend, batched (quaternions with w >= 0)."""
+    pa, pb = positions[k], positions[k + 1]
+    qa, qb = quaternions[k], quaternions[k + 1]
+    w = tau[:, None]
+    sign = np.where(np.einsum("ni,ni->n", qa, qb) < 0.0, -1.0, 1.0)[:, None]  # the shorter arc
+    q = (1.0 - w) * qa + w * sign * qb
+    q *= np.where(q[:, 3:] < 0.0, -1.0, 1.0) / np.sqrt(np.einsum("ni,ni->n", q, q))[:, None]
+    return (1.0 - w) * pa + w * pb, q
+
+
+def quaternion_left(a: Array) -> Array:
+    """The 4x4 matrix L(a) with L(a) b = a b, the Hamilton product of quaternions [x, y, z, w]:
+    the quaternion of C(a) C(b). A constant factor of a product becomes one matrix-vector product."""
+    x, y, z, w = np.asarray(a, dtype=float).tolist()
+    return np.array([[w, -z, y, x], [z, w, -x, y], [-y, x, w, z], [-x, -y, -z, w]])
+
+
+def quaternion_right(b: Array) -> Array:
+    """The 4x4 matrix R(b) with R(b) a = a b (see :func:`quaternion_left`)."""
+    x, y, z, w = np.asarray(b, dtype=float).tolist()
+    return np.array([[w, z, -y, x], [-z, w, x, y], [y, -x, w, z], [-x, -y, -z, w]])
+
+
 def view_rotation(gravity: Array) -> Array:
     """C_TB: the tunnel frame of a viewer (Z up, the stream along +X) from the wing frame B.
 

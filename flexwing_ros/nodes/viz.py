@@ -123,9 +123,19 @@ _HEADER = msgs.msg_class("std_msgs/msg/Header")
 
 def transform(head: Any, child: str, p: np.ndarray, C: np.ndarray) -> Any:
     """geometry_msgs/TransformStamped: ``child`` at position ``p`` with axes ``C`` in the header's frame."""
-    x, y, z, w = scene.quaternion(C).tolist()
+    return transform_q(head, child, p, scene.quaternion(C))
+
+
+def transform_q(head: Any, child: str, p: Any, q: Any) -> Any:
+    """:func:`transform` with the axes given as a unit quaternion [x, y, z, w]."""
+    x, y, z, w = np.asarray(q, dtype=float).tolist()
     px, py, pz = np.asarray(p, dtype=float).tolist()
     return _TF_STAMPED(head, child, _TF(_VEC3(px, py, pz), _QUAT(x, y, z, w)))
+
+
+def _unit(q: np.ndarray) -> np.ndarray:
+    """Quaternion rows normalized, w >= 0 (one sign for one rotation, as scene.quaternion gives)."""
+    return q * (np.where(q[..., 3:] < 0.0, -1.0, 1.0) / np.sqrt(np.sum(q * q, axis=-1, keepdims=True)))
 
 
 def _head(stamp: Any, frame: str) -> Any:
@@ -152,6 +162,26 @@ class VizNode(Node):
         self.adxl = assembly.adxl345(cfg) if cfg.sensors is not None and cfg.sensors.adxl345 is not None else None
         fbg = assembly.fbg_interrogator(cfg) if cfg.sensors is not None and cfg.sensors.fbg is not None else None
         self.gratings = None if fbg is None else fbg.layout
+        # the instrument frames of /tf: their stations, offsets and mounting, fixed for the run,
+        # so that a frame computes them all in a few array operations
+        names, stations, offsets, mounts = [], [], [], []
+        if self.adxl is not None:
+            names.append("adxl345")
+            stations.append(self.adxl.settings.station)
+            offsets.append(self.adxl.offset_G)
+            mounts.append(scene.quaternion(self.adxl.C_GS))
+        if self.gratings is not None:
+            lay = self.gratings
+            for i, (st, y, z) in enumerate(zip(lay.stations, lay.y_face, lay.z_face)):
+                names.append(f"fbg_{i}")
+                stations.append(float(st))
+                offsets.append((0.0, y, z))
+                mounts.append((0.0, 0.0, 0.0, 1.0))
+        self.frame_names = names
+        self.frame_k, self.frame_tau = scene.station_weights(self.fractions, np.asarray(stations, dtype=float))
+        self.frame_offsets = np.asarray(offsets, dtype=float).reshape(-1, 3)
+        self.frame_mounts = np.array([scene.quaternion_right(m) for m in mounts]).reshape(-1, 4, 4)  # q -> q m
+        self.root_inv = scene.quaternion_left(scene.quaternion(self.C_root.T))  # q -> C_root^T q
         self._sdt_frame = -1
         if not self.enabled:
             return
@@ -179,17 +209,16 @@ class VizNode(Node):
             return
         stamp = msg.header.stamp
         pos = np.asarray(msg.positions, dtype=float).reshape(-1, 3)
-        rot = rotation_matrices(msg.orientations)  # as the aero node reads them
+        quat = np.asarray(msg.orientations, dtype=float).reshape(-1, 4)  # each node's C_BG
         wing = _head(stamp, "wing")
-        tfs = [transform(_head(stamp, "wing_root"), "wing_tip", self.C_root.T @ pos[-1], self.C_root.T @ rot[-1])]
-        if self.adxl is not None:
-            p, C = scene.station_frame(pos, rot, self.fractions, self.adxl.settings.station)
-            tfs.append(transform(wing, "adxl345", p + C @ self.adxl.offset_G, C @ self.adxl.C_GS))
-        if self.gratings is not None:
-            lay = self.gratings
-            for i, (s, y, z) in enumerate(zip(lay.stations, lay.y_face, lay.z_face)):
-                p, C = scene.station_frame(pos, rot, self.fractions, float(s))
-                tfs.append(transform(wing, f"fbg_{i}", p + C @ np.array([0.0, y, z]), C))
+        tip = _unit(self.root_inv @ quat[-1])
+        tfs = [transform_q(_head(stamp, "wing_root"), "wing_tip", self.C_root.T @ pos[-1], tip)]
+        if self.frame_names:
+            p, q = scene.station_quaternions(pos, quat, self.frame_k, self.frame_tau)
+            C = rotation_matrices(q)
+            at = p + np.einsum("nij,nj->ni", C, self.frame_offsets)
+            axes = _unit(np.einsum("nij,nj->ni", self.frame_mounts, q))  # C_BG C_GS
+            tfs += [transform_q(wing, name, at[i], axes[i]) for i, name in enumerate(self.frame_names)]
         self.tf_pub.publish(msgs.make(T_TF, transforms=tfs))
         t = msgs.stamp_seconds(stamp)
         speed = tunnel_speed(self.cfg.tunnel, t) if self.cfg.tunnel is not None else 0.0

@@ -236,3 +236,34 @@ def test_the_palette_colours_are_the_scale_to_its_resolution():
     want = np.repeat(scene.diverging_colors(values, 2.0), 2, axis=0)
     # rounded to the nearest of COLOR_LEVELS levels: half a level of the scale's slope (2 per unit)
     np.testing.assert_allclose(got, want, rtol=0, atol=1.0 / (COLOR_LEVELS - 1) + 1e-12)
+
+
+def test_the_batched_station_frames_are_station_frame_at_every_station():
+    """scene.station_quaternions (the viz node's /tf, every instrument in one go) against the
+    one-station reference, at nodes, between them and at both ends, over random node frames;
+    and the quaternion product matrices against the rotation matrices' product. 1e-12: round-off of a few products of
+    unit quaternions and of the quaternion-matrix conversions (~1e-15 each)."""
+    from flexwing_ros.convert import rotation_matrices
+
+    rng = np.random.default_rng(7)
+    K = 6
+    fr = np.linspace(0.0, 1.0, K)
+    stations = np.concatenate((fr, rng.uniform(0.0, 1.0, 40), [0.0, 1.0]))
+    k, tau = scene.station_weights(fr, stations)
+    for _ in range(20):
+        pos = rng.normal(size=(K, 3))
+        quat = rng.normal(size=(K, 4))
+        quat /= np.linalg.norm(quat, axis=1)[:, None]
+        quat[::2] *= -1.0  # either sign of a node's quaternion is the same rotation
+        rot = rotation_matrices(quat)
+        p, q = scene.station_quaternions(pos, quat, k, tau)
+        assert np.all(q[:, 3] >= 0.0)
+        np.testing.assert_allclose(np.linalg.norm(q, axis=1), 1.0, atol=1e-15)
+        C = rotation_matrices(q)
+        for i, s in enumerate(stations):
+            p_ref, C_ref = scene.station_frame(pos, rot, fr, float(s))
+            np.testing.assert_allclose(p[i], p_ref, atol=1e-14)
+            np.testing.assert_allclose(C[i], C_ref, atol=1e-12)
+        a, b = quat[0], quat[1]
+        for ab in (scene.quaternion_left(a) @ b, scene.quaternion_right(b) @ a):
+            np.testing.assert_allclose(rotation_matrices(ab)[0], rot[0] @ rot[1], atol=1e-12)
