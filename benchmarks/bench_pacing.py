@@ -44,6 +44,22 @@ def steal_ms() -> float | None:
         return None
 
 
+def unpaced_ms_per_step(cfg: Path, tmp: str, duration: float = 2.0) -> float | None:
+    """ms of wall time per step of the same config unpaced (no bag): how fast this machine runs
+    the graph right now (a virtual machine's host can change it by 2x within minutes)."""
+    data = yaml.safe_load(cfg.read_text())
+    data["run"]["realtime_factor"] = 0.0
+    probe, js = Path(tmp) / "probe.yaml", Path(tmp) / "probe.json"
+    probe.write_text(yaml.safe_dump(data, sort_keys=False))
+    r = subprocess.run([sys.executable, "-m", "flexwing_ros.cli", "run", str(probe), "--duration", f"{duration:g}",
+                        "--no-bag", "--json", str(js), "--quiet"], cwd=ROOT,
+                       env={**os.environ, "PYTHONPATH": str(ROOT)}, capture_output=True, text=True)
+    if r.returncode != 0 or not js.exists():
+        return None
+    doc = json.loads(js.read_text())
+    return 1e3 * doc["wall_time"] / max(doc["steps"], 1)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("config", nargs="?", default="config/meng2021.yaml")
@@ -62,6 +78,7 @@ def main() -> int:
     with tempfile.TemporaryDirectory(prefix="flexwing-bench-pacing-") as tmp:
         cfg, js = Path(tmp) / "paced.yaml", Path(tmp) / "run.json"
         cfg.write_text(yaml.safe_dump(data, sort_keys=False))
+        before = unpaced_ms_per_step(cfg, tmp)
         t0, steal0 = time.perf_counter(), steal_ms()
         r = subprocess.run([sys.executable, "-m", "flexwing_ros.cli", "run", str(cfg), "--duration",
                             f"{args.duration:g}", "--out", str(Path(tmp) / "bag"), "--json", str(js), "--quiet"],
@@ -72,9 +89,11 @@ def main() -> int:
             print(f"  run failed (exit {r.returncode}): {r.stderr.strip()[-800:]}")
             return 1
         doc = json.loads(js.read_text())
-    res = {"realtime_factor": doc.get("realtime_factor"), "steps": doc.get("steps"), "command_s": wall,
+        after = unpaced_ms_per_step(cfg, tmp)
+    res = {"unpaced_ms_per_step_before": before, "unpaced_ms_per_step_after": after,"realtime_factor": doc.get("realtime_factor"), "steps": doc.get("steps"), "command_s": wall,
            "overruns": doc.get("overruns"), "worst_lag_s": doc.get("worst_lag_s"),
            "stall_overruns": doc.get("stall_overruns"), "worst_stall_s": doc.get("worst_stall_s"),
+           "slow_steps": doc.get("slow_steps"), "worst_step_cpu_s": doc.get("worst_step_cpu_s"),
            "steal_ms": None if steal0 is None or steal1 is None else steal1 - steal0}
     print(f"  {doc['steps']} steps, {doc['sim_time']:.2f} s simulated in {doc['wall_time']:.2f} s wall "
           f"(real-time factor {doc['realtime_factor']:.3f})")
@@ -86,6 +105,13 @@ def main() -> int:
             print(f"  of them {res['stall_overruns']} from the tunnel's thread being off the processor; longest such "
                   f"stall in one step {1e3 * res['worst_stall_s']:.2f} ms; overruns with the thread running: "
                   f"{res['overruns'] - res['stall_overruns']}")
+        if res["slow_steps"] is not None:
+            print(f"  steps whose own computation took longer than 2 ms of CPU: {res['slow_steps']}; the longest "
+                  f"{1e3 * res['worst_step_cpu_s']:.2f} ms (the same work every step: more CPU time for it is the "
+                  "machine running slower)")
+    if before is not None and after is not None:
+        print(f"  the same graph unpaced, 2 s just before and just after: {before:.3f} and {after:.3f} ms per step "
+              "(the machine's speed at the time)")
     if res["steal_ms"] is not None:
         print(f"  hypervisor steal during the run: {res['steal_ms']:.0f} ms of CPU, both vCPUs (/proc/stat; "
               "on a virtual machine a late step is often this)")

@@ -131,7 +131,8 @@ def with_duration(cfg: Config, duration: float) -> Config:
 #: The unit of each number in ``flexwing run --json`` (counts and names have none).
 RUN_UNITS = {"sim_time": "s", "wall_time": "s", "setup_time": "s", "realtime_factor": "1 (simulated s per wall s)",
              "steps": "count", "messages": "count", "topics": "count (messages per topic)", "overruns": "count",
-             "worst_lag_s": "s", "stall_overruns": "count", "worst_stall_s": "s", "dds_domain_id": "id (ROS_DOMAIN_ID)",
+             "worst_lag_s": "s", "stall_overruns": "count", "worst_stall_s": "s", "slow_steps": "count",
+             "worst_step_cpu_s": "s (CPU)", "dds_domain_id": "id (ROS_DOMAIN_ID)",
              "live_sent": "messages", "live_dropped": "messages"}
 
 
@@ -143,8 +144,9 @@ class RunSummary:
     steps whose /clock went out later than one step's wall period after it was due, and the
     largest lateness of any step (s). ``stall_overruns`` are the overruns that the tunnel's
     thread being off the processor (preempted, hypervisor steal) accounts for, and
-    ``worst_stall_s`` the longest such time in one step (RealtimePacer). None when the run was not
-    paced.
+    ``worst_stall_s`` the longest such time in one step. ``slow_steps`` are the steps whose own
+    computation on the tunnel's thread took more CPU time than one step's wall period, and
+    ``worst_step_cpu_s`` the longest (RealtimePacer). None when the run was not paced.
     """
 
     bag: str | None  # None when the run failed before anything was recorded (no bag is left), or recorded none
@@ -162,6 +164,8 @@ class RunSummary:
     worst_lag_s: float | None = None
     stall_overruns: int | None = None
     worst_stall_s: float | None = None
+    slow_steps: int | None = None
+    worst_step_cpu_s: float | None = None
     dds_domain_id: int | None = None  # the DDS domain (ROS_DOMAIN_ID) of a dds or ros run; None on inproc
     live_sent: int | None = None  # messages handed to the live view (--live), None without one
     live_dropped: int | None = None  # messages the live view dropped because it fell behind
@@ -173,7 +177,8 @@ class RunSummary:
             "messages": self.messages, "topics": self.topics, "stopped_by": self.stopped_by,
             "error": self.error, "setup_time": self.setup_time,
             "overruns": self.overruns, "worst_lag_s": self.worst_lag_s,
-            "stall_overruns": self.stall_overruns, "worst_stall_s": self.worst_stall_s, "dds_domain_id": self.dds_domain_id,
+            "stall_overruns": self.stall_overruns, "worst_stall_s": self.worst_stall_s,
+            "slow_steps": self.slow_steps, "worst_step_cpu_s": self.worst_step_cpu_s, "dds_domain_id": self.dds_domain_id,
             "live_sent": self.live_sent, "live_dropped": self.live_dropped,
             "units": RUN_UNITS,
         }
@@ -298,6 +303,8 @@ def run_tunnel(
         overruns=pacing["overruns"] if pacing else None, worst_lag_s=pacing["worst_lag_s"] if pacing else None,
         stall_overruns=pacing.get("stall_overruns") if pacing else None,
         worst_stall_s=pacing.get("worst_stall_s") if pacing else None,
+        slow_steps=pacing.get("slow_steps") if pacing else None,
+        worst_step_cpu_s=pacing.get("worst_step_cpu_s") if pacing else None,
         dds_domain_id=domain_id,
         live_sent=live.sent if live is not None else None, live_dropped=live.dropped if live is not None else None,
     )

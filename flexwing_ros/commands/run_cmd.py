@@ -194,6 +194,9 @@ def pacing_note(summary: RunSummary, factor: float) -> str:
     if summary.overruns and summary.stall_overruns is not None and summary.worst_stall_s is not None:
         note += (f" ({summary.stall_overruns} of them from the process being off the processor, "
                  f"up to {summary.worst_stall_s * 1e3:.1f} ms in one step: preempted, or hypervisor steal)")
+    if summary.overruns and summary.slow_steps and summary.worst_step_cpu_s is not None:
+        note += (f"; {summary.slow_steps} steps computed for longer than a step's period, up to "
+                 f"{summary.worst_step_cpu_s * 1e3:.1f} ms of CPU")
     return note
 
 

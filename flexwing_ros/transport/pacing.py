@@ -26,6 +26,14 @@ class RealtimePacer:
     step that was on time is a ``stall_overrun``: late because the process was not running, not
     because the graph computed too long. ``worst_stall`` is the largest stall of one step.
 
+    Work: the thread's CPU time from one release to the next call of ``wait`` is the step's own
+    computation on this thread (on inproc, the whole graph's but for a worker thread's).
+    ``slow_steps`` counts the steps whose computation alone took longer than a step's wall period
+    (``tolerance``), ``worst_step_cpu`` is the longest. The same graph computes the same work every
+    step, so on a quiet machine these stay far below the period; steps that took two or three
+    times their usual CPU time on the same code are the machine running slower (on a virtual
+    machine, a busy host), not the graph doing more.
+
     Args:
         factor: real-time factor to hold (1 = real time, 2 = twice as fast); <= 0 disables.
         tolerance: s of lateness not yet counted as an overrun.
@@ -53,6 +61,8 @@ class RealtimePacer:
         self.worst_lag = 0.0
         self.stall_overruns = 0
         self.worst_stall = 0.0
+        self.slow_steps = 0
+        self.worst_step_cpu = 0.0
 
     @property
     def active(self) -> bool:
@@ -68,6 +78,11 @@ class RealtimePacer:
         if self.factor <= 0:
             return 0.0
         due = self._t0_wall + (sim_time - self._t0_sim) / self.factor
+        work = self._cpu() - self._mark[1]  # the step's computation, before the wait
+        if work > self.worst_step_cpu:
+            self.worst_step_cpu = work
+        if work > self.tolerance:
+            self.slow_steps += 1
         slept = 0.0
         if due - now > self.spin:
             slept = due - now - self.spin
@@ -95,7 +110,8 @@ class RealtimePacer:
 
     def report(self) -> dict[str, Any]:
         """What a run summary carries: overruns, worst_lag_s, stall_overruns, worst_stall_s,
-        paced_steps, tolerance_s, factor."""
+        slow_steps, worst_step_cpu_s, paced_steps, tolerance_s, factor."""
         return {"overruns": self.overruns, "worst_lag_s": self.worst_lag, "stall_overruns": self.stall_overruns,
-                "worst_stall_s": self.worst_stall, "paced_steps": self.steps,
+                "worst_stall_s": self.worst_stall, "slow_steps": self.slow_steps,
+                "worst_step_cpu_s": self.worst_step_cpu, "paced_steps": self.steps,
                 "tolerance_s": self.tolerance, "factor": self.factor}

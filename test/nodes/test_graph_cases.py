@@ -115,9 +115,15 @@ def test_paced_run_reports_overruns_and_worst_lag(small_cfg, tmp_path):
     assert paced.worst_stall_s is not None and paced.worst_stall_s >= 0.0
     assert (paced.as_json()["stall_overruns"], paced.as_json()["worst_stall_s"]) == (paced.stall_overruns,
                                                                                     paced.worst_stall_s)
+    # every step computes something on the tunnel's thread
+    assert paced.slow_steps is not None and 0 <= paced.slow_steps <= paced.steps
+    assert paced.worst_step_cpu_s is not None and paced.worst_step_cpu_s > 0.0
+    assert (paced.as_json()["slow_steps"], paced.as_json()["worst_step_cpu_s"]) == (paced.slow_steps,
+                                                                                   paced.worst_step_cpu_s)
     fast = run_tunnel(replace(small_cfg, run=replace(small_cfg.run, duration=0.004)), tmp_path / "fast")
     assert fast.overruns is None and fast.worst_lag_s is None and fast.as_json()["overruns"] is None
     assert fast.stall_overruns is None and fast.as_json()["worst_stall_s"] is None
+    assert fast.slow_steps is None and fast.as_json()["worst_step_cpu_s"] is None
 
 
 def test_both_pacings_hold_the_factor_with_the_same_bag(small_cfg, tmp_path):
@@ -164,6 +170,7 @@ def test_paced_dds_run_reports_overruns_and_worst_lag(small_cfg, tmp_path):
     assert paced.overruns is not None and 0 <= paced.overruns <= paced.steps
     assert paced.worst_lag_s is not None and paced.worst_lag_s >= 0.0
     assert paced.stall_overruns is not None and 0 <= paced.stall_overruns <= paced.overruns
+    assert paced.slow_steps is not None and paced.worst_step_cpu_s is not None and paced.worst_step_cpu_s > 0.0
     fast = run_tunnel(replace(small_cfg, run=replace(small_cfg.run, duration=0.004)), tmp_path / "fast",
                       transport="dds")
     assert fast.overruns is None and fast.worst_lag_s is None

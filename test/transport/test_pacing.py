@@ -84,7 +84,8 @@ def test_pacer_tells_stalls_from_steps_that_computed_too_long() -> None:
     """A late step is a stall overrun when the wall time the thread spent off the processor
     (neither computing nor sleeping as asked) since the last on-time step accounts for its
     lateness: the steps that catch up after a stall count too. A step that computed for longer
-    than its period is an overrun but no stall."""
+    than its period is an overrun but no stall, and the one slow step (its CPU time before the
+    wait past the period)."""
     clock = FakeClock()
     cpu = [0.0]
 
@@ -107,8 +108,10 @@ def test_pacer_tells_stalls_from_steps_that_computed_too_long() -> None:
     assert pacer.wait(0.010) == pytest.approx(3.5e-3)
     assert (pacer.overruns, pacer.stall_overruns) == (2, 1)
     assert pacer.worst_stall == pytest.approx(5e-3) and pacer.worst_lag == pytest.approx(3.5e-3)
+    assert pacer.slow_steps == 1 and pacer.worst_step_cpu == pytest.approx(5e-3)
     report = pacer.report()
     assert (report["stall_overruns"], report["worst_stall_s"]) == (1, pacer.worst_stall)
+    assert (report["slow_steps"], report["worst_step_cpu_s"]) == (1, pacer.worst_step_cpu)
 
 
 def test_pacer_counts_catch_up_steps_after_a_stall_as_stalls() -> None:
