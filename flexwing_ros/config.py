@@ -1137,6 +1137,25 @@ def to_dict(obj: Any) -> Any:
     return obj
 
 
+def non_default(obj: Any) -> dict[str, Any]:
+    """The resolved config's values that differ from the schema's defaults, as plain data: what
+    identifies a config however it was written, and unchanged when a later version adds a key
+    whose default keeps the old behaviour (a campaign's case ids hash this). A section present
+    where its default is absent (``sensors.fbg``, null by default) is kept even when every value
+    in it is a default; a list of rows differs or not as a whole."""
+    out: dict[str, Any] = {}
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        default = f.default if f.default is not dataclasses.MISSING else dataclasses.MISSING
+        if dataclasses.is_dataclass(value):
+            inner = non_default(value)
+            if inner or not dataclasses.is_dataclass(default):  # required, or absent by default
+                out[f.name] = inner
+        elif default is dataclasses.MISSING or value != default:
+            out[f.name] = to_dict(value)
+    return out
+
+
 class _Dumper(yaml.SafeDumper):
     """PyYAML's safe dumper, quoting every string that YAML 1.2 would read as something else
     (``1e7``, ``0o17``): its output reads back the same under YAML 1.1 and 1.2."""

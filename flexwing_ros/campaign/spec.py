@@ -21,7 +21,15 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from flexwing_ros.config import config_from_dict, load_config, parse_yaml, read_config_text, safe_name, to_dict
+from flexwing_ros.config import (
+    config_from_dict,
+    load_config,
+    non_default,
+    parse_yaml,
+    read_config_text,
+    safe_name,
+    to_dict,
+)
 from flexwing_ros.errors import ConfigError
 
 #: The analyses a campaign can run, and the command line each stands for.
@@ -284,7 +292,9 @@ def _canonical(obj: Any) -> str:
 
 
 def case_id_of(analysis: str, config: Mapping[str, Any], args: Mapping[str, Any]) -> str:
-    """A case's stable id: its analysis, resolved config and options, hashed (12 hex digits)."""
+    """A case's stable id: its analysis, config and options, hashed (12 hex digits). ``config``
+    is the resolved config's values that differ from the defaults (``config.non_default``), so
+    that a version adding a config key does not change every id (and every derived seed)."""
     text = _canonical({"analysis": analysis, "config": config, "args": args})
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
@@ -317,11 +327,12 @@ def make_case(camp: Campaign, base_data: Mapping[str, Any], index: int, values: 
             _set_path(data, key, value)
     shown = ", ".join(f"{k}={v!r}" for k, v in values.items())
     try:
-        resolved = to_dict(config_from_dict(data, source="case"))
+        cfg = config_from_dict(data, source="case")
     except ConfigError as exc:
         cid = case_id_of(camp.analysis, data, args)
         return Case(index, values, cid, None, args, error=f"invalid case ({shown}): {exc}")
-    cid = case_id_of(camp.analysis, resolved, args)
+    resolved = to_dict(cfg)
+    cid = case_id_of(camp.analysis, non_default(cfg), args)
     if "run.seed" not in values:
         resolved["run"]["seed"] = seed_of(cid)
     return Case(index, values, cid, resolved, args)

@@ -65,6 +65,55 @@ def test_cases_are_the_grid_in_file_order_with_stable_ids_and_seeds(tmp_path):
     assert all(c.config["run"]["seed"] == seed_of(c.case_id) for c in cases)  # from the id, not the worker
 
 
+def test_a_case_id_hashes_only_what_differs_from_the_defaults(tmp_path):
+    """A base file that spells out defaults (run.pacing: spin, run.initial_state: equilibrium),
+    as a config written for a version that had just added those keys would, gives the same ids
+    and seeds; a value off its default gives others."""
+    import yaml
+
+    ids = [c.case_id for c in expand(load_campaign(write(tmp_path, MODAL)))]
+    small = yaml.safe_load(SMALL.read_text())
+    for name, run in (("spelled.yaml", {"pacing": "spin", "initial_state": "equilibrium"}), ("off.yaml", {"pacing": "sleep"})):
+        data = json.loads(json.dumps(small))
+        data.setdefault("run", {}).update(run)
+        (tmp_path / name).write_text(yaml.safe_dump(data))
+        camp = tmp_path / f"camp-{name}"
+        camp.write_text(MODAL.replace("base: small.yaml", f"base: {name}"))
+        other = [c.case_id for c in expand(load_campaign(camp))]
+        if name == "spelled.yaml":
+            assert other == ids
+        else:
+            assert not set(other) & set(ids)
+
+
+def test_non_default_keeps_a_present_section_whose_values_are_all_defaults():
+    from flexwing_ros.config import load_config, non_default
+
+    cfg = load_config(SMALL)
+    nd = non_default(cfg)
+    assert "run" not in nd or "pacing" not in nd["run"]
+    assert "wing" in nd and "name" in nd  # required: always kept
+    assert ("sensors" in nd) == (cfg.sensors is not None)  # absent by default: its presence is the value
+
+
+def test_a_key_added_with_a_default_leaves_the_hashed_config_unchanged():
+    """What a later version adding a key does to a case: its value is the default, so the hashed
+    part of the config, hence the id and the derived seed, stay the same (they changed with every
+    new key while the id hashed the whole resolved config)."""
+    import dataclasses
+    from dataclasses import replace
+
+    from flexwing_ros.config import RunConfig, load_config, non_default, to_dict
+
+    cfg = load_config(SMALL)
+    NewerRun = dataclasses.make_dataclass("NewerRun", [("new_key", float, dataclasses.field(default=0.5))],
+                                          bases=(RunConfig,), frozen=True)
+    newer = replace(cfg, run=NewerRun(**{f.name: getattr(cfg.run, f.name) for f in dataclasses.fields(RunConfig)}))
+    assert to_dict(newer) != to_dict(cfg)  # the whole resolved config did change
+    assert non_default(newer) == non_default(cfg)
+    assert non_default(replace(newer, run=replace(newer.run, new_key=0.7)))["run"]["new_key"] == 0.7
+
+
 def test_sampling_is_seeded_and_latin_hypercube_fills_every_stratum(tmp_path):
     text = MODAL.split("grid:")[0] + """\
 sample:
