@@ -47,6 +47,15 @@ def test_analysis_json_has_a_unit_for_every_number(name, run_cli, tmp_path):
     assert all(doc["units"][k] == KEY_UNITS[k] for k in doc["units"])
 
 
+def test_a_mapping_under_a_key_with_a_unit_has_that_unit():
+    """flutter's per-signal rates: 1/s by signal name, while tip_uz itself (an amplitude) is m."""
+    doc = {"rates": {"tip_uz": -1.56, "tip_twist": -0.9}, "frequencies_hz": {"tip_uz": 9.9}}
+    assert units_for(doc) == {"rates": "1/s", "frequencies_hz": "Hz"}
+    assert numeric_keys(doc, set()) == {"rates", "frequencies_hz"}
+    doc["end_amplitude"] = {"tip_uz": 0.01}
+    assert units_for(doc) == {"rates": "1/s", "frequencies_hz": "Hz", "tip_uz": "m"}  # end_amplitude's own keys
+
+
 def test_units_map_lists_only_the_keys_present():
     doc = {"speed": 14.0, "cases": [{"frequency_hz": 2.0, "name": "x"}], "label": "a"}
     assert units_for(doc) == {"speed": "m/s", "frequency_hz": "Hz"}

@@ -4,6 +4,10 @@ One table for all commands: a key means the same thing wherever it appears (``sp
 flutter, gust and static-aero alike). :func:`with_units` adds ``units``, listing exactly the keys
 of the document (nested ones included) that are in the table. Names and flags (strings, booleans)
 have no unit; a number without one is a count, marked ``count``; ``1`` marks a dimensionless ratio.
+
+A mapping under a key that has a unit holds numbers of that unit, keyed by what each is of:
+``"rates": {"tip_uz": -1.56, "tip_twist": -0.9}`` are growth rates (1/s) by signal, not
+displacements. Its inner keys are not looked up (``tip_uz`` alone is m, elsewhere).
 """
 
 from __future__ import annotations
@@ -88,11 +92,17 @@ KEY_UNITS: dict[str, str] = {
 }
 
 
+def _covered(key: Any, value: Any) -> bool:
+    """A mapping of numbers under a key with a unit: that unit covers every number in it."""
+    return isinstance(value, Mapping) and str(key) in KEY_UNITS
+
+
 def _keys(doc: Any, found: dict[str, None]) -> None:
     if isinstance(doc, Mapping):
         for key, value in doc.items():
             found.setdefault(str(key), None)
-            _keys(value, found)
+            if not _covered(key, value):
+                _keys(value, found)
     elif isinstance(doc, (list, tuple)):
         for item in doc:
             _keys(item, found)
@@ -114,9 +124,10 @@ def numeric_keys(doc: Any, found: set[str] | None = None) -> set[str]:
         for key, value in doc.items():
             if key == "units":
                 continue
-            if _numeric(value):
+            if _numeric(value) or _covered(key, value):
                 found.add(str(key))
-            numeric_keys(value, found)
+            if not _covered(key, value):
+                numeric_keys(value, found)
     elif isinstance(doc, (list, tuple)):
         for item in doc:
             numeric_keys(item, found)
