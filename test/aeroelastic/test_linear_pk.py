@@ -79,3 +79,64 @@ def test_branches_keep_their_identity_where_frequencies_cross(hale_strip):
     assert np.abs(chord.damping).max() < 1e-9
     assert np.all(np.diff(torsion.frequency_hz) < 0)  # coalescing with bending: monotone down here
     assert res.flutter.branch == kinds.index("torsion")
+
+
+def _meng_variant(GJ: float, tip_inertia: float):
+    from dataclasses import replace
+
+    from flexwing_ros.config import config_from_dict, to_dict
+
+    data = to_dict(load_config(CONFIG / "meng2021.yaml"))
+    data["wing"]["section"][0]["GJ"] = GJ
+    data["wing"]["point_masses"][0]["inertia"][0] = tip_inertia
+    return setup_linear_flutter(config_from_dict(data), n_modes=5)
+
+
+@pytest.fixture(scope="module")
+def meng_captured():
+    """The Meng wing with GJ 4.0 N m^2 and a 1.5e-4 kg m^2 tip bar: the torsion branch falls
+    through the third flap branch at 21 Hz near 21 m/s, where MAC tracking alone let both
+    branches converge onto the flap root (the torsion root, and the flutter at about 36 m/s,
+    were lost: "no flutter between 10 and 60 m/s")."""
+    setup = _meng_variant(4.0, 1.5e-4)
+    return setup, linear_flutter(setup.model, setup.aero, np.linspace(10.0, 60.0, 41), 1.225)
+
+
+def test_no_two_branches_hold_one_root(meng_captured):
+    _, res = meng_captured
+    S = np.array([br.s for br in res.branches])  # (branches, speeds)
+    for i in range(S.shape[1]):
+        s = S[:, i]
+        gaps = np.abs(s[:, None] - s[None, :]) / np.maximum(np.abs(s[:, None]), 1.0)
+        np.fill_diagonal(gaps, np.inf)
+        # distinct roots of a 10x10 eigenproblem stay far apart; one root held twice differs
+        # only by the p-k iteration's tolerance (1e-7 on k)
+        assert gaps.min() > 1e-4, f"two branches on one root at {res.branches[0].speed[i]:.1f} m/s"
+
+
+def test_the_torsion_branch_passes_the_flap_branch_and_flutters_between_its_neighbours(meng_captured):
+    """Flutter on the torsion branch, with a speed and frequency between those of the tip bars
+    either side (1e-4 and 2.07e-4 kg m^2 at the same GJ): more inertia, lower torsion mode, so
+    both fall monotonically with it."""
+    setup, res = meng_captured
+    assert res.flutter is not None and setup.model.kinds[res.flutter.branch] == "torsion"
+    speeds = np.linspace(10.0, 60.0, 41)
+    around = []
+    for inertia in (1.0e-4, 2.07e-4):
+        other = _meng_variant(4.0, inertia)
+        around.append(linear_flutter(other.model, other.aero, speeds, 1.225).flutter)
+    assert around[1].speed < res.flutter.speed < around[0].speed
+    assert around[1].frequency_hz < res.flutter.frequency_hz < around[0].frequency_hz
+
+
+def test_a_root_to_avoid_is_left_to_its_branch(hale_strip):
+    """pk_root with ``avoid``: from the same start it converges onto another root than the one
+    it is told another branch holds."""
+    m = hale_strip.model
+    w = 2 * np.pi * m.frequencies_hz
+    j = m.kinds.index("torsion")
+    shape = np.eye(m.n_modes, dtype=complex)[j]
+    tab = TabulatedGaf(hale_strip.aero, np.geomspace(1e-3, 2.0, 40))
+    free = pk_root(m, tab, 30.0, 0.0889, 1j * w[j], shape)
+    other = pk_root(m, tab, 30.0, 0.0889, 1j * w[j], shape, avoid=(free.s,))
+    assert abs(other.s - free.s) > 1e-3 * abs(free.s)

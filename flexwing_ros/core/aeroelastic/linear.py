@@ -191,6 +191,7 @@ def pk_root(
     shape: ComplexArray | None = None,
     tol: float = 1e-7,
     max_iterations: int = 60,
+    avoid: tuple[complex, ...] = (),
 ) -> PkRoot:
     """Converge one p-k root at ``speed`` from the guess s (1/s) and modal shape of its branch.
 
@@ -198,7 +199,9 @@ def pk_root(
     displacement part) correlates best with the branch's shape (the modal assurance criterion,
     so that branches crossing in frequency keep their identity; ties go to the nearest s), then
     updates k = Im(s) b / V (by substitution, then by the secant method if that cycles);
-    ``tol`` is on k, relative (to max(k, 0.01)).
+    ``tol`` is on k, relative (to max(k, 0.01)). ``avoid``: roots that other branches hold at
+    this speed; each pass leaves out the eigenvalue nearest each of them (that root's
+    continuation at this pass's k), so this branch cannot converge onto one of them.
 
     Raises:
         ConvergenceError: if k has not settled after ``max_iterations`` passes.
@@ -215,6 +218,9 @@ def pk_root(
     for it in range(1, max_iterations + 1):
         lam, vec = scipy.linalg.eig(_pk_matrices(model, aero, speed, density, k))
         keep = np.nonzero(lam.imag >= -1e-9 * max(1.0, abs(s_est)))[0]
+        for a in avoid:
+            if keep.size > 1:
+                keep = np.delete(keep, np.argmin(np.abs(lam[keep] - a)))
         dist = np.abs(lam[keep] - s_est) / max(abs(s_est), 1e-9)
         if v_ref is None:
             pick = keep[np.argmin(dist)]
@@ -309,8 +315,9 @@ def pk_sweep(
     guess = 1j * w0
     shapes = np.eye(m, dtype=complex)
     for i, v in enumerate(V):
-        for j in range(m):
-            r = pk_root(model, aero, float(v), density, guess[j], shapes[j])
+        roots = [pk_root(model, aero, float(v), density, guess[j], shapes[j]) for j in range(m)]
+        roots = _separate(model, aero, float(v), density, roots, guess, shapes)
+        for j, r in enumerate(roots):
             S[j, i], G[j, i], F[j, i] = r.s, r.g, r.frequency_hz
             shapes[j] = r.shape
             shapes_out[j, i] = r.shape
@@ -321,6 +328,33 @@ def pk_sweep(
         Branch(j, model.kinds[j], V.copy(), G[j].copy(), F[j].copy(), S[j].copy(), shapes_out[j].copy())
         for j in range(m)
     )
+
+
+#: two branches' roots closer than this (relative to |s|) are one root: both converged onto it
+SAME_ROOT = 1e-6
+
+
+def _mac(a: ComplexArray, b: ComplexArray) -> float:
+    return float(np.abs(np.vdot(a, b)) ** 2 / (np.real(np.vdot(a, a)) * np.real(np.vdot(b, b))))
+
+
+def _separate(model: ModalModel, aero: TabulatedGaf, speed: float, density: float, roots: list[PkRoot],
+              guess: ComplexArray, shapes: ComplexArray) -> list[PkRoot]:
+    """Each branch on a root of its own. Where two branches converged onto one root (a branch
+    whose frequency comes close to another's is captured by it: the torsion branch of the
+    Meng wing by the third flap branch near 21 Hz), the one that correlates less with its own
+    shape at the last speed is solved again, leaving out the roots the others hold."""
+    roots = list(roots)
+    for _ in range(len(roots)):
+        clash = next(((j, l) for j in range(len(roots)) for l in range(j + 1, len(roots))
+                      if abs(roots[j].s - roots[l].s) <= SAME_ROOT * max(abs(roots[j].s), 1.0)), None)
+        if clash is None:
+            return roots
+        j, l = clash
+        lost = j if _mac(roots[j].shape, shapes[j]) < _mac(roots[l].shape, shapes[l]) else l
+        held = tuple(r.s for n, r in enumerate(roots) if n != lost)
+        roots[lost] = pk_root(model, aero, speed, density, guess[lost], shapes[lost], avoid=held)
+    return roots
 
 
 def find_flutter(
