@@ -552,7 +552,9 @@ class RecordArray(Sequence):  # type: ignore[type-arg]
 
     def __getitem__(self, index: Any) -> Any:
         if isinstance(index, slice):
-            return RecordArray(self.typename, self.array[index])
+            part = RecordArray.__new__(RecordArray)  # a view of checked rows: no checks again
+            part.typename, part.array, part._cls = self.typename, self.array[index], self._cls
+            return part
         return self._cls(*self.array[index].tolist())
 
     def __iter__(self) -> Any:
