@@ -51,6 +51,7 @@ def test_a_record_array_is_the_sequence_of_its_messages():
     assert len(ra) == 4 and ra[1] == _P(3.0, 4.0, 5.0) and list(ra) == _legacy_points(xyz)
     assert ra == _legacy_points(xyz) and _legacy_points(xyz) == ra  # both ways round
     assert ra[1:3] == _legacy_points(xyz)[1:3] and isinstance(ra[1:3], msgs.RecordArray)
+    assert not ra[1:3].array.flags.writeable  # a slice is a view, read-only like the whole
     assert ra != _legacy_points(xyz + 1.0)
     with pytest.raises(ValueError):
         ra.array[0, 0] = 1.0  # read-only, as messages are once built
