@@ -87,11 +87,32 @@ def _steady_lattice(cfg: Config, beam: StrainBeam, q: FloatArray, s_st: FloatArr
     return _lattice(cfg, StationModes(kin.positions, kin.rotations, zeros, zeros))
 
 
-def _lattice(cfg: Config, stations: StationModes) -> FrequencyVortexLattice:
+def _lattice(cfg: Config, stations: StationModes, steady_terms: bool = False) -> FrequencyVortexLattice:
     """The frequency-domain lattice of the config's wing on these stations."""
     settings = LatticeSettings(chordwise_panels=cfg.aero.chordwise_panels,
                                wake_length_chords=cfg.aero.wake_length_chords, mirror_root=cfg.aero.mirror_root)
-    return FrequencyVortexLattice(stations, cfg.wing.chord, cfg.wing.elastic_axis, settings)
+    return FrequencyVortexLattice(stations, cfg.wing.chord, cfg.wing.elastic_axis, settings, steady_terms=steady_terms)
+
+
+def dead_loads(beam: StrainBeam, q: FloatArray, loads: BeamLoads) -> BeamLoads:
+    """``loads`` with their follower forces and moments held fixed in B at the state q (dead loads).
+
+    With the lattice's ``steady_terms`` the aerodynamic model carries the whole change of the steady
+    loads, their turning included; the structure then keeps only the moving points of action.
+    """
+    C = beam.kinematics(q).rotations
+    def in_b(local: FloatArray | None, fixed: FloatArray | None) -> FloatArray | None:
+        if local is None:
+            return fixed
+        v = np.einsum("kij,kj->ki", C, local)
+        return v if fixed is None else np.asarray(fixed, float) + v
+    return BeamLoads(
+        nodal_forces=in_b(loads.follower_forces, loads.nodal_forces),
+        nodal_moments=in_b(loads.follower_moments, loads.nodal_moments),
+        distributed_forces=loads.distributed_forces,
+        distributed_moments=loads.distributed_moments,
+        gravity=loads.gravity,
+    )
 
 
 def steady_nodal_loads(cfg: Config, beam: StrainBeam, q: FloatArray, speed: float) -> tuple[FloatArray, FloatArray]:
@@ -174,8 +195,14 @@ def setup_linear_flutter(
     aero_model: str = "vlm",
     equilibrium_speed: float | None = None,
     equilibrium: str = "aeroelastic",
+    steady_terms: bool = False,
 ) -> LinearFlutterSetup:
     """Build the beam, its modes about the chosen state, and the aerodynamic model of ``cfg``.
+
+    ``steady_terms`` (about='deformed', lattice only): the lattice's perturbation terms of the
+    steady circulation (:class:`FrequencyVortexLattice` ``steady_terms``), with the equilibrium's
+    aerodynamic loads then held as dead loads in the tangent (:func:`dead_loads`) so that their
+    turning is counted once. False (default): the steady loads enter only as follower loads.
 
     ``equilibrium`` picks the static aeroelastic solver for ``about='deformed'``: "aeroelastic"
     (the project's :func:`flexwing_ros.core.aeroelastic.static.solve_static_aero`, the UVLM of
@@ -200,10 +227,12 @@ def setup_linear_flutter(
         else:
             eq = static_equilibrium(cfg, beam, equilibrium_speed)
         q0, loads = eq.q, eq.loads
+        if steady_terms and aero_model == "vlm":
+            loads = dead_loads(beam, q0, loads)
     s_st = station_arc_lengths(cfg)
     model = modal_model(beam, n_modes, s_st, q0, loads, damping_matrix(cfg.wing, beam, q0))
     if aero_model == "vlm":
-        aero: FrequencyVortexLattice | StripTheory = _lattice(cfg, model.stations)
+        aero: FrequencyVortexLattice | StripTheory = _lattice(cfg, model.stations, steady_terms and about == "deformed")
     else:
         aero = StripTheory(model.stations, cfg.wing.chord, cfg.wing.elastic_axis)
     return LinearFlutterSetup(beam, model, aero, eq)
@@ -218,9 +247,10 @@ def run_linear_flutter(
     equilibrium_speed: float | None = None,
     progress: Callable[[int, int], None] | None = None,
     equilibrium: str = "aeroelastic",
+    steady_terms: bool = False,
 ) -> tuple[LinearFlutterSetup, LinearFlutterResult]:
     """Set up (see :func:`setup_linear_flutter`) and sweep ``speeds`` by the p-k method."""
-    setup = setup_linear_flutter(cfg, n_modes, about, aero_model, equilibrium_speed, equilibrium)
+    setup = setup_linear_flutter(cfg, n_modes, about, aero_model, equilibrium_speed, equilibrium, steady_terms)
     assert cfg.aero is not None
     result = linear_flutter(setup.model, setup.aero, speeds, cfg.aero.density, progress=progress)
     return setup, result
@@ -270,13 +300,14 @@ class EachResult:
                      and c.bracket[0] >= fl.bracket[1]), None)
 
 
-def roots_about_equilibrium(cfg: Config, speed: float, n_modes: int = 5, aero_model: str = "vlm"):
+def roots_about_equilibrium(cfg: Config, speed: float, n_modes: int = 5, aero_model: str = "vlm",
+                            steady_terms: bool = False):
     """The p-k roots at ``speed`` about that speed's own static aeroelastic equilibrium, each
     carried by a short p-k ramp from its natural mode (``linear_each.Roots``), and the equilibrium."""
     from ..core.aeroelastic.linear_each import Roots
 
     assert cfg.aero is not None
-    setup = setup_linear_flutter(cfg, n_modes, "deformed", aero_model, float(speed))
+    setup = setup_linear_flutter(cfg, n_modes, "deformed", aero_model, float(speed), steady_terms=steady_terms)
     ramp = np.linspace(0.25 * speed, speed, EACH_RAMP)
     res = linear_flutter(setup.model, setup.aero, ramp, cfg.aero.density)
     Phi = setup.model.shapes  # (m, n)
@@ -297,6 +328,7 @@ def run_linear_flutter_each(
     aero_model: str = "vlm",
     progress: Callable[[int, int], None] | None = None,
     refine: bool = True,
+    steady_terms: bool = False,
 ) -> EachResult:
     """p-k about each speed's own static aeroelastic equilibrium, the roots tracked across speeds by
     their shapes (``linear_each.track``), and each sign change of a branch's damping refined by
@@ -311,7 +343,7 @@ def run_linear_flutter_each(
     m = None
     for i, v in enumerate(V):
         try:
-            roots, eq = roots_about_equilibrium(cfg, float(v), n_modes, aero_model)
+            roots, eq = roots_about_equilibrium(cfg, float(v), n_modes, aero_model, steady_terms)
         except ConvergenceError as exc:  # past divergence, or a static solve that fails
             log.warning("no static aeroelastic equilibrium at %g m/s (%s): no roots there", v, exc)
             if m is None:
@@ -340,7 +372,7 @@ def run_linear_flutter_each(
         def matched(v: float, ref: ComplexArray = ref_shape,
                     seen: dict[float, tuple[float, float, float]] = seen) -> tuple[float, float, float]:
             if v not in seen:  # brentq's answer is its last trial speed: its frequency needs no new solve
-                r, _ = roots_about_equilibrium(cfg, v, n_modes, aero_model)
+                r, _ = roots_about_equilibrium(cfg, v, n_modes, aero_model, steady_terms)
                 M = mac(ref, r.shapes)[0]
                 j = int(np.argmax(M))
                 seen[v] = (float(r.damping[j]), float(r.frequency_hz[j]), float(M[j]))

@@ -38,6 +38,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--modes", type=int, default=5, help="structural modes retained (default 5, as the paper)")
     p.add_argument("--aero", choices=("vlm", "strip"), default="vlm",
                    help="frequency-domain vortex lattice (default) or Theodorsen strip theory")
+    p.add_argument("--steady-terms", action="store_true",
+                   help="about a deformed state: add the lattice's perturbation terms of the steady "
+                        "circulation (the steady loads then enter the tangent as dead loads)")
     add_output_args(p)
     p.set_defaults(func=_run)
 
@@ -71,10 +74,12 @@ def _run(args: argparse.Namespace) -> int:
     setup, result = run_linear_flutter(
         cfg, speeds, n_modes=args.modes, about=args.about, aero_model=args.aero,
         equilibrium_speed=eq_speed, progress=lambda done, total: progress.update(done),
+        steady_terms=args.steady_terms,
     )
     progress.close()
     wall = time.perf_counter() - t0
     doc = result_json(result, setup, args.about, args.aero)
+    doc["steady_terms"] = bool(args.steady_terms)
     doc["wall_time_s"] = wall
     write_json(args.json, with_units(doc))
     print(f"{cfg.name}: linear flutter ({args.aero}, about {args.about}), {args.modes} modes, rho = {result.density:g} kg/m^3")
@@ -110,11 +115,13 @@ def _run_each(args: argparse.Namespace, cfg: object, speeds: np.ndarray, plots: 
     progress = Progress("equilibria and p-k", speeds.size)
     t0 = time.perf_counter()
     result = run_linear_flutter_each(cfg, speeds, n_modes=args.modes, aero_model=args.aero,  # type: ignore[arg-type]
-                                     progress=lambda done, total: progress.update(done))
+                                     progress=lambda done, total: progress.update(done),
+                                     steady_terms=args.steady_terms)
     progress.close()
     wall = time.perf_counter() - t0
     doc = each_result_json(result)
     doc["aero_model"] = args.aero
+    doc["steady_terms"] = bool(args.steady_terms)
     doc["wall_time_s"] = wall
     write_json(args.json, with_units(doc))
     print(f"{cfg.name}: linear flutter ({args.aero}) about each speed's own static aeroelastic equilibrium, "  # type: ignore[attr-defined]

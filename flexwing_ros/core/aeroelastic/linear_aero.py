@@ -27,9 +27,15 @@ Linearization (see docs/linear_flutter.md): the perturbation circulation is driv
 wash of the modal motion, ``-V n'.e_V + s r'.n`` at the collocation points; forces are the
 Kutta-Joukowski forces of the perturbation circulation on the bound spanwise segments in the free
 stream, ``rho Gamma' V x l``, plus the unsteady pressure ``rho s Gamma' A n`` of each ring. Terms
-that multiply the steady circulation (rotation of the steady lift, steady induced velocities) are
-zero about an unloaded wing; about a loaded equilibrium the rotation of the steady loads enters the
-structural tangent stiffness instead (follower loads; see :mod:`.linear`).
+that multiply the steady circulation Gamma0 are zero about an unloaded wing. About a loaded
+equilibrium, by default, the steady loads enter only through the structural tangent stiffness as
+follower loads (they turn with the sections; see :mod:`.linear`). With ``steady_terms=True`` the
+lattice carries them instead, in full: the change of the steady rings' normal wash ``-(dA/d eta)
+Gamma0`` when the rings, collocation points, normals and wake move with the mode, and on the bound
+segments ``rho dGamma0 (V e_V x l' - s r' x l)`` (the segment's turning/stretch and its motion
+velocity). A Kutta-Joukowski force in the free stream does not turn with its section, so the
+structure must then hold the steady aerodynamic loads as dead loads, not follower loads, or their
+turning is counted twice (:func:`flexwing_ros.analysis.linear_flutter.dead_loads`).
 """
 
 from __future__ import annotations
@@ -190,6 +196,9 @@ class FrequencyVortexLattice:
         stations: reference geometry and modal motion of the spanwise stations (root first).
         chord: m (uniform). elastic_axis: chord fraction of the stations from the leading edge.
         settings: discretization. freestream: (3,) direction of the free stream in B (default +Y).
+        steady_terms: add the perturbation terms that multiply the steady circulation of the
+            reference geometry (module doc); False (default) leaves them out, as before. With
+            them, the structural side must hold the steady aerodynamic loads as dead loads.
 
     Attributes (after construction):
         semi_chord: b = chord / 2, m (the reference length of p and k).
@@ -202,6 +211,7 @@ class FrequencyVortexLattice:
         elastic_axis: float,
         settings: LatticeSettings = LatticeSettings(),
         freestream: FloatArray | None = None,
+        steady_terms: bool = False,
     ) -> None:
         if chord <= 0:
             raise ValueError("`chord` must be > 0")
@@ -297,7 +307,68 @@ class FrequencyVortexLattice:
         self._tau = edges[1:] / self.semi_chord
         self._te = np.arange(S) + (M - 1) * S  # bound index of each trailing-edge ring
         self.n_wake = nw
+        self.steady_terms = bool(steady_terms)
+        if self.steady_terms:
+            self._steady_perturbation(P, dP, quarter, mirror)
         log.debug("frequency VLM: %d x %d bound rings, %d wake rows, %d modes", M, S, nw, self.n_modes)
+
+    def _steady_normalwash(self, grid: FloatArray, gamma: FloatArray, quarter: FloatArray, mirror: Mirror | None) -> FloatArray:
+        """(P,) normal wash at the collocation points of ``grid`` of the steady rings ``gamma`` (P,)
+        on the lattice of ``grid`` and its frozen wake (every wake ring at its strip's trailing-edge
+        strength, the wake rows laid behind that grid's trailing line)."""
+        lat = VortexLattice.from_grid(grid)
+        col, nrm = lat.collocation.reshape(-1, 3), lat.normals.reshape(-1, 3)
+        A = grid_ring_normalwash(col, nrm, lat.rings, self.core, mirror).reshape(col.shape[0], -1)
+        rows = lat.rings[self.n_chord][None, :, :] + quarter[:, None, None] * self.e_v[None, None, :]
+        Bsum = grid_ring_normalwash(col, nrm, rows, self.core, mirror).sum(axis=1)  # (P, S)
+        return A @ gamma + Bsum @ gamma[self._te]
+
+    def _steady_perturbation(
+        self, P: FloatArray, dP: FloatArray, quarter: FloatArray, mirror: Mirror | None
+    ) -> None:
+        """Precompute the perturbation terms that multiply the steady circulation (``steady_terms``).
+
+        Boundary condition: ``-(d/d eta_j)(A Gamma0)`` at V = 1, the change of the steady rings'
+        normal wash at the collocation points when the bound rings, the collocation points, the
+        normals and the wake move with mode j, by central differences of the assembly. The frozen
+        wake rows move rigidly with their strip's trailing-edge point (the wake leaves the trailing
+        edge): exact in the steady limit, where a rebuilt lattice lays its wake behind the displaced
+        trailing edge; for p != 0 it neglects the convection delay of the wake's displacement
+        (a sheet of trailing legs whose far part is ~1/r^2 weak at the wing).
+        Step: h max|dP_j| = 1e-4 chord. The assembly is smooth on the scale of the smallest
+        collocation-to-segment distance, a quarter panel (c / 4M), so the truncation error is
+        ~(h max|dP| 4M / c)^2 = (1.6e-3)^2 ~ 3e-6 of the term at M = 4 and the round-off
+        ~1e-16 / 1.6e-3 ~ 1e-13.
+        """
+        M, S = self.n_chord, self.n_span
+        g0 = self.steady_circulation()
+        self._g0 = g0
+        dw = np.empty((self.n_modes, M * S))
+        for j in range(self.n_modes):
+            amp = float(np.max(np.abs(dP[j])))
+            if amp == 0.0:
+                dw[j] = 0.0
+                continue
+            h = 1e-4 * self.chord / amp
+            wp = self._steady_normalwash(P + h * dP[j], g0, quarter, mirror)
+            wm = self._steady_normalwash(P - h * dP[j], g0, quarter, mirror)
+            dw[j] = (wp - wm) / (2.0 * h)
+        self._rhs_steady = -dw  # (m, P)
+        # Kutta-Joukowski on the bound segments, rho dGamma0 (V e_V - s r') x l: its change along
+        # the mode at fixed ring strengths is rho dGamma0 (V e_V x l' - s r'_seg x l), in full. The
+        # steady force does not turn with its section (it stays normal to the free stream), so the
+        # structure must then hold the steady aerodynamic loads as dead loads (no follower
+        # rotation), or that rotation is counted twice (see analysis/linear_flutter.py).
+        dG0 = g0.reshape(M, S).copy()
+        dG0[1:] -= g0.reshape(M, S)[:-1]
+        self._dG0 = dG0.reshape(-1)
+        dR = np.empty_like(dP)  # modal displacement of the ring vertices (linear in the grid)
+        dR[:, :-1] = 0.75 * dP[:, :-1] + 0.25 * dP[:, 1:]
+        dR[:, -1] = 1.25 * dP[:, -1] - 0.25 * dP[:, -2]
+        dl = (dR[:, :-1, :-1] - dR[:, :-1, 1:]).reshape(self.n_modes, -1, 3)
+        l0 = self._seg_l
+        self._seg_stretch = np.cross(self.e_v[None, None], dl)  # (m, P, 3): e_V x l'
+        self._seg_motion = np.cross(self._dseg, l0[None])  # (m, P, 3): r'_seg x l
 
     @property
     def n_bound(self) -> int:
@@ -353,6 +424,8 @@ class FrequencyVortexLattice:
         rhs = -np.einsum("mpk,k->mp", self._dn, self.e_v) + (complex(p) / self.semi_chord) * np.einsum(
             "mpk,pk->mp", self._dcol, self.normals
         )
+        if self.steady_terms:
+            rhs = rhs + self._rhs_steady
         lu = scipy.linalg.lu_factor(self.aic(p), check_finite=False)
         return scipy.linalg.lu_solve(lu, rhs.T, check_finite=False).T
 
@@ -372,6 +445,9 @@ class FrequencyVortexLattice:
         dG[:, 1:] -= G[:, :-1]
         vxl = np.cross(self.e_v, self._seg_l)  # (P, 3)
         f_seg = rho * dG.reshape(self.n_modes, -1)[..., None] * vxl[None]
+        if self.steady_terms:
+            s_b = complex(p) / self.semi_chord
+            f_seg = f_seg + rho * self._dG0[None, :, None] * (self._seg_stretch - s_b * self._seg_motion)
         ahead = np.zeros_like(G)
         ahead[:, 1:] = G[:, :-1]
         base = rho * (complex(p) / self.semi_chord) * (self.areas[:, None] * self.normals)[None]
