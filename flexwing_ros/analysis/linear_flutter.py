@@ -87,11 +87,13 @@ def _steady_lattice(cfg: Config, beam: StrainBeam, q: FloatArray, s_st: FloatArr
     return _lattice(cfg, StationModes(kin.positions, kin.rotations, zeros, zeros))
 
 
-def _lattice(cfg: Config, stations: StationModes, steady_terms: bool = False) -> FrequencyVortexLattice:
+def _lattice(cfg: Config, stations: StationModes, steady_terms: bool = False,
+             force_law: str = "free_stream") -> FrequencyVortexLattice:
     """The frequency-domain lattice of the config's wing on these stations."""
     settings = LatticeSettings(chordwise_panels=cfg.aero.chordwise_panels,
                                wake_length_chords=cfg.aero.wake_length_chords, mirror_root=cfg.aero.mirror_root)
-    return FrequencyVortexLattice(stations, cfg.wing.chord, cfg.wing.elastic_axis, settings, steady_terms=steady_terms)
+    return FrequencyVortexLattice(stations, cfg.wing.chord, cfg.wing.elastic_axis, settings, steady_terms=steady_terms,
+                                  force_law=force_law)
 
 
 def dead_loads(beam: StrainBeam, q: FloatArray, loads: BeamLoads) -> BeamLoads:
@@ -196,6 +198,7 @@ def setup_linear_flutter(
     equilibrium_speed: float | None = None,
     equilibrium: str = "aeroelastic",
     steady_terms: bool = False,
+    force_law: str = "free_stream",
 ) -> LinearFlutterSetup:
     """Build the beam, its modes about the chosen state, and the aerodynamic model of ``cfg``.
 
@@ -203,6 +206,8 @@ def setup_linear_flutter(
     steady circulation (:class:`FrequencyVortexLattice` ``steady_terms``), with the equilibrium's
     aerodynamic loads then held as dead loads in the tangent (:func:`dead_loads`) so that their
     turning is counted once. False (default): the steady loads enter only as follower loads.
+    ``force_law`` (with ``steady_terms``): the lattice's force law (:class:`FrequencyVortexLattice`
+    ``force_law``): "free_stream" (default) or "eq55", the time-domain UVLM's.
 
     ``equilibrium`` picks the static aeroelastic solver for ``about='deformed'``: "aeroelastic"
     (the project's :func:`flexwing_ros.core.aeroelastic.static.solve_static_aero`, the UVLM of
@@ -232,7 +237,9 @@ def setup_linear_flutter(
     s_st = station_arc_lengths(cfg)
     model = modal_model(beam, n_modes, s_st, q0, loads, damping_matrix(cfg.wing, beam, q0))
     if aero_model == "vlm":
-        aero: FrequencyVortexLattice | StripTheory = _lattice(cfg, model.stations, steady_terms and about == "deformed")
+        on = steady_terms and about == "deformed"
+        aero: FrequencyVortexLattice | StripTheory = _lattice(cfg, model.stations, on,
+                                                              force_law if on else "free_stream")
     else:
         aero = StripTheory(model.stations, cfg.wing.chord, cfg.wing.elastic_axis)
     return LinearFlutterSetup(beam, model, aero, eq)
@@ -248,9 +255,11 @@ def run_linear_flutter(
     progress: Callable[[int, int], None] | None = None,
     equilibrium: str = "aeroelastic",
     steady_terms: bool = False,
+    force_law: str = "free_stream",
 ) -> tuple[LinearFlutterSetup, LinearFlutterResult]:
     """Set up (see :func:`setup_linear_flutter`) and sweep ``speeds`` by the p-k method."""
-    setup = setup_linear_flutter(cfg, n_modes, about, aero_model, equilibrium_speed, equilibrium, steady_terms)
+    setup = setup_linear_flutter(cfg, n_modes, about, aero_model, equilibrium_speed, equilibrium, steady_terms,
+                                 force_law)
     assert cfg.aero is not None
     result = linear_flutter(setup.model, setup.aero, speeds, cfg.aero.density, progress=progress)
     return setup, result
@@ -301,13 +310,14 @@ class EachResult:
 
 
 def roots_about_equilibrium(cfg: Config, speed: float, n_modes: int = 5, aero_model: str = "vlm",
-                            steady_terms: bool = False):
+                            steady_terms: bool = False, force_law: str = "free_stream"):
     """The p-k roots at ``speed`` about that speed's own static aeroelastic equilibrium, each
     carried by a short p-k ramp from its natural mode (``linear_each.Roots``), and the equilibrium."""
     from ..core.aeroelastic.linear_each import Roots
 
     assert cfg.aero is not None
-    setup = setup_linear_flutter(cfg, n_modes, "deformed", aero_model, float(speed), steady_terms=steady_terms)
+    setup = setup_linear_flutter(cfg, n_modes, "deformed", aero_model, float(speed), steady_terms=steady_terms,
+                                 force_law=force_law)
     ramp = np.linspace(0.25 * speed, speed, EACH_RAMP)
     res = linear_flutter(setup.model, setup.aero, ramp, cfg.aero.density)
     Phi = setup.model.shapes  # (m, n)
@@ -329,6 +339,7 @@ def run_linear_flutter_each(
     progress: Callable[[int, int], None] | None = None,
     refine: bool = True,
     steady_terms: bool = False,
+    force_law: str = "free_stream",
 ) -> EachResult:
     """p-k about each speed's own static aeroelastic equilibrium, the roots tracked across speeds by
     their shapes (``linear_each.track``), and each sign change of a branch's damping refined by
@@ -343,7 +354,7 @@ def run_linear_flutter_each(
     m = None
     for i, v in enumerate(V):
         try:
-            roots, eq = roots_about_equilibrium(cfg, float(v), n_modes, aero_model, steady_terms)
+            roots, eq = roots_about_equilibrium(cfg, float(v), n_modes, aero_model, steady_terms, force_law)
         except ConvergenceError as exc:  # past divergence, or a static solve that fails
             log.warning("no static aeroelastic equilibrium at %g m/s (%s): no roots there", v, exc)
             if m is None:
@@ -372,7 +383,7 @@ def run_linear_flutter_each(
         def matched(v: float, ref: ComplexArray = ref_shape,
                     seen: dict[float, tuple[float, float, float]] = seen) -> tuple[float, float, float]:
             if v not in seen:  # brentq's answer is its last trial speed: its frequency needs no new solve
-                r, _ = roots_about_equilibrium(cfg, v, n_modes, aero_model, steady_terms)
+                r, _ = roots_about_equilibrium(cfg, v, n_modes, aero_model, steady_terms, force_law)
                 M = mac(ref, r.shapes)[0]
                 j = int(np.argmax(M))
                 seen[v] = (float(r.damping[j]), float(r.frequency_hz[j]), float(M[j]))

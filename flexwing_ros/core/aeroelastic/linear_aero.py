@@ -36,6 +36,15 @@ segments ``rho dGamma0 (V e_V x l' - s r' x l)`` (the segment's turning/stretch 
 velocity). A Kutta-Joukowski force in the free stream does not turn with its section, so the
 structure must then hold the steady aerodynamic loads as dead loads, not follower loads, or their
 turning is counted twice (:func:`flexwing_ros.analysis.linear_flutter.dead_loads`).
+
+``force_law="eq55"`` (with ``steady_terms``) replaces that force law by the time-domain UVLM's
+(:mod:`flexwing_ros.core.aero.solver`, the paper's Eq. 55): ``rho dGamma (V x l)`` on the bound
+spanwise and chordwise segments, V the kinematic velocity plus the velocity induced by the wake, the
+bound chordwise segments and the trailing-edge segment at the collocation points. Its steady loads
+are the core's :class:`~flexwing_ros.core.aero.SteadyVLM` loads on the same rings; its perturbation
+adds the perturbation circulation's forces in the steady velocity field, the steady circulation's
+forces in the perturbation of the induced velocity (from Gamma', with the wake's convection delay)
+and in the motion velocity, and the change of the steady forces when the geometry moves.
 """
 
 from __future__ import annotations
@@ -48,6 +57,7 @@ import scipy.linalg
 import scipy.special
 from numpy.typing import NDArray
 
+from flexwing_ros.core.aero.biot_savart import segment_influence
 from flexwing_ros.core.aero.lattice import Mirror, VortexLattice, grid_influence
 
 from .mapping import ChordwiseLayout, surface_grid
@@ -155,6 +165,10 @@ def _grid_modes(stations: StationModes, layout: ChordwiseLayout) -> tuple[FloatA
 # The frequency-domain vortex lattice
 
 
+#: Force laws of :class:`FrequencyVortexLattice` (its ``force_law``).
+FORCE_LAWS = ("free_stream", "eq55")
+
+
 @dataclass(frozen=True)
 class LatticeSettings:
     """Discretization of the frequency-domain vortex lattice.
@@ -199,6 +213,13 @@ class FrequencyVortexLattice:
         steady_terms: add the perturbation terms that multiply the steady circulation of the
             reference geometry (module doc); False (default) leaves them out, as before. With
             them, the structural side must hold the steady aerodynamic loads as dead loads.
+        force_law: "free_stream" (default): Kutta-Joukowski on the bound spanwise segments in the
+            free stream, ``rho dGamma V e_V x l``. "eq55" (needs ``steady_terms``): the time-domain
+            UVLM's force law (core/aero/solver.py, the paper's Eq. 55), ``rho dGamma (V x l)`` on the
+            spanwise (leading) segments with V at the panel's collocation point and on the chordwise
+            segments with V averaged over the adjacent panels, V the kinematic velocity plus the
+            velocity induced by the wake, the bound chordwise segments and the trailing-edge
+            segment; linearized in full (:meth:`_eq55_perturbation`).
 
     Attributes (after construction):
         semi_chord: b = chord / 2, m (the reference length of p and k).
@@ -212,9 +233,16 @@ class FrequencyVortexLattice:
         settings: LatticeSettings = LatticeSettings(),
         freestream: FloatArray | None = None,
         steady_terms: bool = False,
+        force_law: str = "free_stream",
     ) -> None:
         if chord <= 0:
             raise ValueError("`chord` must be > 0")
+        if force_law not in FORCE_LAWS:
+            raise ValueError(f"`force_law` must be one of {FORCE_LAWS}, got {force_law!r}")
+        if force_law == "eq55" and not steady_terms:
+            # The induced velocities and chordwise segments change what the steady loads are; their
+            # perturbation is only consistent with the structure holding those loads as dead loads.
+            raise ValueError("force_law='eq55' needs steady_terms=True")
         self.settings = settings
         self.chord = float(chord)
         self.semi_chord = 0.5 * self.chord
@@ -307,9 +335,13 @@ class FrequencyVortexLattice:
         self._tau = edges[1:] / self.semi_chord
         self._te = np.arange(S) + (M - 1) * S  # bound index of each trailing-edge ring
         self.n_wake = nw
+        self._quarter, self._mirror = quarter, mirror
         self.steady_terms = bool(steady_terms)
+        self.force_law = force_law
         if self.steady_terms:
             self._steady_perturbation(P, dP, quarter, mirror)
+        if force_law == "eq55":
+            self._eq55_perturbation(P, dP, rows)
         log.debug("frequency VLM: %d x %d bound rings, %d wake rows, %d modes", M, S, nw, self.n_modes)
 
     def _steady_normalwash(self, grid: FloatArray, gamma: FloatArray, quarter: FloatArray, mirror: Mirror | None) -> FloatArray:
@@ -370,6 +402,152 @@ class FrequencyVortexLattice:
         self._seg_stretch = np.cross(self.e_v[None, None], dl)  # (m, P, 3): e_V x l'
         self._seg_motion = np.cross(self._dseg, l0[None])  # (m, P, 3): r'_seg x l
 
+    # --------------------------------------------------------------------------------------------
+    # The time-domain force law (force_law="eq55")
+
+    def _trailing_influence(self, points: FloatArray, rings: FloatArray) -> FloatArray:
+        """(P, 3, n_bound) velocity at ``points`` per unit bound ring strength of the ring's
+        trailing vortex system on the lattice: its chordwise segments and, for a trailing-edge
+        ring, its trailing (spanwise) segment, as the time-domain solver's induced velocity counts
+        them (the bound spanwise segments other than the trailing edge's are left out)."""
+        M, S = self.n_chord, self.n_span
+        a = np.concatenate([rings[:-1].reshape(-1, 3), rings[M, 1:]])  # chordwise (i, j): r[i, j] -> r[i+1, j]
+        b = np.concatenate([rings[1:].reshape(-1, 3), rings[M, :-1]])  # trailing edge j: r[M, j+1] -> r[M, j]
+        seg = segment_influence(points, a, b, self.core, "auto")
+        if self._mirror is not None:
+            image = segment_influence(self._mirror.reflect_points(points), a, b, self.core, "auto")
+            seg = seg + image @ self._mirror.matrix()
+        n = points.shape[0]
+        ch = seg[:, : M * (S + 1)].reshape(n, M, S + 1, 3)
+        ring = ch[:, :, :-1] - ch[:, :, 1:]  # chordwise (i, j) carries gamma_ij - gamma_i,j-1
+        ring[:, M - 1] -= seg[:, M * (S + 1) :]  # the trailing-edge segment carries -gamma_M-1,j
+        return np.ascontiguousarray(ring.reshape(n, M * S, 3).transpose(0, 2, 1))
+
+    def _kj(self, gamma: ComplexArray, v: ComplexArray, l_lead: FloatArray, l_chord: FloatArray
+            ) -> tuple[ComplexArray, ComplexArray]:
+        """Kutta-Joukowski forces per unit density of the time-domain force law, ``dGamma (V x l)``.
+
+        Args:
+            gamma: (..., P) ring strengths. v: (..., P, 3) velocity at the collocation points.
+            l_lead: (P, 3) the leading (spanwise) segments. l_chord: (M, S+1, 3) the chordwise
+                segments, from r[i, j] to r[i+1, j].
+
+        Returns:
+            (..., P, 3) leading-segment forces (V at the panel's collocation point) and
+            (..., M, S+1, 3) chordwise-segment forces (V averaged over the two adjacent panels, the
+            one panel at the root and tip; the root segment carries nothing with the image wing).
+        """
+        M, S = self.n_chord, self.n_span
+        g = gamma.reshape(gamma.shape[:-1] + (M, S))
+        dG = g.copy()
+        dG[..., 1:, :] -= g[..., :-1, :]
+        vv = v.reshape(v.shape[:-2] + (M, S, 3))
+        f_lead = dG[..., None] * np.cross(vv, l_lead.reshape(M, S, 3))
+        dch = np.zeros(g.shape[:-1] + (S + 1,), dtype=np.result_type(g, v))
+        dch[..., :-1] += g
+        dch[..., 1:] -= g
+        if self._mirror is not None:
+            dch[..., 0] = 0.0  # the root segment and its image cancel
+        vc = np.empty(vv.shape[:-2] + (S + 1, 3), dtype=np.result_type(g, v))
+        vc[..., 1:-1, :] = 0.5 * (vv[..., 1:, :] + vv[..., :-1, :])
+        vc[..., 0, :] = vv[..., 0, :]
+        vc[..., -1, :] = vv[..., -1, :]
+        f_chord = dch[..., None] * np.cross(vc, l_chord)
+        return f_lead.reshape(f_lead.shape[:-3] + (M * S, 3)), f_chord
+
+    def _eq55_steady_unit(self, grid: FloatArray, gamma: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Steady time-domain-law forces per unit density at V = 1 of the rings ``gamma`` (P,) on
+        the lattice of ``grid`` and its frozen wake (every wake ring at its strip's trailing-edge
+        strength, laid behind that grid's trailing line): leading (P, 3), chordwise (M, S+1, 3)
+        segment forces, and the velocity (P, 3) at the collocation points."""
+        M = self.n_chord
+        lat = VortexLattice.from_grid(grid)
+        r = lat.rings
+        col = lat.collocation.reshape(-1, 3)
+        rows = r[M][None, :, :] + self._quarter[:, None, None] * self.e_v[None, None, :]
+        wsum = grid_influence(col, rows, self.core, "auto", self._mirror).sum(axis=1)  # (P, S, 3)
+        v = (self.e_v[None] + np.einsum("pkq,q->pk", self._trailing_influence(col, r), gamma)
+             + np.einsum("psk,s->pk", wsum, gamma[self._te]))
+        f_lead, f_chord = self._kj(gamma, v, (r[:-1, :-1] - r[:-1, 1:]).reshape(-1, 3), r[1:] - r[:-1])
+        return f_lead, f_chord, v
+
+    def eq55_steady_forces(self, speed: float, density: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """Steady forces of the time-domain force law on the reference geometry (any ``force_law``).
+
+        The steady ring strengths of :meth:`steady_circulation` at ``speed``; ``rho dGamma (V x l)``
+        with V the free stream plus the velocity induced by the frozen wake, the bound chordwise
+        segments and the trailing-edge segment (the time-domain solver's ``loads``).
+
+        Returns:
+            leading-segment forces (M, S, 3), N, at the segments' midpoints (M, S, 3), m, and
+            chordwise-segment forces (M, S+1, 3), N, at their midpoints (M, S+1, 3), m; frame B.
+        """
+        M, S = self.n_chord, self.n_span
+        f_lead, f_chord, _ = self._eq55_steady_unit(self.lattice.grid, self.steady_circulation())
+        r = self.lattice.rings
+        scale = density * speed**2
+        return scale * f_lead.reshape(M, S, 3), self.lattice.quarter_chord, scale * f_chord, 0.5 * (r[1:] + r[:-1])
+
+    def _eq55_perturbation(self, P: FloatArray, dP: FloatArray, rows: FloatArray) -> None:
+        """Precompute the linearization of the time-domain force law (``force_law="eq55"``).
+
+        The perturbation of ``rho dGamma (V x l)`` on the leading and chordwise segments is
+        ``rho [dGamma' (V0 x l0) + dGamma0 (V' x l0)] + (geometry at fixed Gamma0)``: V0 the steady
+        velocity at the collocation points (free stream plus the induced velocity of the steady
+        trailing system); V' the induced velocity of the perturbation circulation (bound chordwise
+        and trailing-edge segments, and the wake rings at their convected strengths
+        ``Gamma'_TE exp(-p tau)``) minus the motion velocity ``s r'_c`` at the collocation points;
+        the geometry part the change of the steady forces at fixed Gamma0 when the rings,
+        collocation points and wake move with the mode (the segments turn and stretch, the induced
+        velocity changes), by central differences of :meth:`_eq55_steady_unit` with the step of
+        :meth:`_steady_perturbation` (the same Biot-Savart assembly at the same collocation points,
+        smooth on the same quarter-panel scale: truncation ~3e-6 of the term, round-off ~1e-13).
+        The wake rows move rigidly with the trailing edge, as in the normal wash.
+        """
+        M, S = self.n_chord, self.n_span
+        g0 = self._g0
+        r = self.lattice.rings
+        col = self.collocation
+        self._vtrail = self._trailing_influence(col, r)  # (P, 3, P)
+        vw = grid_influence(col, rows, self.core, "auto", self._mirror)  # (P, nw, S, 3)
+        self._vwake = np.ascontiguousarray(vw.transpose(1, 0, 3, 2))  # (nw, P, 3, S)
+        self._v0 = self._eq55_steady_unit(P, g0)[2]  # (P, 3) the steady velocity at the collocation points
+        self._l_lead = self._seg_l
+        self._l_chord = r[1:] - r[:-1]
+        geo_lead = np.empty((self.n_modes, M * S, 3))
+        geo_chord = np.empty((self.n_modes, M, S + 1, 3))
+        for j in range(self.n_modes):
+            amp = float(np.max(np.abs(dP[j])))
+            if amp == 0.0:
+                geo_lead[j], geo_chord[j] = 0.0, 0.0
+                continue
+            h = 1e-4 * self.chord / amp
+            lp, cp, _ = self._eq55_steady_unit(P + h * dP[j], g0)
+            lm, cm, _ = self._eq55_steady_unit(P - h * dP[j], g0)
+            geo_lead[j], geo_chord[j] = (lp - lm) / (2.0 * h), (cp - cm) / (2.0 * h)
+        self._geo_lead, self._geo_chord = geo_lead, geo_chord
+        # Modal displacement of the chordwise segments' midpoints (on the station lines), where
+        # their forces do work.
+        dR = np.empty_like(dP)
+        dR[:, :-1] = 0.75 * dP[:, :-1] + 0.25 * dP[:, 1:]
+        dR[:, -1] = 1.25 * dP[:, -1] - 0.25 * dP[:, -2]
+        self._dchord = (0.5 * (dR[:, :-1] + dR[:, 1:])).reshape(self.n_modes, -1, 3)  # (m, M (S+1), 3)
+
+    def _eq55_forces(self, G: ComplexArray, p: complex) -> tuple[ComplexArray, ComplexArray]:
+        """Perturbation forces of the time-domain law at q_inf = 1 (rho = 2, V = 1) of the modal
+        circulations G (m, P): leading (m, P, 3) and chordwise (m, M (S+1), 3) segment forces."""
+        rho = 2.0
+        s_b = complex(p) / self.semi_chord
+        phase = np.exp(-complex(p) * self._tau)
+        wsum = np.tensordot(phase, self._vwake, axes=(0, 0))  # (P, 3, S)
+        v1 = (np.einsum("pkq,mq->mpk", self._vtrail, G) + np.einsum("pks,ms->mpk", wsum, G[:, self._te])
+              - s_b * self._dcol)
+        a_lead, a_chord = self._kj(G, np.broadcast_to(self._v0, G.shape + (3,)), self._l_lead, self._l_chord)
+        b_lead, b_chord = self._kj(np.broadcast_to(self._g0, G.shape), v1, self._l_lead, self._l_chord)
+        f_lead = rho * (a_lead + b_lead + self._geo_lead)
+        f_chord = rho * (a_chord + b_chord + self._geo_chord)
+        return f_lead, f_chord.reshape(self.n_modes, -1, 3)
+
     @property
     def n_bound(self) -> int:
         return self.n_chord * self.n_span
@@ -429,38 +607,60 @@ class FrequencyVortexLattice:
         lu = scipy.linalg.lu_factor(self.aic(p), check_finite=False)
         return scipy.linalg.lu_solve(lu, rhs.T, check_finite=False).T
 
-    def panel_forces(self, p: complex) -> tuple[ComplexArray, ComplexArray]:
-        """Perturbation forces per unit modal amplitude at q_inf = 1 (rho = 2, V = 1).
-
-        Returns:
-            segment forces (m, P, 3) at the bound segments' midpoints (Kutta-Joukowski,
-            ``rho dGamma e_V x l``), and the unsteady forces ``rho s phi_jump A n`` (m, P, 3) of each
-            panel's three aft quarters (its own ring's strength, acting at 5/8 of the panel chord)
-            and of its first quarter (the ring ahead's strength, at 1/8), frame B, N per unit
-            modal amplitude.
-        """
+    def _forces(self, p: complex) -> tuple[ComplexArray, ComplexArray, ComplexArray, ComplexArray | None]:
+        """Segment, aft, front (see :meth:`panel_forces`) and chordwise-segment forces (eq55 only)."""
         rho = 2.0
-        G = self.circulation(p).reshape(self.n_modes, self.n_chord, self.n_span)
-        dG = G.copy()
-        dG[:, 1:] -= G[:, :-1]
-        vxl = np.cross(self.e_v, self._seg_l)  # (P, 3)
-        f_seg = rho * dG.reshape(self.n_modes, -1)[..., None] * vxl[None]
-        if self.steady_terms:
-            s_b = complex(p) / self.semi_chord
-            f_seg = f_seg + rho * self._dG0[None, :, None] * (self._seg_stretch - s_b * self._seg_motion)
+        Gf = self.circulation(p)
+        G = Gf.reshape(self.n_modes, self.n_chord, self.n_span)
+        f_chord = None
+        if self.force_law == "eq55":
+            f_seg, f_chord = self._eq55_forces(Gf, p)
+        else:
+            dG = G.copy()
+            dG[:, 1:] -= G[:, :-1]
+            vxl = np.cross(self.e_v, self._seg_l)  # (P, 3)
+            f_seg = rho * dG.reshape(self.n_modes, -1)[..., None] * vxl[None]
+            if self.steady_terms:
+                s_b = complex(p) / self.semi_chord
+                f_seg = f_seg + rho * self._dG0[None, :, None] * (self._seg_stretch - s_b * self._seg_motion)
         ahead = np.zeros_like(G)
         ahead[:, 1:] = G[:, :-1]
         base = rho * (complex(p) / self.semi_chord) * (self.areas[:, None] * self.normals)[None]
         f_aft = 0.75 * G.reshape(self.n_modes, -1)[..., None] * base
         f_front = 0.25 * ahead.reshape(self.n_modes, -1)[..., None] * base
+        return f_seg, f_aft, f_front, f_chord
+
+    def panel_forces(self, p: complex) -> tuple[ComplexArray, ComplexArray, ComplexArray]:
+        """Perturbation forces per unit modal amplitude at q_inf = 1 (rho = 2, V = 1).
+
+        Returns:
+            segment forces (m, P, 3) at the bound segments' midpoints (Kutta-Joukowski,
+            ``rho dGamma e_V x l``; with ``force_law="eq55"`` the time-domain law's leading-segment
+            forces, the chordwise segments' are :meth:`chordwise_forces`), and the unsteady forces
+            ``rho s phi_jump A n`` (m, P, 3) of each panel's three aft quarters (its own ring's
+            strength, acting at 5/8 of the panel chord) and of its first quarter (the ring ahead's
+            strength, at 1/8), frame B, N per unit modal amplitude.
+        """
+        f_seg, f_aft, f_front, _ = self._forces(p)
         return f_seg, f_aft, f_front
+
+    def chordwise_forces(self, p: complex) -> ComplexArray:
+        """(m, M (S+1), 3) perturbation forces of the bound chordwise segments at q_inf = 1, at
+        their midpoints (``force_law="eq55"``; zero with the free-stream law)."""
+        f = self._forces(p)[3]
+        if f is None:
+            return np.zeros((self.n_modes, self.n_chord * (self.n_span + 1), 3), complex)
+        return f
 
     def gaf(self, p: complex) -> ComplexArray:
         """(m, m) generalized aerodynamic forces Q(p): ``Q[i, j]`` is the work-conjugate force
         on mode i of the motion of mode j, per unit dynamic pressure (``f = q_inf Q eta``)."""
-        f_seg, f_aft, f_front = self.panel_forces(p)
-        return (np.einsum("ipk,jpk->ij", self._dseg, f_seg) + np.einsum("ipk,jpk->ij", self._d58, f_aft)
-                + np.einsum("ipk,jpk->ij", self._d18, f_front))
+        f_seg, f_aft, f_front, f_chord = self._forces(p)
+        Q = (np.einsum("ipk,jpk->ij", self._dseg, f_seg) + np.einsum("ipk,jpk->ij", self._d58, f_aft)
+             + np.einsum("ipk,jpk->ij", self._d18, f_front))
+        if f_chord is not None:
+            Q = Q + np.einsum("ipk,jpk->ij", self._dchord, f_chord)
+        return Q
 
     def steady_circulation(self, alpha_normalwash: FloatArray | None = None) -> FloatArray:
         """(P,) steady ring strengths at V = 1 of the reference geometry (wake strength = TE)."""
@@ -529,6 +729,7 @@ class StripTheory:
 
 
 __all__ = [
+    "FORCE_LAWS",
     "FrequencyVortexLattice",
     "LatticeSettings",
     "StationModes",
