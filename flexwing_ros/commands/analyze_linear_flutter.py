@@ -41,6 +41,10 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--steady-terms", action="store_true",
                    help="about a deformed state: add the lattice's perturbation terms of the steady "
                         "circulation (the steady loads then enter the tangent as dead loads)")
+    p.add_argument("--force-law", choices=("free_stream", "eq55"), default="free_stream",
+                   help="with --steady-terms: the lattice's force law, Kutta-Joukowski in the free stream on "
+                        "the spanwise segments (default) or the time-domain UVLM's Eq. 55 (induced velocities, "
+                        "chordwise segments)")
     add_output_args(p)
     p.set_defaults(func=_run)
 
@@ -65,6 +69,8 @@ def _run(args: argparse.Namespace) -> int:
         if cfg.tunnel is None or cfg.tunnel.speed is None:
             raise UsageError("--about deformed needs --equilibrium-speed (or tunnel.speed in the config)")
         eq_speed = cfg.tunnel.speed
+    if args.force_law != "free_stream" and not args.steady_terms:
+        raise UsageError("--force-law eq55 needs --steady-terms")
     plots = plots_dir(args.plots)
     speeds = np.linspace(lo, hi, args.points)
     if args.about == "each":
@@ -74,12 +80,13 @@ def _run(args: argparse.Namespace) -> int:
     setup, result = run_linear_flutter(
         cfg, speeds, n_modes=args.modes, about=args.about, aero_model=args.aero,
         equilibrium_speed=eq_speed, progress=lambda done, total: progress.update(done),
-        steady_terms=args.steady_terms,
+        steady_terms=args.steady_terms, force_law=args.force_law,
     )
     progress.close()
     wall = time.perf_counter() - t0
     doc = result_json(result, setup, args.about, args.aero)
     doc["steady_terms"] = bool(args.steady_terms)
+    doc["force_law"] = args.force_law
     doc["wall_time_s"] = wall
     write_json(args.json, with_units(doc))
     print(f"{cfg.name}: linear flutter ({args.aero}, about {args.about}), {args.modes} modes, rho = {result.density:g} kg/m^3")
@@ -116,12 +123,13 @@ def _run_each(args: argparse.Namespace, cfg: object, speeds: np.ndarray, plots: 
     t0 = time.perf_counter()
     result = run_linear_flutter_each(cfg, speeds, n_modes=args.modes, aero_model=args.aero,  # type: ignore[arg-type]
                                      progress=lambda done, total: progress.update(done),
-                                     steady_terms=args.steady_terms)
+                                     steady_terms=args.steady_terms, force_law=args.force_law)
     progress.close()
     wall = time.perf_counter() - t0
     doc = each_result_json(result)
     doc["aero_model"] = args.aero
     doc["steady_terms"] = bool(args.steady_terms)
+    doc["force_law"] = args.force_law
     doc["wall_time_s"] = wall
     write_json(args.json, with_units(doc))
     print(f"{cfg.name}: linear flutter ({args.aero}) about each speed's own static aeroelastic equilibrium, "  # type: ignore[attr-defined]

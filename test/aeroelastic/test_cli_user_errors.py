@@ -25,6 +25,8 @@ CONFIG = Path(__file__).resolve().parents[2] / "config" / "meng2021.yaml"
     (["lco", CONFIG, "--speeds", "17", "21", "--step", "1", "--duration", "2"], "duration >= fit_windows x window"),
     (["flutter-linear", CONFIG, "--speeds", "10", "40", "--about", "deformed", "--equilibrium-speed", "-3"],
      "--equilibrium-speed must be a positive number"),
+    (["flutter-linear", CONFIG, "--speeds", "16", "24", "--about", "each", "--force-law", "eq55"],
+     "--force-law eq55 needs --steady-terms"),
 ])
 def test_bad_arguments_exit_2_with_one_line(run_cli, args, message):
     code, _, err = run_cli("analyze", *args)
