@@ -8,7 +8,7 @@ import pytest
 from flexwing_ros.core.aero import SteadyVLM, UnsteadyVLM, UVLMConfig, rectangular_grid
 from flexwing_ros.core.aeroelastic.linear_aero import FrequencyVortexLattice, LatticeSettings, StationModes
 
-SPAN, CHORD, N = 4.0, 1.0, 8  # a mirrored rectangular wing of aspect ratio 8
+from uvlm_harmonic import CHORD, N, SPAN, time_domain_harmonic_force
 
 
 def _stations(mode: str) -> StationModes:
@@ -41,27 +41,8 @@ def test_steady_lift_slope_equals_the_core_steady_vlm():
 
 
 def _time_domain_plunge_lift(M: int, k: float) -> complex:
-    """Complex lift per unit plunge amplitude from the core's UVLM, harmonic plunge after 6 periods."""
-    V, b = 1.0, 0.5 * CHORD
-    w, dt, h0 = k * V / b, CHORD / M / V, 1e-3
-    g0 = rectangular_grid(SPAN, CHORD, M, N, elastic_axis=0.25)
-    solver = UnsteadyVLM(UVLMConfig(density=2.0, mirror_root=True, core_radius=0.0, wake_length_chords=20))
-    state = solver.initialize(g0, np.array([0.0, V, 0.0]), dt=dt, steady=True)
-    n_steps = int(8 * 2 * np.pi / w / dt)
-    t = dt * np.arange(1, n_steps + 1)
-    lift = np.empty(n_steps)
-    for n, tn in enumerate(t):
-        g = g0.copy()
-        g[..., 2] += h0 * np.sin(w * tn)
-        gv = np.zeros_like(g)
-        gv[..., 2] = h0 * w * np.cos(w * tn)
-        step = solver.step(state, g, grid_velocity=gv, dt=dt)
-        state = step.state
-        lift[n] = step.result.force[2]
-    last = t > t[-1] - 4 * np.pi / w  # the last two periods: the start transient has decayed
-    A = np.stack([np.sin(w * t[last]), np.cos(w * t[last])], axis=1)
-    a, c = np.linalg.lstsq(A, lift[last], rcond=None)[0]
-    return complex(a + 1j * c) / h0
+    """Complex lift per unit plunge amplitude from the core's UVLM (the last two of eight periods)."""
+    return complex(time_domain_harmonic_force(M, k, "plunge")[2])
 
 
 def test_harmonic_plunge_lift_converges_to_the_time_domain_uvlm():

@@ -12,8 +12,10 @@ from flexwing_ros.analysis import linear_flutter as lf
 from flexwing_ros.assembly import beam_from_config
 from flexwing_ros.config import load_config
 from flexwing_ros.core.aeroelastic.linear import modal_model
-from flexwing_ros.core.aeroelastic.linear_aero import FrequencyVortexLattice, LatticeSettings, StationModes
+from flexwing_ros.core.aeroelastic.linear_aero import FrequencyVortexLattice, LatticeSettings
 from flexwing_ros.core.beam import BeamLoads, solve_static
+
+from uvlm_harmonic import CHORD, surge_stations, time_domain_harmonic_force
 
 CONFIG = Path(__file__).resolve().parents[2] / "config"
 
@@ -127,36 +129,6 @@ def test_eq55_quasi_steady_gaf_is_the_derivative_of_its_steady_loads(bent):
     assert np.abs(q_inf * free.gaf(0.0).real - fd).max() / scale > 1e-2
 
 
-SPAN, CHORD, N = 4.0, 1.0, 8  # a mirrored rectangular wing of aspect ratio 8 (as test_linear_steady_terms)
-
-
-def _time_domain_surge_force(M: int, k: float, alpha: float) -> np.ndarray:
-    """Complex force (3,) per unit surge amplitude from the core's UVLM: the wing at mean incidence
-    ``alpha`` in harmonic motion along the stream, the last two of eight periods."""
-    from flexwing_ros.core.aero import UnsteadyVLM, UVLMConfig, rectangular_grid
-
-    V, b = 1.0, 0.5 * CHORD
-    w, dt, x0 = k * V / b, CHORD / M / V, 1e-3
-    g0 = rectangular_grid(SPAN, CHORD, M, N, elastic_axis=0.25, alpha=alpha)
-    solver = UnsteadyVLM(UVLMConfig(density=2.0, mirror_root=True, core_radius=0.0, wake_length_chords=20))
-    state = solver.initialize(g0, np.array([0.0, V, 0.0]), dt=dt, steady=True)
-    n = int(8 * 2 * np.pi / w / dt)
-    t = dt * np.arange(1, n + 1)
-    force = np.empty((n, 3))
-    for i, tn in enumerate(t):
-        g = g0.copy()
-        g[..., 1] += x0 * np.sin(w * tn)
-        gv = np.zeros_like(g)
-        gv[..., 1] = x0 * w * np.cos(w * tn)
-        step = solver.step(state, g, grid_velocity=gv, dt=dt)
-        state = step.state
-        force[i] = step.result.force
-    last = t > t[-1] - 4 * np.pi / w
-    A = np.stack([np.sin(w * t[last]), np.cos(w * t[last]), np.ones(last.sum())], axis=1)  # + the mean force
-    a, c, _ = np.linalg.lstsq(A, force[last], rcond=None)[0]
-    return (a + 1j * c) / x0
-
-
 @pytest.mark.parametrize("k", [0.2, 0.5])
 def test_eq55_surge_forces_at_incidence_agree_with_the_time_domain_uvlm(k):
     # Harmonic surge of the wing at 5 deg. The streamwise force oscillates mostly by the steady
@@ -168,20 +140,14 @@ def test_eq55_surge_forces_at_incidence_agree_with_the_time_domain_uvlm(k):
     # so the bound is twice that. The lift stays within the free-stream law's 2 % (measured 0.06 %,
     # 0.64 %; 0.04 %, 0.54 % with the free-stream law).
     M, alpha = 4, np.radians(5.0)
-    K = N + 1
-    pos = np.stack([np.linspace(0.0, SPAN, K), np.zeros(K), np.zeros(K)], axis=1)
-    c, s = np.cos(alpha), np.sin(alpha)
-    rot = np.broadcast_to(np.array([[1.0, 0.0, 0.0], [0.0, c, s], [0.0, -s, c]]), (K, 3, 3)).copy()  # nose up
-    d = np.zeros((1, K, 3))
-    d[0, :, 1] = 1.0
-    st = StationModes(pos, rot, d, np.zeros((1, K, 3)))
+    st = surge_stations(alpha)
     settings = LatticeSettings(chordwise_panels=M, wake_length_chords=20, wake_panels_per_chord=M, wake_growth=1.0)
 
     def force(law: str) -> np.ndarray:
         vlm = FrequencyVortexLattice(st, CHORD, 0.25, settings, steady_terms=True, force_law=law)
         return sum(f[0].sum(axis=0) for f in vlm.panel_forces(1j * k)) + vlm.chordwise_forces(1j * k)[0].sum(axis=0)
 
-    ref = _time_domain_surge_force(M, k, alpha)
+    ref = time_domain_harmonic_force(M, k, "surge", alpha)
     on, free = force("eq55"), force("free_stream")
     bdf2 = (2 * k / M) ** 2 / 3
     assert abs(on[1] - ref[1]) / abs(ref[1]) < 2 * bdf2

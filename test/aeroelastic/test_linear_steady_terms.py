@@ -14,6 +14,8 @@ from flexwing_ros.config import load_config
 from flexwing_ros.core.aeroelastic.linear import modal_model
 from flexwing_ros.core.beam import BeamLoads, solve_static
 
+from uvlm_harmonic import CHORD, N, SPAN, surge_stations, time_domain_harmonic_force
+
 CONFIG = Path(__file__).resolve().parents[2] / "config"
 
 
@@ -68,36 +70,6 @@ def test_linear_steady_terms_give_the_derivative_of_the_steady_loads():
     assert not off.steady_terms and not hasattr(off, "_rhs_steady")
 
 
-SPAN, CHORD, N = 4.0, 1.0, 8  # a mirrored rectangular wing of aspect ratio 8 (as test_linear_crosscheck)
-
-
-def _time_domain_surge_lift(M: int, k: float, alpha: float) -> complex:
-    """Complex lift per unit fore-aft (surge, along the stream) amplitude from the core's UVLM:
-    the wing at mean incidence ``alpha`` in harmonic surge, the last two of eight periods."""
-    from flexwing_ros.core.aero import UnsteadyVLM, UVLMConfig, rectangular_grid
-
-    V, b = 1.0, 0.5 * CHORD
-    w, dt, x0 = k * V / b, CHORD / M / V, 1e-3
-    g0 = rectangular_grid(SPAN, CHORD, M, N, elastic_axis=0.25, alpha=alpha)
-    solver = UnsteadyVLM(UVLMConfig(density=2.0, mirror_root=True, core_radius=0.0, wake_length_chords=20))
-    state = solver.initialize(g0, np.array([0.0, V, 0.0]), dt=dt, steady=True)
-    n = int(8 * 2 * np.pi / w / dt)
-    t = dt * np.arange(1, n + 1)
-    lift = np.empty(n)
-    for i, tn in enumerate(t):
-        g = g0.copy()
-        g[..., 1] += x0 * np.sin(w * tn)
-        gv = np.zeros_like(g)
-        gv[..., 1] = x0 * w * np.cos(w * tn)
-        step = solver.step(state, g, grid_velocity=gv, dt=dt)
-        state = step.state
-        lift[i] = step.result.force[2]
-    last = t > t[-1] - 4 * np.pi / w
-    A = np.stack([np.sin(w * t[last]), np.cos(w * t[last]), np.ones(last.sum())], axis=1)  # + the mean lift
-    a, c, _ = np.linalg.lstsq(A, lift[last], rcond=None)[0]
-    return complex(a + 1j * c) / x0
-
-
 @pytest.mark.parametrize("k", [0.2, 0.5])
 def test_linear_surge_lift_at_incidence_agrees_with_the_time_domain_uvlm(k):
     # Harmonic surge (motion along the stream) of a wing at 5 deg: the lift oscillates mostly by
@@ -106,16 +78,10 @@ def test_linear_surge_lift_at_incidence_agrees_with_the_time_domain_uvlm(k):
     # s sin(alpha), gives about half). Same lattice, wake rings and pressure points as the core's
     # UVLM, so they differ in the time derivative only, as for harmonic plunge at M = 4 (1.3 % there,
     # bound 2 %). Measured with the terms: 0.04 % (k = 0.2), 0.54 % (0.5); without: 54 %, 57 %.
-    from flexwing_ros.core.aeroelastic.linear_aero import FrequencyVortexLattice, LatticeSettings, StationModes
+    from flexwing_ros.core.aeroelastic.linear_aero import FrequencyVortexLattice, LatticeSettings
 
     M, alpha = 4, np.radians(5.0)
-    K = N + 1
-    pos = np.stack([np.linspace(0.0, SPAN, K), np.zeros(K), np.zeros(K)], axis=1)
-    c, s = np.cos(alpha), np.sin(alpha)
-    rot = np.broadcast_to(np.array([[1.0, 0.0, 0.0], [0.0, c, s], [0.0, -s, c]]), (K, 3, 3)).copy()  # nose up
-    d = np.zeros((1, K, 3))
-    d[0, :, 1] = 1.0
-    st = StationModes(pos, rot, d, np.zeros((1, K, 3)))
+    st = surge_stations(alpha)
     settings = LatticeSettings(chordwise_panels=M, wake_length_chords=20, wake_panels_per_chord=M, wake_growth=1.0)
 
     def lift(on: bool) -> complex:
@@ -123,7 +89,7 @@ def test_linear_surge_lift_at_incidence_agrees_with_the_time_domain_uvlm(k):
         assert np.allclose(vlm.lattice.grid, rectangular_grid_like(M, alpha))
         return complex(sum(f[0, :, 2].sum() for f in vlm.panel_forces(1j * k)))
 
-    ref = _time_domain_surge_lift(M, k, alpha)
+    ref = complex(time_domain_harmonic_force(M, k, "surge", alpha)[2])
     assert abs(lift(True) - ref) / abs(ref) < 0.02
     assert abs(lift(False) - ref) / abs(ref) > 0.3
 
