@@ -76,6 +76,11 @@ class QoSProfile:
         if self.depth < 1:
             raise ValueError(f"`depth` must be >= 1, got {self.depth}")
 
+    @property
+    def lossless(self) -> bool:
+        """Reliable and keep-all: the transport never discards a sample (the writer waits)."""
+        return self.reliability is Reliability.RELIABLE and self.history is History.KEEP_ALL
+
 
 #: The lock-step coupling topics: reliable and unbounded, so nothing is ever dropped (a full
 #: reader queue makes the writer wait rather than discard). The depth is what the ros adapter

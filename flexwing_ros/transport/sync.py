@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any, Callable, Sequence
 
 from flexwing_ros import msgs
-from flexwing_ros.transport.api import LOCKSTEP, History, Node, QoSProfile, Reliability, as_qos
+from flexwing_ros.transport.api import LOCKSTEP, Node, QoSProfile, as_qos
 
 #: Pending stamps kept on a pair that may drop samples (best effort or keep-last).
 LOSSY_QUEUE = 100
@@ -42,9 +42,7 @@ class ExactTimeSynchronizer:
         if queue_size is not None and queue_size < 1:
             raise ValueError(f"`queue_size` must be >= 1, got {queue_size}")
         if queue_size is None:
-            profile = as_qos(qos)
-            lossless = profile.reliability is Reliability.RELIABLE and profile.history is History.KEEP_ALL
-            queue_size = None if lossless else LOSSY_QUEUE
+            queue_size = None if as_qos(qos).lossless else LOSSY_QUEUE
         self.node = node
         self.callback = callback
         self.queue_size = queue_size

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from flexwing_ros.errors import TransportError
-from flexwing_ros.transport.api import History, QoSProfile, Reliability
+from flexwing_ros.transport.api import QoSProfile, Reliability
 from flexwing_ros.transport.dds.protocol import Busy, ChildMessage, Idle
 from flexwing_ros.transport.dds.settings import DOMAIN_ENV, DdsSettings
 
@@ -71,8 +71,7 @@ def _may_drop(writer: QoSProfile | None, reader: QoSProfile | None) -> bool:
     """Whether a pair may lose samples for good: best effort, or a keep-last history. Such a
     shortfall is accepted only once calm (``_quiescent(overwrites=True)``): before that the
     sample may merely be in flight, and stopping then would cut the end of the run."""
-    pair = [q for q in (writer, reader) if q is not None]
-    return any(q.reliability is Reliability.BEST_EFFORT or q.history is History.KEEP_LAST for q in pair)
+    return any(not q.lossless for q in (writer, reader) if q is not None)
 
 
 def _owes_work(child: _Child, published: dict[str, int], qos_of: dict[str, QoSProfile]) -> bool:
