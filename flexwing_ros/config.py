@@ -1146,7 +1146,7 @@ def non_default(obj: Any) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for f in dataclasses.fields(obj):
         value = getattr(obj, f.name)
-        default = f.default if f.default is not dataclasses.MISSING else dataclasses.MISSING
+        default = f.default  # MISSING for a required field
         if dataclasses.is_dataclass(value):
             inner = non_default(value)
             if inner or not dataclasses.is_dataclass(default):  # required, or absent by default

@@ -72,6 +72,13 @@ def station_frame(positions: Array, rotations: Array, fractions: Array, s: float
     return p, rotation((1.0 - tau) * q0 + tau * q1)
 
 
+def unit_quaternions(q: Array) -> Array:
+    """Quaternions [x, y, z, w] (rows, or one) normalized with w >= 0: one sign for one rotation,
+    as :func:`quaternion` gives it."""
+    q = np.asarray(q, dtype=float)
+    return q * (np.where(q[..., 3:] < 0.0, -1.0, 1.0) / np.sqrt(np.sum(q * q, axis=-1, keepdims=True)))
+
+
 def station_weights(fractions: Array, stations: Array) -> tuple[NDArray[np.intp], Array]:
     """For each span fraction in ``stations``: the index k of the node before it and its weight
     tau on node k + 1 (as :func:`station_frame` chooses them; constant over a run)."""
@@ -90,9 +97,7 @@ def station_quaternions(positions: Array, quaternions: Array, k: NDArray[np.intp
     qa, qb = quaternions[k], quaternions[k + 1]
     w = tau[:, None]
     sign = np.where(np.einsum("ni,ni->n", qa, qb) < 0.0, -1.0, 1.0)[:, None]  # the shorter arc
-    q = (1.0 - w) * qa + w * sign * qb
-    q *= np.where(q[:, 3:] < 0.0, -1.0, 1.0) / np.sqrt(np.einsum("ni,ni->n", q, q))[:, None]
-    return (1.0 - w) * pa + w * pb, q
+    return (1.0 - w) * pa + w * pb, unit_quaternions((1.0 - w) * qa + w * sign * qb)
 
 
 def quaternion_left(a: Array) -> Array:

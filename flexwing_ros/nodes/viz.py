@@ -133,11 +133,6 @@ def transform_q(head: Any, child: str, p: Any, q: Any) -> Any:
     return _TF_STAMPED(head, child, _TF(_VEC3(px, py, pz), _QUAT(x, y, z, w)))
 
 
-def _unit(q: np.ndarray) -> np.ndarray:
-    """Quaternion rows normalized, w >= 0 (one sign for one rotation, as scene.quaternion gives)."""
-    return q * (np.where(q[..., 3:] < 0.0, -1.0, 1.0) / np.sqrt(np.sum(q * q, axis=-1, keepdims=True)))
-
-
 def _head(stamp: Any, frame: str) -> Any:
     return _HEADER(stamp, frame)
 
@@ -159,19 +154,18 @@ class VizNode(Node):
         rest = beam.kinematics(np.zeros(beam.n_dof))
         self.rest = np.asarray(rest.positions, dtype=float)  # the undeformed elastic axis, for the SDT
         self.fractions = np.linspace(0.0, 1.0, beam.n_elements + 1)  # the beam's elements are equal
-        self.adxl = assembly.adxl345(cfg) if cfg.sensors is not None and cfg.sensors.adxl345 is not None else None
+        adxl = assembly.adxl345(cfg) if cfg.sensors is not None and cfg.sensors.adxl345 is not None else None
         fbg = assembly.fbg_interrogator(cfg) if cfg.sensors is not None and cfg.sensors.fbg is not None else None
-        self.gratings = None if fbg is None else fbg.layout
         # the instrument frames of /tf: their stations, offsets and mounting, fixed for the run,
         # so that a frame computes them all in a few array operations
         names, stations, offsets, mounts = [], [], [], []
-        if self.adxl is not None:
+        if adxl is not None:
             names.append("adxl345")
-            stations.append(self.adxl.settings.station)
-            offsets.append(self.adxl.offset_G)
-            mounts.append(scene.quaternion(self.adxl.C_GS))
-        if self.gratings is not None:
-            lay = self.gratings
+            stations.append(adxl.settings.station)
+            offsets.append(adxl.offset_G)
+            mounts.append(scene.quaternion(adxl.C_GS))
+        if fbg is not None:
+            lay = fbg.layout
             for i, (st, y, z) in enumerate(zip(lay.stations, lay.y_face, lay.z_face)):
                 names.append(f"fbg_{i}")
                 stations.append(float(st))
@@ -211,13 +205,13 @@ class VizNode(Node):
         pos = np.asarray(msg.positions, dtype=float).reshape(-1, 3)
         quat = np.asarray(msg.orientations, dtype=float).reshape(-1, 4)  # each node's C_BG
         wing = _head(stamp, "wing")
-        tip = _unit(self.root_inv @ quat[-1])
+        tip = scene.unit_quaternions(self.root_inv @ quat[-1])
         tfs = [transform_q(_head(stamp, "wing_root"), "wing_tip", self.C_root.T @ pos[-1], tip)]
         if self.frame_names:
             p, q = scene.station_quaternions(pos, quat, self.frame_k, self.frame_tau)
             C = rotation_matrices(q)
             at = p + np.einsum("nij,nj->ni", C, self.frame_offsets)
-            axes = _unit(np.einsum("nij,nj->ni", self.frame_mounts, q))  # C_BG C_GS
+            axes = scene.unit_quaternions(np.einsum("nij,nj->ni", self.frame_mounts, q))  # C_BG C_GS
             tfs += [transform_q(wing, name, at[i], axes[i]) for i, name in enumerate(self.frame_names)]
         self.tf_pub.publish(msgs.make(T_TF, transforms=tfs))
         t = msgs.stamp_seconds(stamp)
