@@ -21,6 +21,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from flexwing_ros.campaign.plots import save_figure
+
 GJ_KEY = "wing.section.GJ"
 TIP_KEY = "wing.point_masses.0.inertia.0"
 #: the paper's linear flutter result and the tolerances the reconstruction is held to
@@ -101,11 +103,7 @@ def plot(cells: list[dict[str, Any]], path: Path) -> Path:
     fair = verdict(cells)["defensible_and_both"]
     said = f"{fair} defensible case(s) meet both targets" if fair else "no defensible case meets both targets"
     fig.suptitle(f"Eigenvalue flutter about the undeformed wing: {said}", fontsize=10)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def main(argv: list[str] | None = None) -> int:

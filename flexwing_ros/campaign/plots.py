@@ -8,6 +8,21 @@ from typing import Any
 from flexwing_ros.outputs import plots_dir
 
 
+#: resolution of every campaign figure
+DPI = 110
+
+
+def save_figure(fig: Any, path: Path) -> Path:
+    """Lay out, write (its directory made if need be) and close a campaign figure; its path."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
+
 def _numeric(values: list[Any]) -> bool:
     return any(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
 
@@ -46,11 +61,7 @@ def plot_campaign(out: Path, camp: Any, table_path: Path) -> list[Path]:
             ax.set_ylabel(y)
             ax.grid(alpha=0.3)
         fig.suptitle(f"{camp.name}: {y} ({len(rows)} cases ok)")
-        fig.tight_layout()
-        path = directory / f"{y.replace('.', '_')}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(save_figure(fig, directory / f"{y.replace('.', '_')}.png"))
     if camp.sample and len(inputs) + len(outputs) >= 2:
         keys = inputs + outputs
         n = len(keys)
@@ -69,9 +80,5 @@ def plot_campaign(out: Path, camp: Any, table_path: Path) -> list[Path]:
                     ax.set_ylabel(yk, fontsize=7)
                 ax.tick_params(labelsize=6)
         fig.suptitle(f"{camp.name}: scatter matrix")
-        fig.tight_layout()
-        path = directory / "scatter_matrix.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(save_figure(fig, directory / "scatter_matrix.png"))
     return paths

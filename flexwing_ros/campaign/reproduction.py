@@ -30,6 +30,7 @@ from flexwing_ros.outputs import write_json
 from flexwing_ros.config import Config, config_from_dict, load_config, to_dict
 from flexwing_ros.core.aeroelastic.flutter import FlutterSettings, run_probe
 from flexwing_ros.core.beam import BeamLoads, modal_analysis, solve_static
+from flexwing_ros.campaign.plots import save_figure
 
 log = logging.getLogger(__name__)
 ROOT = Path(__file__).resolve().parents[2]
@@ -357,11 +358,7 @@ def plot_each_beside_time_domain(each: dict[str, Any], probes: list[dict[str, An
     ax_f.set_xlabel("speed (m/s)")
     ax_g.legend(fontsize=7, loc="lower left")
     ax_g.set_title("Flutter about each speed's own equilibrium: p-k branches and time-domain probes", fontsize=9)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def converged_boundary(rows: list[dict[str, Any]]) -> dict[str, Any] | None:

@@ -29,6 +29,8 @@ from typing import Any
 
 import numpy as np
 
+from flexwing_ros.campaign.plots import save_figure
+
 #: the quantiles of the band
 BAND = (0.05, 0.95)
 
@@ -135,11 +137,7 @@ def plot(summary: dict[str, Any], rows: list[dict[str, Any]], path: Path) -> Pat
             ax.set_xlabel(s["input"])
             ax.set_ylabel(key)
             ax.set_title(f"rank correlation {s['rank_correlation']:+.2f}", fontsize=9)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def format_summary(summary: dict[str, Any]) -> str:
