@@ -103,6 +103,28 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     try:
         yield client, info
     finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        # Closing while futures are cancelled (a campaign stopped by SIGINT/SIGTERM) makes
+        # in-flight comms fail inside tornado's and asyncio's callbacks, which log them with a
+        # traceback: shutdown noise, not the user's results, so it is kept off the terminal.
+        with _quiet(TEARDOWN_LOGGERS):
+            client.close()
+            if cluster is not None:
+                cluster.close()
+
+
+#: loggers that report the failed callbacks of a cluster being torn down
+TEARDOWN_LOGGERS = ("tornado.application", "asyncio", "distributed")
+
+
+@contextlib.contextmanager
+def _quiet(names: tuple[str, ...]) -> Iterator[None]:
+    """Only CRITICAL records from the loggers ``names`` inside the block; their levels restored after."""
+    loggers = [logging.getLogger(n) for n in names]
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        for lg, level in zip(loggers, levels):
+            lg.setLevel(level)

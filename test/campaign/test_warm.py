@@ -35,3 +35,27 @@ def test_a_failed_warm_up_is_logged_and_the_worker_starts(monkeypatch, caplog):
     with caplog.at_level(logging.WARNING, logger=warm.__name__):
         assert warm.dask_setup(None) is None
     assert "warm-up failed (OSError: no space left on device)" in caplog.text
+
+
+def test_the_cluster_teardown_keeps_its_callback_tracebacks_off_the_terminal(monkeypatch, caplog):
+    """A campaign stopped by SIGTERM closes the client while comms are in flight; tornado then logs
+    each failed callback with a traceback (a CI run showed one under load). dask_client's teardown
+    keeps those loggers to CRITICAL while it closes, and restores their levels after."""
+    import distributed
+
+    from flexwing_ros import cluster
+
+    close = distributed.Client.close
+
+    def noisy_close(self, *args, **kwargs):
+        logging.getLogger("tornado.application").error("Exception in callback", exc_info=RuntimeError("comm closed"))
+        return close(self, *args, **kwargs)
+
+    monkeypatch.setattr(distributed.Client, "close", noisy_close)
+    with caplog.at_level(logging.WARNING):
+        with cluster.dask_client(workers=1):
+            logging.getLogger("tornado.application").error("a real error while running")
+            before = {n: logging.getLogger(n).level for n in cluster.TEARDOWN_LOGGERS}  # as the run left them
+    messages = [r.getMessage() for r in caplog.records if r.name == "tornado.application"]
+    assert messages == ["a real error while running"]  # the teardown's is kept quiet, the run's is not
+    assert {n: logging.getLogger(n).level for n in cluster.TEARDOWN_LOGGERS} == before
