@@ -46,14 +46,17 @@ def test_the_cluster_teardown_keeps_its_callback_tracebacks_off_the_terminal(mon
     from flexwing_ros import cluster
 
     close = distributed.Client.close
+    ours: list = []
 
     def noisy_close(self, *args, **kwargs):
-        logging.getLogger("tornado.application").error("Exception in callback", exc_info=RuntimeError("comm closed"))
+        if self in ours:  # only this cluster's client (another test's, collected now, closes too)
+            logging.getLogger("tornado.application").error("Exception in callback", exc_info=RuntimeError("comm closed"))
         return close(self, *args, **kwargs)
 
     monkeypatch.setattr(distributed.Client, "close", noisy_close)
     with caplog.at_level(logging.WARNING):
-        with cluster.dask_client(workers=1):
+        with cluster.dask_client(workers=1) as (client, _):
+            ours.append(client)
             logging.getLogger("tornado.application").error("a real error while running")
             before = {n: logging.getLogger(n).level for n in cluster.TEARDOWN_LOGGERS}  # as the run left them
     messages = [r.getMessage() for r in caplog.records if r.name == "tornado.application"]
