@@ -408,6 +408,96 @@ def lco_record(model: AeroelasticModel, run: LCORun) -> dict[str, Any]:
     }
 
 
+#: The amplitudes :func:`dt_convergence_record` extrapolates: (JSON key of a run, what it is). The
+#: end amplitudes are a limit cycle's only where every run ends on one. The size at which the
+#: growing oscillation passed the attached-flow limit is read during the growth, so it compares
+#: across any end state; the fixed-wake limit is not extrapolated: it is one wake row, |V| dt, so
+#: it tightens with the step by construction.
+_LCO_CONVERGED_KEYS = (("tip_uz_amplitude", "end amplitude, tip Uz, m"),
+                       ("twist_amplitude_deg", "end amplitude, tip twist, deg"),
+                       ("attached_flow_lost_tip_uz_amplitude", "tip Uz amplitude when attached flow was left, m"),
+                       ("attached_flow_lost_twist_amplitude_deg", "twist amplitude when attached flow was left, deg"))
+
+
+def _limit_record(limit: tuple[float | None, float | None, float | None] | None, name: str) -> dict[str, Any]:
+    """When (s) and at what size (tip Uz m, twist deg) a transient first passed one validity limit."""
+    t, uz, tw = limit if limit is not None else (None, None, None)
+    return {f"{name}_lost_at": t, f"{name}_lost_tip_uz_amplitude": uz,
+            f"{name}_lost_twist_amplitude_deg": None if tw is None else math.degrees(tw)}
+
+
+def dt_convergence_record(runs: Sequence[LCORun]) -> dict[str, Any]:
+    """The ``dt_convergence`` record of ``analyze lco``: one speed and disturbance at dt, dt / 2, ...
+
+    ``status``: ``compared`` when every run ends on a limit cycle, ``not-a-cycle`` when they all end
+    alike otherwise (the amplitudes are then a transient's), ``state-changed`` when the time step
+    decides the end state. ``relative_change_*`` compare the two finest runs. With three runs or
+    more, ``richardson`` extrapolates the three finest (first order, the coupled scheme's
+    :data:`FORMAL_ORDER`) for each amplitude: the end amplitudes only when ``compared``, the size at
+    which attached flow was left always (it is read during the growth)."""
+    def rel(a: float | None, b: float | None) -> float | None:
+        if a is None or b is None:
+            return None
+        return abs(b - a) / max(abs(a), abs(b)) if max(abs(a), abs(b)) > 0 else None
+
+    states = [r.heave.state for r in runs]
+    if all(s == "lco" for s in states):
+        status, reason = "compared", None
+    elif len(set(states)) == 1:
+        status, reason = "not-a-cycle", f"every run ends '{states[0]}': the amplitudes are transients'"
+    else:
+        status, reason = "state-changed", ("the end state changes with the time step ("
+                                           + ", ".join(f"dt {r.dt * 1e3:g} ms '{r.heave.state}'" for r in runs)
+                                           + "): the time step decides the state here")
+    recs = [{"dt": r.dt, "state": r.heave.state, "tip_uz_amplitude": r.heave.amplitude,
+             "twist_amplitude_deg": math.degrees(r.twist_amplitude),
+             "growth_rate": r.heave.growth_rate if math.isfinite(r.heave.growth_rate) else None,
+             # the size at which the growing oscillation left the model: read in the growth,
+             # before any saturation, so comparable even where the end states differ
+             "validity_lost_at": r.validity.lost_at,
+             "validity_lost_tip_uz_amplitude": r.validity.lost_at_tip_uz_amplitude,
+             "validity_lost_twist_amplitude_deg": None if r.validity.lost_at_twist_amplitude is None
+             else math.degrees(r.validity.lost_at_twist_amplitude),
+             **_limit_record(r.validity.limits.get("attached_flow"), "attached_flow"),
+             **_limit_record(r.validity.limits.get("fixed_wake"), "fixed_wake"),
+             "wall_time": r.history.wall_time} for r in runs]
+    same = status == "compared"
+    fine, finest = recs[-2], recs[-1]
+    out: dict[str, Any] = {
+        "status": status,
+        "reason": reason,
+        "speed": runs[0].speed,
+        "amplitude_in": runs[0].amplitude_in,
+        "dt_sequence": [r.dt for r in runs],
+        "runs": recs,
+        "relative_change_tip_uz": rel(fine["tip_uz_amplitude"], finest["tip_uz_amplitude"]),
+        "relative_change_twist": rel(fine["twist_amplitude_deg"], finest["twist_amplitude_deg"]),
+        "relative_change_validity_lost_tip_uz": rel(fine["validity_lost_tip_uz_amplitude"],
+                                                    finest["validity_lost_tip_uz_amplitude"]),
+        "relative_change_attached_flow_lost_tip_uz": rel(fine["attached_flow_lost_tip_uz_amplitude"],
+                                                         finest["attached_flow_lost_tip_uz_amplitude"]),
+    }
+    if len(runs) == 2:
+        # first order in dt (the coupled scheme's, FORMAL_ORDER), not verified by a third step
+        out["extrapolated_tip_uz_amplitude"] = 2 * finest["tip_uz_amplitude"] - fine["tip_uz_amplitude"] if same else None
+        out["extrapolated_twist_amplitude_deg"] = (2 * finest["twist_amplitude_deg"] - fine["twist_amplitude_deg"]
+                                                   if same else None)
+        return out
+    rich: dict[str, Any] = {}
+    for key, what in _LCO_CONVERGED_KEYS:
+        if key in ("tip_uz_amplitude", "twist_amplitude_deg") and not same:
+            rich[key] = {"what": what, "value": None, "status": "not-a-cycle",
+                         "reason": "the runs do not all end on a limit cycle: no end amplitude to converge"}
+            continue
+        e = richardson([r[key] for r in recs[-3:]], ratio=REFINEMENT_RATIO, formal_order=FORMAL_ORDER)
+        rich[key] = {"what": what, "value": e.value, "order": e.order, "uncertainty": e.uncertainty,
+                     "safety_factor": e.safety_factor, "status": e.status, "reason": e.reason}
+    out["richardson"] = rich
+    out["extrapolated_tip_uz_amplitude"] = rich["tip_uz_amplitude"]["value"]
+    out["extrapolated_twist_amplitude_deg"] = rich["twist_amplitude_deg"]["value"]
+    return out
+
+
 def lco_analysis(
     cfg: Config,
     speeds: Sequence[float],
@@ -417,17 +507,21 @@ def lco_analysis(
     model: AeroelasticModel | None = None,
     convergence_speed: float | None = None,
     check_convergence: bool = True,
+    convergence_levels: int = 2,
     on_run: Callable[[LCORun], None] | None = None,
 ) -> tuple[dict[str, Any], LCOSweep, list[LCORun]]:
     """Limit-cycle amplitude against speed, up and down (:func:`~flexwing_ros.core.aeroelastic.lco.lco_sweep`),
     the kind of bifurcation and the hysteresis, the model's validity along each cycle, and the
-    amplitude's time-step convergence at one speed (dt and dt / 2).
+    amplitude's time-step convergence at one speed (dt, dt / 2, ... : ``convergence_levels`` steps).
 
     The convergence check runs at ``convergence_speed`` (default: the lowest up-sweep speed where
     the smallest disturbance ends on a limit cycle, else the lowest where any does), from its
-    static equilibrium with the smallest disturbance, at dt / 2, beside the sweep's run at dt.
-    Returns the JSON document, the sweep and the convergence runs ([dt run, dt / 2 run] or []).
+    static equilibrium with the smallest disturbance, at dt / 2, dt / 4, ..., beside the sweep's
+    run at dt (:func:`dt_convergence_record` reads them). Returns the JSON document, the sweep and
+    the convergence runs ([dt run, dt / 2 run, ...] or []).
     """
+    if convergence_levels < 2:
+        raise UsageError(f"--convergence-levels must be >= 2 (dt and dt / 2 at least), got {convergence_levels}")
     speeds = [float(v) for v in speeds]
     if not speeds or any(not v > 0 for v in speeds) or any(b <= a for a, b in zip(speeds, speeds[1:])):
         raise UsageError(f"speeds must be positive and increasing, got {speeds}")
@@ -456,46 +550,15 @@ def lco_analysis(
     elif base is None:
         conv = {"status": "skipped", "reason": "no transient of the up sweep ended on a limit cycle"}
     else:
-        fine_settings = dataclasses.replace(settings, dt=settings.dt / 2)
-        fine = run_lco(model, base.speed, fine_settings, base.static, amplitude_in=base.amplitude_in)
-        if on_run is not None:
-            on_run(fine)
-        conv_runs = [base, fine]
-
-        def rel(a: float, b: float) -> float | None:
-            return abs(b - a) / max(abs(a), abs(b)) if max(abs(a), abs(b)) > 0 else None
-
-        a1, a2 = base.heave.amplitude, fine.heave.amplitude
-        w1, w2 = base.twist_amplitude, fine.twist_amplitude
-        same = base.heave.state == fine.heave.state == "lco"
-        if same:
-            status, reason = "compared", None
-        elif base.heave.state == fine.heave.state:
-            status, reason = "not-a-cycle", f"both runs end '{base.heave.state}': the amplitudes are transients'"
-        else:
-            status, reason = "state-changed", (f"the run at dt / 2 ends '{fine.heave.state}', at dt "
-                                               f"'{base.heave.state}': the time step decides the state here")
-        conv = {
-            "status": status,
-            "reason": reason,
-            "speed": base.speed,
-            "amplitude_in": base.amplitude_in,
-            "runs": [{"dt": r.dt, "state": r.heave.state, "tip_uz_amplitude": r.heave.amplitude,
-                      "twist_amplitude_deg": math.degrees(r.twist_amplitude),
-                      "growth_rate": r.heave.growth_rate if math.isfinite(r.heave.growth_rate) else None,
-                      # the size at which the growing oscillation left the model: read in the growth,
-                      # before any saturation, so comparable even where the end states differ
-                      "validity_lost_at": r.validity.lost_at,
-                      "validity_lost_tip_uz_amplitude": r.validity.lost_at_tip_uz_amplitude,
-                      "validity_lost_twist_amplitude_deg": None if r.validity.lost_at_twist_amplitude is None
-                      else math.degrees(r.validity.lost_at_twist_amplitude),
-                      "wall_time": r.history.wall_time} for r in conv_runs],
-            "relative_change_tip_uz": rel(a1, a2),
-            "relative_change_twist": rel(w1, w2),
-            # first order in dt (the coupled scheme's, FORMAL_ORDER), not verified by a third step
-            "extrapolated_tip_uz_amplitude": 2 * a2 - a1 if same else None,
-            "extrapolated_twist_amplitude_deg": math.degrees(2 * w2 - w1) if same else None,
-        }
+        conv_runs = [base]
+        for k in range(1, convergence_levels):
+            fine = run_lco(model, base.speed, dataclasses.replace(settings, dt=settings.dt / REFINEMENT_RATIO ** k),
+                           base.static,
+                           amplitude_in=base.amplitude_in)
+            if on_run is not None:
+                on_run(fine)
+            conv_runs.append(fine)
+        conv = dt_convergence_record(conv_runs)
     sustained_invalid = [r for r in records if r["direction"] == "up" and r["state"] != "decay" and not r["valid"]]
     sustained_valid = [r for r in records if r["direction"] == "up" and r["state"] != "decay" and r["valid"]]
     doc = {

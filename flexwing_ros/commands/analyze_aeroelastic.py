@@ -90,7 +90,10 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     c.add_argument("--convergence-speed", type=float, default=None,
                    help="m/s, one of the sweep's speeds, where the amplitude is recomputed at dt / 2 (default: the "
                         "lowest speed whose smallest disturbance ends on a limit cycle)")
-    c.add_argument("--no-convergence", action="store_true", help="skip the dt / 2 check")
+    c.add_argument("--convergence-levels", type=int, default=2, metavar="N",
+                   help="time steps of the convergence check: dt, dt / 2, ..., dt / 2^(N-1) (default 2; from 3 on, "
+                        "the three finest are extrapolated to dt -> 0 with their observed order)")
+    c.add_argument("--no-convergence", action="store_true", help="skip the time-step check")
     c.add_argument("--alpha-deg", type=float, default=None, help="root angle of attack, deg (default: the config's)")
     add_output_args(c)
     c.set_defaults(func=_lco)
@@ -313,7 +316,9 @@ def _lco(args: argparse.Namespace) -> int:
                          subiterations=args.subiterations, window=args.window)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    total = len(args.amplitudes) * (2 * n - 1) + (0 if args.no_convergence else 2)
+    if args.convergence_levels < 2:
+        raise UsageError(f"--convergence-levels must be >= 2 (dt and dt / 2 at least), got {args.convergence_levels}")
+    total = len(args.amplitudes) * (2 * n - 1) + (0 if args.no_convergence else args.convergence_levels)
     prog = Progress("lco", total)
     count = [0]
 
@@ -323,7 +328,8 @@ def _lco(args: argparse.Namespace) -> int:
 
     doc, sweep, conv = lco_analysis(cfg, speeds, args.amplitudes, st, model=model,
                                     convergence_speed=args.convergence_speed,
-                                    check_convergence=not args.no_convergence, on_run=on_run)
+                                    check_convergence=not args.no_convergence,
+                                    convergence_levels=args.convergence_levels, on_run=on_run)
     prog.close()
     print(f"limit cycles, {cfg.name} ({len(sweep.runs)} transients of {st.duration:g} s at dt {st.dt * 1e3:g} ms, "
           f"{doc['wall_time']:.0f} s):")
@@ -350,20 +356,27 @@ def _lco(args: argparse.Namespace) -> int:
               f"{v['smallest_invalid_twist_amplitude_deg']:.2f} deg twist (the smallest over the up sweep's "
               "transients, which grow from the equilibrium through the limits)")
     c = doc["dt_convergence"]
-    if c["status"] == "compared":
-        r1, r2 = c["runs"]
-        print(f"  dt convergence at {c['speed']:g} m/s: tip Uz amplitude {r1['tip_uz_amplitude']:.4g} m (dt "
-              f"{r1['dt'] * 1e3:g} ms), {r2['tip_uz_amplitude']:.4g} m (dt {r2['dt'] * 1e3:g} ms): "
-              f"{c['relative_change_tip_uz']:.1%} change; twist {r1['twist_amplitude_deg']:.2f} / "
-              f"{r2['twist_amplitude_deg']:.2f} deg")
+    if c["status"] == "skipped":
+        print(f"  dt convergence: skipped: {c['reason']}")
     else:
-        print(f"  dt convergence: {c['status']}: {c['reason']}")
-    if c["status"] != "skipped":
+        print(f"  dt convergence at {c['speed']:g} m/s ({c['status']}" + (f": {c['reason']}" if c["reason"] else "")
+              + "):")
         for r in c["runs"]:
-            if r["validity_lost_tip_uz_amplitude"] is not None:
-                print(f"    dt {r['dt'] * 1e3:g} ms: {r['state']}, tip Uz {r['tip_uz_amplitude']:.4g} m, twist "
-                      f"{r['twist_amplitude_deg']:.2f} deg; the model left at {r['validity_lost_at']:.2f} s, at "
-                      f"{r['validity_lost_tip_uz_amplitude']:.4g} m / {r['validity_lost_twist_amplitude_deg']:.2f} deg")
+            left = ""
+            for name, what in (("attached_flow", "attached flow"), ("fixed_wake", "the fixed wake")):
+                if r[f"{name}_lost_tip_uz_amplitude"] is not None:
+                    left += (f"; {what} left at {r[f'{name}_lost_at']:.2f} s, at "
+                             f"{r[f'{name}_lost_tip_uz_amplitude']:.4g} m / {r[f'{name}_lost_twist_amplitude_deg']:.2f} deg")
+            print(f"    dt {r['dt'] * 1e3:g} ms: {r['state']}, tip Uz {r['tip_uz_amplitude']:.4g} m, twist "
+                  f"{r['twist_amplitude_deg']:.2f} deg{left}")
+        if c["relative_change_tip_uz"] is not None:
+            print(f"    the two finest steps differ by {c['relative_change_tip_uz']:.1%} in tip Uz amplitude")
+        for key, e in c.get("richardson", {}).items():
+            if e["value"] is not None:
+                print(f"    dt -> 0, {e['what']}: {e['value']:.4g} +- {e['uncertainty']:.2g} (order "
+                      f"{e['order']:.2f}, {e['status']})")
+            else:
+                print(f"    dt -> 0, {e['what']}: {e['status']}: {e['reason']}")
     for b in doc["branches"]:
         if b["invalid_reason"] and b["state"] != "decay":
             print(f"  {b['direction']} {b['speed']:g} m/s from {b['amplitude_in']:g}: {b['invalid_reason']}",

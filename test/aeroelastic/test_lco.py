@@ -266,3 +266,61 @@ def test_a_chain_continued_from_the_equilibrium_stays_there():
     assert np.array_equal(s13.aero.wake_grid, ref.aero.wake_grid)
     off = np.abs(st.initial_state(r13.q).aero.wake_grid - ref.aero.wake_grid).max()
     assert off > 1e-3 and np.allclose(s13.kinematics.positions, WingKin.of_beam(m.beam, r13.q).positions)
+
+
+def _fake_lco_run(dt: float, state: str, amplitude: float, twist_deg: float, lost_uz: float | None):
+    from types import SimpleNamespace
+
+    limit = (None, None, None) if lost_uz is None else (1.0, lost_uz, math.radians(3.0))
+    validity = SimpleNamespace(lost_at=limit[0], lost_at_tip_uz_amplitude=lost_uz, lost_at_twist_amplitude=limit[2],
+                               limits={"attached_flow": limit, "fixed_wake": (None, None, None)})
+    heave = SimpleNamespace(state=state, amplitude=amplitude, growth_rate=0.0)
+    return SimpleNamespace(dt=dt, speed=20.0, amplitude_in=0.02, heave=heave, twist_amplitude=math.radians(twist_deg),
+                           validity=validity, history=SimpleNamespace(wall_time=1.0))
+
+
+def test_the_dt_convergence_record_extrapolates_the_three_finest_steps():
+    """Amplitudes A(dt) = A0 + a dt, the coupled scheme's first order, at dt 4, 2, 1 ms: the three
+    finest observe order 1 (exactly: the data is linear in dt) and extrapolate to A0; two
+    steps keep the old first-order estimate 2 A(dt/2) - A(dt), which is exact here too."""
+    from flexwing_ros.analysis.aeroelastic import dt_convergence_record
+
+    dts = [0.004, 0.002, 0.001, 0.0005]
+    runs = [_fake_lco_run(h, "lco", 0.05 + 10.0 * h, 12.0 + 500.0 * h, 0.015 - 1.0 * h) for h in dts]
+    rec = dt_convergence_record(runs)
+    assert rec["status"] == "compared" and rec["dt_sequence"] == dts
+    rich = rec["richardson"]
+    for key, exact in (("tip_uz_amplitude", 0.05), ("twist_amplitude_deg", 12.0),
+                       ("attached_flow_lost_tip_uz_amplitude", 0.015)):
+        assert rich[key]["status"] == "converged" and rich[key]["order"] == pytest.approx(1.0, abs=1e-9)
+        assert rich[key]["value"] == pytest.approx(exact, rel=1e-9)  # exact but for round-off
+    assert rec["extrapolated_tip_uz_amplitude"] == rich["tip_uz_amplitude"]["value"]
+    # the change between the two finest steps: 10 x 0.5e-3 of 0.06 = 8.3 %
+    assert rec["relative_change_tip_uz"] == pytest.approx(0.005 / 0.06)
+    two = dt_convergence_record(runs[:2])
+    assert "richardson" not in two and two["extrapolated_tip_uz_amplitude"] == pytest.approx(0.05)
+
+
+def test_the_dt_convergence_record_extrapolates_only_the_loss_of_validity_when_the_end_is_no_cycle():
+    """A run still growing at the end has no cycle amplitude: the end amplitudes are not
+    extrapolated; the size at which attached flow was left, read in the growth, is. A doubling
+    sequence of differences (diverging) is refused, not extrapolated."""
+    from flexwing_ros.analysis.aeroelastic import dt_convergence_record
+
+    runs = [_fake_lco_run(0.002, "lco", 0.055, 16.7, 0.0150), _fake_lco_run(0.001, "growing", 0.084, 23.3, 0.0137),
+            _fake_lco_run(0.0005, "growing", 0.09, 24.0, 0.01305)]
+    rec = dt_convergence_record(runs)
+    assert rec["status"] == "state-changed" and "dt 2 ms 'lco'" in rec["reason"]
+    rich = rec["richardson"]
+    assert rich["tip_uz_amplitude"]["value"] is None and rich["tip_uz_amplitude"]["status"] == "not-a-cycle"
+    assert rec["extrapolated_tip_uz_amplitude"] is None
+    lost = rich["attached_flow_lost_tip_uz_amplitude"]
+    assert lost["status"] == "converged" and lost["value"] == pytest.approx(0.01305 - 0.00065)
+    runs[2] = _fake_lco_run(0.0005, "growing", 0.09, 24.0, 0.0111)  # differences -1.3e-3, -2.6e-3
+    assert dt_convergence_record(runs)["richardson"]["attached_flow_lost_tip_uz_amplitude"]["status"] == "not-converging"
+
+
+def test_lco_command_rejects_fewer_than_two_convergence_levels(run_cli):
+    code, _, err = run_cli("analyze", "lco", "test/nodes/small.yaml", "--speeds", "10", "10", "--step", "1",
+                           "--convergence-levels", "1", "--duration", "3")
+    assert code == 2 and "--convergence-levels" in err
