@@ -28,13 +28,18 @@ from ..core.aeroelastic.linear_aero import FrequencyVortexLattice, LatticeSettin
 from ..core.aeroelastic.mapping import StripTransfer, transfer_loads
 from ..core.beam import BeamLoads, StrainBeam, solve_static
 from ..errors import ConfigError, ConvergenceError
-from flexwing_ros.assembly import beam_from_config, damping_matrix
+from flexwing_ros.assembly import beam_from_config, build_model, damping_matrix
 
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
 log = logging.getLogger(__name__)
 
 AERO_MODELS = ("vlm", "strip")
+#: where the modal damping of the config is built (setup_linear_flutter's ``damping_about``)
+DAMPING_ABOUT = ("undeformed", "equilibrium")
+#: the methods of ``--about each``: p-k on the frequency-domain lattice, or the eigenvalues of the
+#: time-domain coupled step linearized about the equilibrium (core.aeroelastic.step_map)
+EACH_METHODS = ("pk", "state-space")
 
 
 def station_arc_lengths(cfg: Config) -> FloatArray:
@@ -64,7 +69,6 @@ def aeroelastic_equilibrium(cfg: Config, speed: float) -> Equilibrium:
     (:meth:`AeroLoads.beam_loads`), ready for the linearization.
     """
     from ..core.aeroelastic.static import solve_static_aero
-    from flexwing_ros.assembly import build_model
 
     model = build_model(cfg)
     res = solve_static_aero(model, speed)
@@ -199,6 +203,7 @@ def setup_linear_flutter(
     equilibrium: str = "aeroelastic",
     steady_terms: bool = False,
     force_law: str = "free_stream",
+    damping_about: str = "undeformed",
 ) -> LinearFlutterSetup:
     """Build the beam, its modes about the chosen state, and the aerodynamic model of ``cfg``.
 
@@ -212,7 +217,14 @@ def setup_linear_flutter(
     ``equilibrium`` picks the static aeroelastic solver for ``about='deformed'``: "aeroelastic"
     (the project's :func:`flexwing_ros.core.aeroelastic.static.solve_static_aero`, the UVLM of
     core/aero, Aitken relaxation) or "own" (:func:`static_equilibrium` here, this module's lattice).
+
+    ``damping_about``: the state whose modes the config's modal damping is built on. "undeformed"
+    (default): the constant damping matrix of the time-domain model (``assembly.build_model``), so
+    that the eigenvalues are those of the model the time domain integrates. "equilibrium": built on
+    the modes of the state linearized about (the same about the undeformed wing).
     """
+    if damping_about not in DAMPING_ABOUT:
+        raise ValueError(f"`damping_about` must be one of {DAMPING_ABOUT}, got {damping_about!r}")
     if cfg.aero is None:
         raise ConfigError("linear flutter needs an `aero` section", "aero")
     if about not in ("undeformed", "deformed"):
@@ -235,7 +247,8 @@ def setup_linear_flutter(
         if steady_terms and aero_model == "vlm":
             loads = dead_loads(beam, q0, loads)
     s_st = station_arc_lengths(cfg)
-    model = modal_model(beam, n_modes, s_st, q0, loads, damping_matrix(cfg.wing, beam, q0))
+    model = modal_model(beam, n_modes, s_st, q0, loads,
+                        damping_matrix(cfg.wing, beam, q0 if damping_about == "equilibrium" else None))
     if aero_model == "vlm":
         on = steady_terms and about == "deformed"
         aero: FrequencyVortexLattice | StripTheory = _lattice(cfg, model.stations, on,
@@ -256,10 +269,11 @@ def run_linear_flutter(
     equilibrium: str = "aeroelastic",
     steady_terms: bool = False,
     force_law: str = "free_stream",
+    damping_about: str = "undeformed",
 ) -> tuple[LinearFlutterSetup, LinearFlutterResult]:
     """Set up (see :func:`setup_linear_flutter`) and sweep ``speeds`` by the p-k method."""
     setup = setup_linear_flutter(cfg, n_modes, about, aero_model, equilibrium_speed, equilibrium, steady_terms,
-                                 force_law)
+                                 force_law, damping_about)
     assert cfg.aero is not None
     result = linear_flutter(setup.model, setup.aero, speeds, cfg.aero.density, progress=progress)
     return setup, result
@@ -271,6 +285,10 @@ EACH_RAMP = 6
 #: relative speed tolerance of the refined crossings about each equilibrium (each evaluation is a
 #: static aeroelastic solve: 1e-3 of 18 m/s is 0.02 m/s, well inside the model's other errors)
 EACH_XTOL = 1e-3
+#: the static tolerance of the equilibria the coupled step is linearized about: 1e-11 of the
+#: strains, as tight as the static loop goes in a few more iterations; the Jacobian is that of the
+#: equilibrium to this tolerance (the central differences are symmetric about the state)
+STEP_MAP_STATIC_TOL = 1e-11
 
 
 @dataclass(frozen=True)
@@ -310,14 +328,15 @@ class EachResult:
 
 
 def roots_about_equilibrium(cfg: Config, speed: float, n_modes: int = 5, aero_model: str = "vlm",
-                            steady_terms: bool = False, force_law: str = "free_stream"):
+                            steady_terms: bool = False, force_law: str = "free_stream",
+                            damping_about: str = "undeformed"):
     """The p-k roots at ``speed`` about that speed's own static aeroelastic equilibrium, each
     carried by a short p-k ramp from its natural mode (``linear_each.Roots``), and the equilibrium."""
     from ..core.aeroelastic.linear_each import Roots
 
     assert cfg.aero is not None
     setup = setup_linear_flutter(cfg, n_modes, "deformed", aero_model, float(speed), steady_terms=steady_terms,
-                                 force_law=force_law)
+                                 force_law=force_law, damping_about=damping_about)
     ramp = np.linspace(0.25 * speed, speed, EACH_RAMP)
     res = linear_flutter(setup.model, setup.aero, ramp, cfg.aero.density)
     Phi = setup.model.shapes  # (m, n)
@@ -331,6 +350,32 @@ def roots_about_equilibrium(cfg: Config, speed: float, n_modes: int = 5, aero_mo
     return roots, setup.equilibrium
 
 
+def roots_of_step_map(cfg: Config, model, speed: float, dt: float, subiterations: int = 3,  # type: ignore[no-untyped-def]
+                      n_modes: int = 5):
+    """The roots at ``speed`` as the eigenvalues of the time-domain coupled step linearized about
+    that speed's static aeroelastic equilibrium (:class:`~flexwing_ros.core.aeroelastic.step_map.StepMap`):
+    the ``n_modes`` oscillatory eigenvalues with the largest share in the strains and their rates,
+    as ``linear_each.Roots`` (g = 2 Re(s) / Im(s), s = ln(mu) / dt), and the equilibrium."""
+    from ..core.aeroelastic import CoupledStepper, solve_static_aero
+    from ..core.aeroelastic.linear_each import Roots
+    from ..core.aeroelastic.step_map import StepMap, discrete_modes
+
+    res = solve_static_aero(model, float(speed), tol=STEP_MAP_STATIC_TOL)
+    stepper = CoupledStepper(model, float(speed), dt, subiterations=subiterations)
+    sm = StepMap(stepper, stepper.initial_state(res.q))
+    modes = discrete_modes(sm.jacobian(), sm)
+    k = min(n_modes, modes.mu.size)
+    # the structural roots, in order of frequency (the kinds then read like the p-k's modes)
+    pick = np.argsort(modes.frequency_hz[:k])
+    kinds = tuple(f"{modes.frequency_hz[:k][j]:.3g} Hz at {speed:g} m/s" for j in pick)
+    roots = Roots(float(speed), modes.damping[:k][pick], modes.frequency_hz[:k][pick], kinds, modes.shapes[:k][pick])
+    g = model.gravity if np.any(np.asarray(model.gravity) != 0) else None
+    eq = Equilibrium(q=res.q, loads=res.loads.beam_loads(g), speed=float(speed), iterations=res.iterations,
+                     residual=float(res.residuals[-1]), tip_displacement=np.asarray(res.tip_displacement, float),
+                     beam=model.beam)
+    return roots, eq
+
+
 def run_linear_flutter_each(
     cfg: Config,
     speeds: FloatArray,
@@ -340,11 +385,32 @@ def run_linear_flutter_each(
     refine: bool = True,
     steady_terms: bool = False,
     force_law: str = "free_stream",
+    damping_about: str = "undeformed",
+    method: str = "pk",
+    dt: float | None = None,
+    subiterations: int = 3,
 ) -> EachResult:
     """p-k about each speed's own static aeroelastic equilibrium, the roots tracked across speeds by
     their shapes (``linear_each.track``), and each sign change of a branch's damping refined by
     Brent's method on g(V) (a fresh equilibrium at every trial speed; the root matched to the
-    branch by MAC)."""
+    branch by MAC).
+
+    ``method="state-space"``: the roots are instead the eigenvalues of the time-domain coupled
+    step (time step ``dt``, default ``run.dt``, and ``subiterations`` predictor-corrector passes)
+    linearized about each equilibrium (:func:`roots_of_step_map`); ``n_modes`` roots are kept.
+    """
+    if method not in EACH_METHODS:
+        raise ValueError(f"`method` must be one of {EACH_METHODS}, got {method!r}")
+    if method == "state-space":
+        step = float(cfg.run.dt if dt is None else dt)
+        model = build_model(cfg)
+
+        def roots_at(v: float):  # type: ignore[no-untyped-def]
+            return roots_of_step_map(cfg, model, v, step, subiterations, n_modes)
+    else:
+        def roots_at(v: float):  # type: ignore[no-untyped-def]
+            return roots_about_equilibrium(cfg, v, n_modes, aero_model, steady_terms, force_law, damping_about)
+
     from ..core.aeroelastic.linear_each import MAC_MIN, Roots, crossings, mac, track
 
     assert cfg.aero is not None
@@ -354,7 +420,7 @@ def run_linear_flutter_each(
     m = None
     for i, v in enumerate(V):
         try:
-            roots, eq = roots_about_equilibrium(cfg, float(v), n_modes, aero_model, steady_terms, force_law)
+            roots, eq = roots_at(float(v))
         except ConvergenceError as exc:  # past divergence, or a static solve that fails
             log.warning("no static aeroelastic equilibrium at %g m/s (%s): no roots there", v, exc)
             if m is None:
@@ -383,7 +449,7 @@ def run_linear_flutter_each(
         def matched(v: float, ref: ComplexArray = ref_shape,
                     seen: dict[float, tuple[float, float, float]] = seen) -> tuple[float, float, float]:
             if v not in seen:  # brentq's answer is its last trial speed: its frequency needs no new solve
-                r, _ = roots_about_equilibrium(cfg, v, n_modes, aero_model, steady_terms, force_law)
+                r, _ = roots_at(v)
                 M = mac(ref, r.shapes)[0]
                 j = int(np.argmax(M))
                 seen[v] = (float(r.damping[j]), float(r.frequency_hz[j]), float(M[j]))

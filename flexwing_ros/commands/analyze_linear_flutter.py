@@ -45,6 +45,18 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                    help="with --steady-terms: the lattice's force law, Kutta-Joukowski in the free stream on "
                         "the spanwise segments (default) or the time-domain UVLM's Eq. 55 (induced velocities, "
                         "chordwise segments)")
+    p.add_argument("--damping-about", choices=("undeformed", "equilibrium"), default="undeformed",
+                   help="build the config's modal damping on the undeformed wing's modes (default: the constant "
+                        "damping matrix the time domain integrates) or on the modes of the state linearized about")
+    p.add_argument("--method", choices=("pk", "state-space"), default="pk",
+                   help="with --about each: p-k on the frequency-domain lattice (default), or the eigenvalues of the "
+                        "time-domain coupled step linearized about each equilibrium (the UVLM's bound and wake "
+                        "circulations as states; --dt, --subiterations)")
+    p.add_argument("--dt", type=float, default=None,
+                   help="with --method state-space: the time step, s (default: run.dt); the wake rows are speed x dt")
+    p.add_argument("--subiterations", type=int, default=3,
+                   help="with --method state-space: predictor-corrector passes per step (default 3, the strong "
+                        "coupling of analyze flutter --subiterations 3; 0 is the paper's loose coupling)")
     add_output_args(p)
     p.set_defaults(func=_run)
 
@@ -71,6 +83,19 @@ def _run(args: argparse.Namespace) -> int:
         eq_speed = cfg.tunnel.speed
     if args.force_law != "free_stream" and not args.steady_terms:
         raise UsageError("--force-law eq55 needs --steady-terms")
+    if args.method == "state-space":
+        if args.about != "each":
+            raise UsageError("--method state-space needs --about each (the time domain starts from each speed's "
+                             "own equilibrium)")
+        if args.steady_terms or args.aero != "vlm" or args.damping_about != "undeformed":
+            raise UsageError("--method state-space linearizes the time-domain model itself: --steady-terms, "
+                             "--force-law, --aero strip and --damping-about equilibrium are p-k options")
+        if args.dt is not None and not (math.isfinite(args.dt) and args.dt > 0):
+            raise UsageError(f"--dt must be a positive number, got {args.dt:g}")
+        if args.subiterations < 0:
+            raise UsageError(f"--subiterations must be >= 0, got {args.subiterations}")
+    elif args.dt is not None:
+        raise UsageError("--dt is an option of --method state-space")
     plots = plots_dir(args.plots)
     speeds = np.linspace(lo, hi, args.points)
     if args.about == "each":
@@ -80,13 +105,14 @@ def _run(args: argparse.Namespace) -> int:
     setup, result = run_linear_flutter(
         cfg, speeds, n_modes=args.modes, about=args.about, aero_model=args.aero,
         equilibrium_speed=eq_speed, progress=lambda done, total: progress.update(done),
-        steady_terms=args.steady_terms, force_law=args.force_law,
+        steady_terms=args.steady_terms, force_law=args.force_law, damping_about=args.damping_about,
     )
     progress.close()
     wall = time.perf_counter() - t0
     doc = result_json(result, setup, args.about, args.aero)
     doc["steady_terms"] = bool(args.steady_terms)
     doc["force_law"] = args.force_law
+    doc["damping_about"] = args.damping_about
     doc["wall_time_s"] = wall
     write_json(args.json, with_units(doc))
     print(f"{cfg.name}: linear flutter ({args.aero}, about {args.about}), {args.modes} modes, rho = {result.density:g} kg/m^3")
@@ -119,21 +145,32 @@ def _run_each(args: argparse.Namespace, cfg: object, speeds: np.ndarray, plots: 
 
     from flexwing_ros.analysis.linear_flutter import each_result_json, run_linear_flutter_each
 
-    progress = Progress("equilibria and p-k", speeds.size)
+    state_space = args.method == "state-space"
+    dt = (cfg.run.dt if args.dt is None else args.dt) if state_space else None  # type: ignore[attr-defined]
+    progress = Progress("equilibria and " + ("step Jacobians" if state_space else "p-k"), speeds.size)
     t0 = time.perf_counter()
     result = run_linear_flutter_each(cfg, speeds, n_modes=args.modes, aero_model=args.aero,  # type: ignore[arg-type]
                                      progress=lambda done, total: progress.update(done),
-                                     steady_terms=args.steady_terms, force_law=args.force_law)
+                                     steady_terms=args.steady_terms, force_law=args.force_law,
+                                     damping_about=args.damping_about, method=args.method, dt=dt,
+                                     subiterations=args.subiterations)
     progress.close()
     wall = time.perf_counter() - t0
     doc = each_result_json(result)
-    doc["aero_model"] = args.aero
+    doc["aero_model"] = "uvlm-step" if state_space else args.aero
+    doc["method"] = args.method
     doc["steady_terms"] = bool(args.steady_terms)
     doc["force_law"] = args.force_law
+    doc["damping_about"] = args.damping_about
+    if state_space:
+        doc["dt"] = dt
+        doc["subiterations"] = args.subiterations
     doc["wall_time_s"] = wall
     write_json(args.json, with_units(doc))
-    print(f"{cfg.name}: linear flutter ({args.aero}) about each speed's own static aeroelastic equilibrium, "  # type: ignore[attr-defined]
-          f"{args.modes} modes, {speeds.size} speeds")
+    how = (f"eigenvalues of the coupled step, dt {dt * 1e3:g} ms, {args.subiterations} sub-iterations" if state_space
+           else f"{args.aero}, {args.modes} modes")
+    print(f"{cfg.name}: linear flutter ({how}) about each speed's own static aeroelastic equilibrium, "  # type: ignore[attr-defined]
+          f"{speeds.size} speeds")
     for c in result.crossings:
         what = "onset" if c.onset else "restabilization"
         if c.speed is None:
@@ -148,7 +185,8 @@ def _run_each(args: argparse.Namespace, cfg: object, speeds: np.ndarray, plots: 
         if br.lost_at():
             print(f"  note: branch {br.index + 1}'s shape could not be followed at "
                   f"{', '.join(f'{v:g}' for v in br.lost_at())} m/s (no crossing is read there)")
-    print(f"  damping g = 2 Re(s)/Im(s) (p-k); wall time {wall:.1f} s")
+    print(f"  damping g = 2 Re(s)/Im(s)" + (", s = ln(mu) / dt" if state_space else " (p-k)")
+          + f"; wall time {wall:.1f} s")
     if plots is not None:
         fl = result.flutter
         view = SimpleNamespace(

@@ -87,3 +87,30 @@ def test_a_duplicated_root_loses_the_branch_and_leaves_a_bracket():
     assert torsion.mac[1] == 0.0 and torsion.lost_at() == [21.0]
     (c,) = [c for c in crossings(track(roots)) if c.branch == 1]
     assert (c.onset, c.low, c.high, c.tracked) == (False, 20.0, 22.0, False)
+
+
+def test_the_eigenvalue_analyses_damp_with_the_time_domain_models_matrix():
+    """The time domain integrates one constant damping matrix, the config's modal damping on the
+    undeformed wing's modes (assembly.build_model). About a deformed equilibrium the p-k model's
+    modal damping is that matrix projected on the equilibrium's modes (default), or, with
+    damping_about="equilibrium", one built on those modes: M(q) changes with the deflection, so the
+    two differ, and only the first is the linearization of the model the time domain runs."""
+    from flexwing_ros.analysis.linear_flutter import setup_linear_flutter
+    from flexwing_ros.assembly import build_model, damping_matrix
+    from flexwing_ros.config import load_config
+
+    cfg = load_config(ROOT / "config" / "meng2021.yaml")
+    C = build_model(cfg).damping
+    same = setup_linear_flutter(cfg, 5, "deformed", equilibrium_speed=18.0)
+    Phi = same.model.shapes
+    # exact but for round-off: the same matrix and the same congruence
+    assert np.allclose(same.model.damping, Phi @ C @ Phi.T, rtol=1e-12, atol=1e-12 * np.abs(same.model.damping).max())
+    own = setup_linear_flutter(cfg, 5, "deformed", equilibrium_speed=18.0, damping_about="equilibrium")
+    C_q = damping_matrix(cfg.wing, own.beam, own.equilibrium.q)
+    assert np.allclose(own.model.damping, Phi @ C_q @ Phi.T, rtol=1e-12, atol=1e-12 * np.abs(own.model.damping).max())
+    # the bent wing's M(q) moves the modes the damping is built on: its modal damping differs
+    # by several per cent (the eigenvalue onset of meng2021 by 0.37 m/s, docs/linear_flutter.md)
+    d_same, d_own = np.diag(same.model.damping), np.diag(own.model.damping)
+    assert np.max(np.abs(d_own - d_same) / d_same) > 0.02
+    with pytest.raises(ValueError, match="damping_about"):
+        setup_linear_flutter(cfg, 5, "deformed", equilibrium_speed=18.0, damping_about="deflected")

@@ -1,0 +1,109 @@
+"""The time-domain coupled step as a discrete-time linear system (core/aeroelastic/step_map.py).
+
+Three checks: the wind-off map is the Newmark rule's exact amplification of every structural mode
+(a closed form); the linearized map propagates a small disturbance as the nonlinear step does (every
+state the step reads is in the packed vector); and its least stable eigenvalue is the growth rate
+and frequency a flutter probe of the time domain measures.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg
+from wings import tunnel_wing
+
+from flexwing_ros.core.aeroelastic import CoupledStepper, solve_static_aero
+from flexwing_ros.core.aeroelastic.flutter import FlutterSettings, probe_from_static
+from flexwing_ros.core.aeroelastic.step_map import StepMap, discrete_modes, pack, unpack
+
+
+def test_wind_off_the_map_is_the_trapezoidal_amplification_of_every_structural_mode():
+    """Average-acceleration Newmark on M qdd + C qd + K q = 0 is the trapezoidal rule on its first-
+    order form: each continuous eigenvalue s maps to mu = (1 + s dt / 2) / (1 - s dt / 2) exactly.
+    At a vanishing air density (1e-9 kg/m^3: the loads are 1e-9 of the tunnel's) about the
+    undeformed wing, the beam block of J carries exactly these; the accelerations' own n roots are
+    0 (they are algebraic), and the UVLM's bound and wake block adds its own, inside the circle.
+    Tolerance 1e-6: J is known to ~1e-7 relative (step_map.NEWTON_TOL / RELATIVE_STEP) and the
+    loads' feedback is 1e-9."""
+    m = tunnel_wing(elements=4, panels=2, alpha_deg=0.0, density=1e-9, wake_chords=2.0, damping_ratio=0.02)
+    dt = 0.004
+    st = CoupledStepper(m, 10.0, dt)
+    sm = StepMap(st, st.initial_state(np.zeros(m.beam.n_dof)))
+    mu = np.linalg.eigvals(sm.jacobian())
+    beam = m.beam
+    n = beam.n_dof
+    M, K, C = beam.mass_matrix(np.zeros(n)), beam.stiffness, m.damping
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, K), -np.linalg.solve(M, C)]])
+    s = scipy.linalg.eigvals(A)
+    cayley = (1 + s * dt / 2) / (1 - s * dt / 2)
+    gaps = [float(np.min(np.abs(mu - c))) for c in cayley]
+    assert max(gaps) < 1e-6, max(gaps)
+    # the low modes are resolved (|mu| = exp(-zeta w dt) to O(dt^2)): the test is not about mu = -1 alone
+    low = np.sort(np.abs(s.imag))[0]
+    assert low * dt < 0.2
+
+
+@pytest.fixture(scope="module")
+def loaded_map():
+    """The coarse tunnel wing at 14 m/s with gravity, about its static aeroelastic equilibrium."""
+    m = tunnel_wing(elements=4, panels=2, gravity=True, wake_chords=3.0, damping_ratio=0.01)
+    r = solve_static_aero(m, 14.0, tol=1e-11)
+    st = CoupledStepper(m, 14.0, 0.004, subiterations=1)
+    sm = StepMap(st, st.initial_state(r.q))
+    return m, r, sm, sm.jacobian()
+
+
+def test_the_linearized_step_propagates_a_small_disturbance_as_the_step_does(loaded_map):
+    """40 steps of x_(k+1) = F(x_k) from the equilibrium plus a disturbance of 1e-5 of each block's
+    size in every state (strains, rates, loads, circulations) against J^k dx. The difference is the
+    quadratic part, O(1e-5) of the response, and the fixed point's own drift (static tolerance
+    1e-11); 1e-3 of the largest response leaves a factor 100 above that and fails at once if a
+    state the step reads were missing from the packed vector (its disturbance would then not be
+    carried: an O(1) error)."""
+    _, _, sm, J = loaded_map
+    rng = np.random.default_rng(0)
+    dz = 1e-5 * rng.standard_normal(sm.layout.size)  # in scaled units
+    x_ref, x = sm.x0.copy(), sm.x0 + dz * sm.scales
+    z = dz.copy()
+    worst = 0.0
+    biggest = 0.0
+    for _ in range(40):
+        x_ref, x = sm(x_ref), sm(x)
+        z = J @ z
+        nonlinear = (x - x_ref) / sm.scales
+        worst = max(worst, float(np.max(np.abs(nonlinear - z))))
+        biggest = max(biggest, float(np.max(np.abs(z))))
+    assert biggest > 1e-6  # the disturbance is carried, not damped out in a step
+    assert worst < 1e-3 * biggest, (worst, biggest)
+
+
+def test_pack_and_unpack_are_inverse(loaded_map):
+    _, _, sm, _ = loaded_map
+    x = sm.x0 + np.arange(sm.layout.size) * 1e-9
+    assert np.array_equal(pack(unpack(x, sm.base)), x)
+
+
+def test_the_least_stable_eigenvalue_is_the_growth_rate_a_flutter_probe_measures():
+    """Just above the coarse wing's flutter onset (between 16 and 18 m/s at dt 4 ms), at 18 m/s, the
+    time domain's probe (2 s from the equilibrium, the bending disturbance) fits the growth rate and
+    frequency of its signals (0.595 1/s, 8.47 Hz); the least stable oscillatory eigenvalue of the
+    step's Jacobian is that mode's exp((sigma + i w) dt) (0.589 1/s, 8.48 Hz). The probe's fit over a
+    finite record, with the other modes' decaying remainder in it, is good to a few per cent of
+    sigma: 5 % for the rate, 1 % for the frequency. (At 20 m/s, where two modes 0.06 Hz apart
+    beat, the fit is off by a quarter: the eigenvalues are the sharper tool there.)"""
+    m = tunnel_wing(elements=4, panels=2, gravity=True, wake_chords=3.0, damping_ratio=0.01)
+    v, dt = 18.0, 0.004
+    r = solve_static_aero(m, v, tol=1e-11)
+    probe = probe_from_static(m, v, FlutterSettings(duration=2.0, dt=dt, subiterations=1), r)
+    st = CoupledStepper(m, v, dt, subiterations=1)
+    sm = StepMap(st, st.initial_state(r.q))
+    modes = discrete_modes(sm.jacobian(), sm)
+    structural = modes.participation > 1e-3 * modes.participation.max()
+    i = np.flatnonzero(structural)[np.argmax(modes.growth_rate[structural])]
+    assert probe.probe.growth_rate > 0.3  # flutter, clearly: the comparison is about an unstable mode
+    assert modes.growth_rate[i] == pytest.approx(probe.probe.growth_rate, rel=0.05)
+    assert modes.frequency_hz[i] == pytest.approx(probe.probe.frequency_hz, rel=0.01)
+    assert abs(modes.mu[i]) == pytest.approx(math.exp(modes.growth_rate[i] * dt), rel=1e-12)
