@@ -23,6 +23,8 @@ CASES = {
     "flutter-linear": ["flutter-linear", SMALL, "--speeds", "10", "12", "--points", "2", "--modes", "2"],
     "flutter-linear-each": ["flutter-linear", SMALL, "--speeds", "10", "12", "--points", "2", "--modes", "2",
                             "--about", "each"],
+    "flutter-linear-state-space": ["flutter-linear", SMALL, "--speeds", "10", "12", "--points", "2", "--modes", "2",
+                                   "--about", "each", "--method", "state-space", "--dt", "0.004"],
     "lco": ["lco", SMALL, "--speeds", "10", "11", "--step", "1", "--amplitudes", "0.02", "--duration", "0.3",
             "--window", "0.1", "--convergence-speed", "10"],
     "gust": ["gust", "SINUSOIDAL", "--speed", "14", "--frequencies", "50", "--duration", "0.04"],

@@ -566,3 +566,55 @@ __all__ = [
     "static_equilibrium",
     "steady_nodal_loads",
 ]
+
+
+#: relative speed tolerance of :func:`state_space_boundary` (the boundary under dt refinement moves
+#: by 0.05-0.2 m/s per halving: 1e-5 of 18 m/s, 2e-4 m/s, keeps the observed order clean)
+STATE_SPACE_XTOL = 1e-5
+
+
+def least_stable_root(cfg: Config, model, speed: float, dt: float, subiterations: int = 3) -> tuple[float, float]:  # type: ignore[no-untyped-def]
+    """(growth rate 1/s, frequency Hz) of the least stable structural eigenvalue of the coupled step
+    linearized about the static equilibrium at ``speed``: the mode a time-domain probe sees grow
+    first. Structural: a share in the strains and rates above 1e-3 of the largest share (the
+    UVLM's own roots have none to round-off)."""
+    from ..core.aeroelastic import CoupledStepper, solve_static_aero
+    from ..core.aeroelastic.step_map import StepMap, discrete_modes
+
+    res = solve_static_aero(model, float(speed), tol=STEP_MAP_STATIC_TOL)
+    stepper = CoupledStepper(model, float(speed), dt, subiterations=subiterations)
+    sm = StepMap(stepper, stepper.initial_state(res.q))
+    modes = discrete_modes(sm.jacobian(), sm)
+    structural = np.flatnonzero(modes.participation > 1e-3 * modes.participation.max())
+    i = structural[int(np.argmax(modes.growth_rate[structural]))]
+    return float(modes.growth_rate[i]), float(modes.frequency_hz[i])
+
+
+def state_space_boundary(cfg: Config, low: float, high: float, dt: float, subiterations: int = 3,
+                         progress: Callable[[float, float], None] | None = None) -> dict[str, object]:
+    """The speed in [low, high] where the least stable structural eigenvalue of the linearized
+    coupled step (:func:`least_stable_root`) reaches the unit circle, by Brent's method to
+    :data:`STATE_SPACE_XTOL`: the time domain's flutter boundary at this dt without a transient
+    or a fit. ``{"speed", "frequency_hz", "dt", "subiterations", "evaluations"}``; speed None
+    (with ``reason``) when [low, high] does not bracket a sign change."""
+    model = build_model(cfg)
+    seen: dict[float, tuple[float, float]] = {}
+
+    def rate(v: float) -> float:
+        if v not in seen:
+            seen[v] = least_stable_root(cfg, model, v, dt, subiterations)
+            if progress is not None:
+                progress(v, seen[v][0])
+        return seen[v][0]
+
+    out: dict[str, object] = {"dt": dt, "subiterations": subiterations, "bracket": [low, high]}
+    a, b = rate(low), rate(high)
+    if not (a < 0 < b):
+        out.update(speed=None, frequency_hz=None, evaluations=len(seen),
+                   reason=f"the least stable growth rate is {a:+.3g} 1/s at {low:g} m/s and {b:+.3g} at {high:g}: "
+                          "no onset bracketed")
+        return out
+    v = float(scipy.optimize.brentq(rate, low, high, xtol=STATE_SPACE_XTOL * low))
+    out.update(speed=v, frequency_hz=seen[v][1] if v in seen else least_stable_root(cfg, model, v, dt, subiterations)[1],
+               evaluations=len(seen))
+    return out

@@ -279,6 +279,38 @@ def linear_each_stage(cfg: Config, s: CampaignSettings) -> dict[str, Any]:
     return {**doc, "command": f"flexwing analyze flutter-linear CONFIG --speeds {lo:g} {hi:g} --points {n} --about each"}
 
 
+#: the brackets of the state-space boundary at dt = 4, 2, 1 ms (each holds its step's onset: the
+#: time domain's 18.19, 18.00, 17.90 m/s) and the analysis's sub-iterations (the strong coupling's)
+STATE_SPACE_BRACKETS = ((0.004, 18.0, 18.4), (0.002, 17.9, 18.2), (0.001, 17.8, 18.05))
+
+
+def state_space_stage(cfg: Config, s: CampaignSettings) -> dict[str, Any]:
+    """The flutter boundary as the eigenvalues of the linearized coupled step, under dt refinement,
+    and its Richardson limit (the same refinement as the strongly coupled time domain's)."""
+    from flexwing_ros.analysis.aeroelastic import FORMAL_ORDER, REFINEMENT_RATIO
+    from flexwing_ros.analysis.linear_flutter import state_space_boundary
+    from flexwing_ros.core.richardson import richardson
+
+    rows = []
+    for dt, lo, hi in STATE_SPACE_BRACKETS[:2] if s.quick else STATE_SPACE_BRACKETS:
+        t0 = time.perf_counter()
+        row = state_space_boundary(cfg, lo, hi, dt, subiterations=3)
+        row["wall_time"] = time.perf_counter() - t0
+        log.info("state space, dt = %g ms: %s m/s %s Hz", dt * 1e3, row["speed"], row["frequency_hz"])
+        rows.append(row)
+    out: dict[str, Any] = {"rows": rows, "subiterations": 3,
+                           "command": "flexwing analyze flutter-linear CONFIG --about each --method state-space "
+                                      "--dt DT --speeds LO HI"}
+    if len(rows) == 3:
+        for key in ("speed", "frequency_hz"):
+            e = richardson([r[key] for r in rows], ratio=REFINEMENT_RATIO, formal_order=FORMAL_ORDER)
+            out[f"converged_{key}"] = e.value
+            out[f"{key}_uncertainty"] = e.uncertainty
+            out[f"{key}_order"] = e.order
+            out[f"{key}_status"] = e.status
+    return out
+
+
 def _campaign(name: str) -> Path:
     """Run (or resume) config/campaigns/<name>.yaml into campaigns/<name> with the command line
     (a subprocess: the campaign's case runner belongs to the commands layer); returns its directory."""
@@ -444,6 +476,17 @@ def _headline_section(d: dict[str, dict[str, Any]]) -> list[str]:
         lines.append(f"- Cross-check by eigenvalues about each speed's own equilibrium (`{each.get('command', 'analyze flutter-linear --about each')}`): "
                      f"onset {each['flutter_speed']:.2f} m/s at {each['flutter_frequency_hz']:.2f} Hz"
                      + (f", restabilization between {rs[0]:g} and {rs[1]:g} m/s" if rs else "") + " (docs/linear_flutter.md).")
+    ss = d.get("flutter_state_space") or {}
+    if ss.get("converged_speed") is not None:
+        rows = ss["rows"]
+        lines.append("- **The boundary is the linear instability of the time-domain model:** the eigenvalues of its "
+                     "coupled step, linearized about each speed's equilibrium (the UVLM's bound and wake circulations "
+                     f"as states; `{ss['command']}`), reach the unit circle at "
+                     + ", ".join(f"{r['speed']:.3f}" for r in rows) + " m/s at dt = "
+                     + ", ".join(f"{r['dt'] * 1e3:g}" for r in rows) + " ms, the time-domain searches' speeds to "
+                     f"0.02 m/s, with the limit {ss['converged_speed']:.2f} +- {ss['speed_uncertainty']:.2f} m/s at "
+                     f"{ss['converged_frequency_hz']:.2f} Hz (observed order {ss['speed_order']:.2f}; no transient, "
+                     "no fit: docs/linear_flutter.md).")
     lt = d.get("linear_targets") or {}
     if "cells" in lt:
         lines.append(f"- The paper's linear flutter speed and frequency cannot both be met by a defensible reconstruction "
@@ -693,6 +736,7 @@ def run_campaign(cfg: Config, out: Path, s: CampaignSettings, reuse: bool) -> di
     d["convergence"] = {"rows": conv["rows"] + strong["rows"]}
     d["gust"], _ = _stage("gust", data, reuse, lambda: gust_stage(cfg, s, fig))
     d["flutter_linear_each"], _ = _stage("flutter_linear_each", data, reuse, lambda: linear_each_stage(cfg, s))
+    d["flutter_state_space"], _ = _stage("flutter_state_space", data, reuse, lambda: state_space_stage(cfg, s))
     td = list(d["flutter"]["probes"])
     upper = data / "flutter_upper_branch.json"
     if upper.exists():  # the probes of the search that bracketed from both ends (14-30 m/s)

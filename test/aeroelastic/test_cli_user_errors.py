@@ -27,6 +27,16 @@ CONFIG = Path(__file__).resolve().parents[2] / "config" / "meng2021.yaml"
      "--equilibrium-speed must be a positive number"),
     (["flutter-linear", CONFIG, "--speeds", "16", "24", "--about", "each", "--force-law", "eq55"],
      "--force-law eq55 needs --steady-terms"),
+    (["flutter-linear", CONFIG, "--speeds", "16", "24", "--method", "state-space"],
+     "--method state-space needs --about each"),
+    (["flutter-linear", CONFIG, "--speeds", "16", "24", "--about", "each", "--method", "state-space",
+      "--steady-terms"], "are p-k options"),
+    (["flutter-linear", CONFIG, "--speeds", "16", "24", "--about", "each", "--dt", "0.001"],
+     "--dt is an option of --method state-space"),
+    (["flutter-linear", CONFIG, "--speeds", "16", "24", "--about", "each", "--method", "state-space", "--dt", "-1"],
+     "--dt must be a positive number"),
+    (["lco", CONFIG, "--speeds", "17", "21", "--step", "1", "--convergence-levels", "1"],
+     "--convergence-levels must be >= 2"),
 ])
 def test_bad_arguments_exit_2_with_one_line(run_cli, args, message):
     code, _, err = run_cli("analyze", *args)

@@ -319,8 +319,3 @@ def test_the_dt_convergence_record_extrapolates_only_the_loss_of_validity_when_t
     runs[2] = _fake_lco_run(0.0005, "growing", 0.09, 24.0, 0.0111)  # differences -1.3e-3, -2.6e-3
     assert dt_convergence_record(runs)["richardson"]["attached_flow_lost_tip_uz_amplitude"]["status"] == "not-converging"
 
-
-def test_lco_command_rejects_fewer_than_two_convergence_levels(run_cli):
-    code, _, err = run_cli("analyze", "lco", "test/nodes/small.yaml", "--speeds", "10", "10", "--step", "1",
-                           "--convergence-levels", "1", "--duration", "3")
-    assert code == 2 and "--convergence-levels" in err
