@@ -353,24 +353,33 @@ def roots_about_equilibrium(cfg: Config, speed: float, n_modes: int = 5, aero_mo
 def roots_of_step_map(cfg: Config, model, speed: float, dt: float, subiterations: int = 3,  # type: ignore[no-untyped-def]
                       n_modes: int = 5):
     """The roots at ``speed`` as the eigenvalues of the time-domain coupled step linearized about
-    that speed's static aeroelastic equilibrium (:class:`~flexwing_ros.core.aeroelastic.step_map.StepMap`):
-    the ``n_modes`` oscillatory eigenvalues with the largest share in the strains and their rates,
-    as ``linear_each.Roots`` (g = 2 Re(s) / Im(s), s = ln(mu) / dt), and the equilibrium."""
+    that speed's static aeroelastic equilibrium (:class:`~flexwing_ros.core.aeroelastic.step_map.StepMap`),
+    as ``linear_each.Roots`` (g = 2 Re(s) / Im(s), s = ln(mu) / dt), and the equilibrium.
+
+    The step has a root for every structural mode and many for the UVLM's circulations; the
+    ``n_modes`` kept are those that continue the equilibrium's first natural modes (the beam's
+    tangent there under its loads, as the p-k model's basis): the one-to-one assignment of the
+    structural roots (a share in the strains and rates above 1e-3 of the largest) to the natural
+    modes that maximizes the summed MAC of their strain shapes. Each root is labelled with its
+    natural mode's kind."""
     from ..core.aeroelastic import CoupledStepper, solve_static_aero
-    from ..core.aeroelastic.linear_each import Roots
+    from ..core.aeroelastic.linear_each import Roots, mac
     from ..core.aeroelastic.step_map import StepMap, discrete_modes
+    from ..core.beam import modal_analysis
 
     res = solve_static_aero(model, float(speed), tol=STEP_MAP_STATIC_TOL)
     stepper = CoupledStepper(model, float(speed), dt, subiterations=subiterations)
     sm = StepMap(stepper, stepper.initial_state(res.q))
     modes = discrete_modes(sm.jacobian(), sm)
-    k = min(n_modes, modes.mu.size)
-    # the structural roots, in order of frequency (the kinds then read like the p-k's modes)
-    pick = np.argsort(modes.frequency_hz[:k])
-    kinds = tuple(f"{modes.frequency_hz[:k][j]:.3g} Hz at {speed:g} m/s" for j in pick)
-    roots = Roots(float(speed), modes.damping[:k][pick], modes.frequency_hz[:k][pick], kinds, modes.shapes[:k][pick])
     g = model.gravity if np.any(np.asarray(model.gravity) != 0) else None
-    eq = Equilibrium(q=res.q, loads=res.loads.beam_loads(g), speed=float(speed), iterations=res.iterations,
+    loads = res.loads.beam_loads(g)
+    natural = modal_analysis(model.beam, res.q, loads, n_modes=n_modes)
+    structural = np.flatnonzero(modes.participation > 1e-3 * modes.participation.max())
+    rows, cols = scipy.optimize.linear_sum_assignment(-mac(natural.shapes, modes.shapes[structural]))
+    pick = structural[cols[np.argsort(rows)]]
+    roots = Roots(float(speed), modes.damping[pick], modes.frequency_hz[pick], tuple(natural.kinds[:pick.size]),
+                  modes.shapes[pick])
+    eq = Equilibrium(q=res.q, loads=loads, speed=float(speed), iterations=res.iterations,
                      residual=float(res.residuals[-1]), tip_displacement=np.asarray(res.tip_displacement, float),
                      beam=model.beam)
     return roots, eq

@@ -279,14 +279,16 @@ def linear_each_stage(cfg: Config, s: CampaignSettings) -> dict[str, Any]:
     return {**doc, "command": f"flexwing analyze flutter-linear CONFIG --speeds {lo:g} {hi:g} --points {n} --about each"}
 
 
-#: the brackets of the state-space boundary at dt = 4, 2, 1 ms (each holds its step's onset: the
-#: time domain's 18.19, 18.00, 17.90 m/s) and the analysis's sub-iterations (the strong coupling's)
-STATE_SPACE_BRACKETS = ((0.004, 18.0, 18.4), (0.002, 17.9, 18.2), (0.001, 17.8, 18.05))
+#: the brackets of the state-space boundary at dt = 4, 2, 1, 0.5 ms (each holds its step's onset:
+#: the time domain's 18.19, 18.00, 17.90 m/s, then about half the last difference lower); the
+#: Richardson limit is taken on the three finest (0.5 ms: 4,000 states, ~1.5 min per speed)
+STATE_SPACE_BRACKETS = ((0.004, 18.0, 18.4), (0.002, 17.9, 18.2), (0.001, 17.8, 18.05), (0.0005, 17.8, 17.9))
 
 
 def state_space_stage(cfg: Config, s: CampaignSettings) -> dict[str, Any]:
-    """The flutter boundary as the eigenvalues of the linearized coupled step, under dt refinement,
-    and its Richardson limit (the same refinement as the strongly coupled time domain's)."""
+    """The flutter boundary as the eigenvalues of the linearized coupled step, under dt refinement
+    (the strongly coupled time domain's steps and one finer), and the Richardson limit of the three
+    finest."""
     from flexwing_ros.analysis.aeroelastic import FORMAL_ORDER, REFINEMENT_RATIO
     from flexwing_ros.analysis.linear_flutter import state_space_boundary
     from flexwing_ros.core.richardson import richardson
@@ -301,9 +303,9 @@ def state_space_stage(cfg: Config, s: CampaignSettings) -> dict[str, Any]:
     out: dict[str, Any] = {"rows": rows, "subiterations": 3,
                            "command": "flexwing analyze flutter-linear CONFIG --about each --method state-space "
                                       "--dt DT --speeds LO HI"}
-    if len(rows) == 3:
+    if len(rows) >= 3:
         for key in ("speed", "frequency_hz"):
-            e = richardson([r[key] for r in rows], ratio=REFINEMENT_RATIO, formal_order=FORMAL_ORDER)
+            e = richardson([r[key] for r in rows[-3:]], ratio=REFINEMENT_RATIO, formal_order=FORMAL_ORDER)
             out[f"converged_{key}"] = e.value
             out[f"{key}_uncertainty"] = e.uncertainty
             out[f"{key}_order"] = e.order
@@ -475,7 +477,10 @@ def _headline_section(d: dict[str, dict[str, Any]]) -> list[str]:
         rs = each.get("restabilization_bracket")
         lines.append(f"- Cross-check by eigenvalues about each speed's own equilibrium (`{each.get('command', 'analyze flutter-linear --about each')}`): "
                      f"onset {each['flutter_speed']:.2f} m/s at {each['flutter_frequency_hz']:.2f} Hz"
-                     + (f", restabilization between {rs[0]:g} and {rs[1]:g} m/s" if rs else "") + " (docs/linear_flutter.md).")
+                     + (f", restabilization at {each['restabilization_speed']:.2f} m/s"
+                        if each.get("restabilization_speed") is not None else
+                        f", restabilization between {rs[0]:g} and {rs[1]:g} m/s" if rs else "")
+                     + "; p-k with the damping matrix the time domain integrates (docs/linear_flutter.md).")
     ss = d.get("flutter_state_space") or {}
     if ss.get("converged_speed") is not None:
         rows = ss["rows"]
@@ -483,10 +488,10 @@ def _headline_section(d: dict[str, dict[str, Any]]) -> list[str]:
                      "coupled step, linearized about each speed's equilibrium (the UVLM's bound and wake circulations "
                      f"as states; `{ss['command']}`), reach the unit circle at "
                      + ", ".join(f"{r['speed']:.3f}" for r in rows) + " m/s at dt = "
-                     + ", ".join(f"{r['dt'] * 1e3:g}" for r in rows) + " ms, the time-domain searches' speeds to "
-                     f"0.02 m/s, with the limit {ss['converged_speed']:.2f} +- {ss['speed_uncertainty']:.2f} m/s at "
-                     f"{ss['converged_frequency_hz']:.2f} Hz (observed order {ss['speed_order']:.2f}; no transient, "
-                     "no fit: docs/linear_flutter.md).")
+                     + ", ".join(f"{r['dt'] * 1e3:g}" for r in rows) + " ms (the time-domain searches' speeds to "
+                     f"0.02 m/s at the steps both ran), with the limit of the three finest {ss['converged_speed']:.2f} "
+                     f"+- {ss['speed_uncertainty']:.2f} m/s at {ss['converged_frequency_hz']:.2f} Hz (observed order "
+                     f"{ss['speed_order']:.2f}; no transient, no fit: docs/linear_flutter.md).")
     lt = d.get("linear_targets") or {}
     if "cells" in lt:
         lines.append(f"- The paper's linear flutter speed and frequency cannot both be met by a defensible reconstruction "

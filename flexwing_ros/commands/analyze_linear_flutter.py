@@ -194,12 +194,13 @@ def _run_each(args: argparse.Namespace, cfg: object, speeds: np.ndarray, plots: 
                                       frequency_hz=b.frequency_hz) for b in result.branches],
             flutter=None if fl is None or fl.speed is None else SimpleNamespace(speed=fl.speed,
                                                                                  frequency_hz=fl.frequency_hz))
-        _plot(view, plots, f"{cfg.name}, about each equilibrium")  # type: ignore[attr-defined]
+        _plot(view, plots, f"{cfg.name}, about each equilibrium",  # type: ignore[attr-defined]
+              f"coupled step, dt {dt * 1e3:g} ms" if state_space else "p-k")
         print(f"  figures in {plots}", file=sys.stderr)
     return 0
 
 
-def _plot(result: object, out: Path, name: str) -> None:
+def _plot(result: object, out: Path, name: str, method: str = "p-k") -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -222,7 +223,8 @@ def _plot(result: object, out: Path, name: str) -> None:
     ax_f.set_ylabel("frequency (Hz)")
     ax_f.set_xlabel("speed (m/s)")
     ax_g.legend(fontsize=7)
-    ax_g.set_title(f"{name}: V-g and V-f (p-k)")
+    title = f"{name}: V-g and V-f ({method})"
+    ax_g.set_title(title, fontsize=10 if len(title) < 64 else 8)
     fig.tight_layout()
     fig.savefig(out / "flutter_linear_vg_vf.png", dpi=120)
     plt.close(fig)
