@@ -313,6 +313,23 @@ def state_space_stage(cfg: Config, s: CampaignSettings) -> dict[str, Any]:
     return out
 
 
+#: the speeds of the state-space sweep about each equilibrium (at run.dt, 2 ms: ~2.5 min)
+STATE_SPACE_EACH_SPEEDS = (16.0, 24.0, 9)
+
+
+def state_space_each_stage(cfg: Config, s: CampaignSettings) -> dict[str, Any]:
+    """The coupled step's eigenvalues about each speed's equilibrium at run.dt, tracked across speeds
+    (analyze flutter-linear --about each --method state-space)."""
+    from flexwing_ros.analysis.linear_flutter import each_result_json, run_linear_flutter_each
+
+    lo, hi, n = STATE_SPACE_EACH_SPEEDS
+    doc = each_result_json(run_linear_flutter_each(cfg, np.linspace(lo, hi, 3 if s.quick else n),
+                                                   method="state-space", dt=cfg.run.dt, subiterations=3))
+    return {**doc, "dt": cfg.run.dt, "subiterations": 3,
+            "command": f"flexwing analyze flutter-linear CONFIG --speeds {lo:g} {hi:g} --points {n} --about each "
+                       "--method state-space"}
+
+
 def _campaign(name: str) -> Path:
     """Run (or resume) config/campaigns/<name>.yaml into campaigns/<name> with the command line
     (a subprocess: the campaign's case runner belongs to the commands layer); returns its directory."""
@@ -357,9 +374,11 @@ def linear_targets_stage(s: CampaignSettings, fig: Path) -> dict[str, Any]:
     return {"cells": cells, **lt.verdict(cells), "campaign": "config/campaigns/linear-targets.yaml"}
 
 
-def plot_each_beside_time_domain(each: dict[str, Any], probes: list[dict[str, Any]], path: Path) -> Path:
+def plot_each_beside_time_domain(each: dict[str, Any], probes: list[dict[str, Any]], path: Path,
+                                 state_space: dict[str, Any] | None = None) -> Path:
     """The V-g and V-f branches about each equilibrium beside the time-domain probes (their growth
-    rate sigma as damping g = 2 sigma / omega, the p-k convention), onset and restabilization marked."""
+    rate sigma as damping g = 2 sigma / omega, the p-k convention), onset and restabilization marked;
+    with ``state_space`` (an ``--about each --method state-space`` document), its flutter branch too."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -374,6 +393,12 @@ def plot_each_beside_time_domain(each: dict[str, Any], probes: list[dict[str, An
         label = f"p-k branch {br['mode'] + 1} ({br['kind']} at {v[0]:g} m/s)"
         ax_g.plot(np.where(keep, v, np.nan), np.where(keep, g, np.nan), ".-", label=label)
         ax_f.plot(np.where(keep, v, np.nan), np.where(keep, np.array(br["frequency_hz"], float), np.nan), ".-")
+    if state_space and state_space.get("flutter_branch") is not None:
+        br = state_space["branches"][state_space["flutter_branch"]]
+        g = np.array([np.nan if x is None else x for x in br["damping"]], float)
+        label = f"coupled step's eigenvalues, dt = {state_space['dt'] * 1e3:g} ms ({br['kind']} branch)"
+        ax_g.plot(br["speed"], g, "kx--", lw=0.9, ms=6, label=label)
+        ax_f.plot(br["speed"], np.array(br["frequency_hz"], float), "kx--", lw=0.9, ms=6)
     td = sorted((p for p in probes if p.get("frequency_hz")), key=lambda p: p["speed"])
     v_td = [p["speed"] for p in td]
     ax_g.plot(v_td, [2 * p["growth_rate"] / (2 * np.pi * p["frequency_hz"]) for p in td], "ks", ms=5,
@@ -391,7 +416,8 @@ def plot_each_beside_time_domain(each: dict[str, Any], probes: list[dict[str, An
     ax_f.set_ylabel("frequency (Hz)")
     ax_f.set_xlabel("speed (m/s)")
     ax_g.legend(fontsize=7, loc="lower left")
-    ax_g.set_title("Flutter about each speed's own equilibrium: p-k branches and time-domain probes", fontsize=9)
+    ax_g.set_title("Flutter about each speed's own equilibrium: p-k branches, the coupled step's eigenvalues and "
+                   "time-domain probes", fontsize=8)
     return save_figure(fig, path)
 
 
@@ -500,9 +526,16 @@ def _headline_section(d: dict[str, dict[str, Any]]) -> list[str]:
     if "flutter_speed" in outs:
         lines += ["", "![the boundary over the estimated inputs](figures/flutter_uq.png)"]
     if each.get("branches"):
+        sse = d.get("flutter_state_space_each") or {}
+        ss_text = ""
+        if sse.get("flutter_speed") is not None:
+            ss_text = (f" The coupled step's eigenvalues at dt = {sse['dt'] * 1e3:g} ms (crosses) put the onset at "
+                       f"{sse['flutter_speed']:.2f} m/s" + (f" and the restabilization at {sse['restabilization_speed']:.2f} m/s"
+                                                          if sse.get("restabilization_speed") is not None else "")
+                       + ": the time domain's own boundary and hump at that step.")
         lines += ["", "The eigenvalues about each equilibrium beside the time-domain probes (their growth rate as "
                   "g = 2 sigma / omega): the probes lie on the tracked torsion branch through the onset, the "
-                  "hump and its fall back through zero.", "",
+                  "hump and its fall back through zero." + ss_text, "",
                   "![p-k about each equilibrium and the time-domain probes](figures/flutter_linear_each.png)"]
     return lines + [""]
 
@@ -742,11 +775,14 @@ def run_campaign(cfg: Config, out: Path, s: CampaignSettings, reuse: bool) -> di
     d["gust"], _ = _stage("gust", data, reuse, lambda: gust_stage(cfg, s, fig))
     d["flutter_linear_each"], _ = _stage("flutter_linear_each", data, reuse, lambda: linear_each_stage(cfg, s))
     d["flutter_state_space"], _ = _stage("flutter_state_space", data, reuse, lambda: state_space_stage(cfg, s))
+    d["flutter_state_space_each"], _ = _stage("flutter_state_space_each", data, reuse,
+                                              lambda: state_space_each_stage(cfg, s))
     td = list(d["flutter"]["probes"])
     upper = data / "flutter_upper_branch.json"
     if upper.exists():  # the probes of the search that bracketed from both ends (14-30 m/s)
         td += json.loads(upper.read_text())["probes"]
-    plot_each_beside_time_domain(d["flutter_linear_each"], td, fig / "flutter_linear_each.png")
+    plot_each_beside_time_domain(d["flutter_linear_each"], td, fig / "flutter_linear_each.png",
+                                 d["flutter_state_space_each"])
     d["flutter_uq"], _ = _stage("flutter_uq", data, reuse, lambda: uq_stage(s, fig))
     d["linear_targets"], _ = _stage("linear_targets", data, reuse, lambda: linear_targets_stage(s, fig))
     return d

@@ -8,11 +8,10 @@ and frequency a flutter probe of the time domain measures.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 import scipy.linalg
+import scipy.optimize
 from wings import tunnel_wing
 
 from flexwing_ros.core.aeroelastic import CoupledStepper, solve_static_aero
@@ -39,8 +38,13 @@ def test_wind_off_the_map_is_the_trapezoidal_amplification_of_every_structural_m
     A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, K), -np.linalg.solve(M, C)]])
     s = scipy.linalg.eigvals(A)
     cayley = (1 + s * dt / 2) / (1 - s * dt / 2)
-    gaps = [float(np.min(np.abs(mu - c))) for c in cayley]
-    assert max(gaps) < 1e-6, max(gaps)
+    # one eigenvalue of J for each of the 2n Cayley values (a one-to-one match: the stiff modes all
+    # sit near -1, and a nearest-value check would let one root of J stand for several)
+    rows, cols = scipy.optimize.linear_sum_assignment(np.abs(cayley[:, None] - mu[None, :]))
+    gaps = np.abs(cayley[rows] - mu[cols])
+    assert rows.size == 2 * n and gaps.max() < 1e-6, gaps.max()
+    # the accelerations' n roots: 0 but for J's noise (they are algebraic)
+    assert np.sum(np.abs(mu) < 1e-5) >= n
     # the low modes are resolved (|mu| = exp(-zeta w dt) to O(dt^2)): the test is not about mu = -1 alone
     low = np.sort(np.abs(s.imag))[0]
     assert low * dt < 0.2
@@ -48,32 +52,41 @@ def test_wind_off_the_map_is_the_trapezoidal_amplification_of_every_structural_m
 
 @pytest.fixture(scope="module")
 def loaded_map():
-    """The coarse tunnel wing at 14 m/s with gravity, about its static aeroelastic equilibrium."""
+    """The coarse tunnel wing at 14 m/s with gravity, about its static aeroelastic equilibrium, in
+    the paper's loose coupling: the held loads then drive the whole structural step (a corrector
+    pass would replace them), so every block of the state acts at full strength."""
     m = tunnel_wing(elements=4, panels=2, gravity=True, wake_chords=3.0, damping_ratio=0.01)
     r = solve_static_aero(m, 14.0, tol=1e-11)
-    st = CoupledStepper(m, 14.0, 0.004, subiterations=1)
+    st = CoupledStepper(m, 14.0, 0.004, subiterations=0)
     sm = StepMap(st, st.initial_state(r.q))
     return m, r, sm, sm.jacobian()
 
 
 def test_the_linearized_step_propagates_a_small_disturbance_as_the_step_does(loaded_map):
-    """40 steps of x_(k+1) = F(x_k) from the equilibrium plus a disturbance of 1e-5 of each block's
-    size in every state (strains, rates, loads, circulations) against J^k dx. The difference is the
-    quadratic part, O(1e-5) of the response, and the fixed point's own drift (static tolerance
-    1e-11); 1e-3 of the largest response leaves a factor 100 above that and fails at once if a
-    state the step reads were missing from the packed vector (its disturbance would then not be
-    carried: an O(1) error)."""
-    _, _, sm, J = loaded_map
+    """40 steps of the coupled stepper on its own states (CoupledState in, CoupledState out: the
+    step reads what it reads, not what the packed vector holds) from the equilibrium plus a
+    disturbance of 1e-5 of each block's size in every packed state (strains, rates, loads,
+    circulations), against J^k dx. The difference is the quadratic part, O(1e-5) of the response,
+    and the fixed point's own drift (static tolerance 1e-11); 1e-3 of the largest response leaves a
+    factor 100 above that. A state the step reads but the vector lacks carries the base state's
+    value through the linearization and the disturbed one through the steps: with the loads
+    dropped from the vector this fails at once (the loose coupling's held loads drive the step).
+    The circulations of t - dt act only through the dGamma/dt term, weakly at these reduced
+    frequencies: dropping them stays under this bound, and the probe comparison below catches it
+    (the growth rate moves by more than its 5 %)."""
+    m, _, sm, J = loaded_map
+    stepper = CoupledStepper(m, 14.0, 0.004, subiterations=0)
+    stepper.structure.integrator.tol = sm.stepper.structure.integrator.tol
     rng = np.random.default_rng(0)
     dz = 1e-5 * rng.standard_normal(sm.layout.size)  # in scaled units
-    x_ref, x = sm.x0.copy(), sm.x0 + dz * sm.scales
+    ref, state = sm.base, unpack(sm.x0 + dz * sm.scales, sm.base)
     z = dz.copy()
     worst = 0.0
     biggest = 0.0
     for _ in range(40):
-        x_ref, x = sm(x_ref), sm(x)
+        ref, state = stepper.step(ref).state, stepper.step(state).state
         z = J @ z
-        nonlinear = (x - x_ref) / sm.scales
+        nonlinear = (pack(state) - pack(ref)) / sm.scales
         worst = max(worst, float(np.max(np.abs(nonlinear - z))))
         biggest = max(biggest, float(np.max(np.abs(z))))
     assert biggest > 1e-6  # the disturbance is carried, not damped out in a step
@@ -106,4 +119,3 @@ def test_the_least_stable_eigenvalue_is_the_growth_rate_a_flutter_probe_measures
     assert probe.probe.growth_rate > 0.3  # flutter, clearly: the comparison is about an unstable mode
     assert modes.growth_rate[i] == pytest.approx(probe.probe.growth_rate, rel=0.05)
     assert modes.frequency_hz[i] == pytest.approx(probe.probe.frequency_hz, rel=0.01)
-    assert abs(modes.mu[i]) == pytest.approx(math.exp(modes.growth_rate[i] * dt), rel=1e-12)

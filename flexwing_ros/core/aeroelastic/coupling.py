@@ -203,10 +203,15 @@ class StructurePart:
             below the loose coupling's O(dt) splitting error, and reachable with the frozen
             iteration matrix when the follower aerodynamic loads are large (1e-10 is not, always).
         max_iterations: Newton iterations per step.
+
+    Attributes:
+        max_retries: how many times a failed step is retried as two half steps (2; 0 makes a
+            failure raise at once, for callers that need the one-step map itself).
     """
 
     def __init__(self, beam: StrainBeam, damping: Array | None = None, gravity: Array | None = None,
                  alpha: float = 0.0, tol: float = 1e-8, max_iterations: int = 40) -> None:
+        self.max_retries = 2
         self.beam = beam
         self.gravity = None if gravity is None else np.asarray(gravity, float)
         self.integrator = NewmarkIntegrator(beam, damping=damping, alpha=alpha, tol=tol, max_iterations=max_iterations)
@@ -238,7 +243,7 @@ class StructurePart:
         try:
             return self.integrator.step(state, dt, bl)
         except ConvergenceError:
-            if _depth >= 2:
+            if _depth >= self.max_retries:
                 raise
             log.debug("Newmark step at t = %.6g s failed; retrying as two half steps", state.t)
             a = self.step(state, loads, 0.5 * dt, _depth=_depth + 1)

@@ -14,14 +14,20 @@ and no fit of a transient: the boundary at a time step is where the least stable
 The state vector x packs, in this order: the strains q, rates qd and accelerations qdd; the
 aerodynamic loads the next structural step holds, as follower forces and moments (each node's
 own frame: that is all the structural step uses of them); the bound circulations at t and at
-t - dt; the wake circulations. The accelerations and the loads are algebraic (F recomputes them
-from the rest), so they add eigenvalues at 0 only: the nonzero eigenvalues are the scheme's.
+t - dt; the wake circulations. F is the step itself, so the eigenvalues of J are the scheme's.
+Some states are algebraic and add roots at 0 only: the accelerations (Newmark reads q, qd, qdd
+in n combinations of the 3n) and the bound circulations at t (solved afresh from the wing and
+the wake). The loads are not: they hold the coupling's one-step lag (all of it in the loose
+scheme, what the passes leave in the strong one) and, through the second-order dGamma/dt, the
+circulations of t - dt.
 
 J is assembled column by column by central differences of F (F itself, not a model of it), in
 scaled coordinates (every block scaled by its size at the equilibrium), with the structural
-Newton iteration run to :data:`NEWTON_TOL` (its default 1e-8 would be the difference's noise)
-and a fixed number of predictor-corrector passes (``subiteration_tol`` 0: the early stop of a
-pass whose change is below a tolerance would make F depend on the perturbation's size).
+Newton iteration run to :data:`NEWTON_TOL` (its default 1e-8 would be the difference's noise),
+no retry of a failed structural step as half steps (that would silently make F another
+integrator for some columns: a failure raises instead), and a fixed number of predictor-corrector
+passes (``subiteration_tol`` 0: the early stop of a pass whose change is below a tolerance would
+make F depend on the perturbation's size).
 
 Pure numerics: the stepper is built by the caller.
 """
@@ -51,8 +57,12 @@ NEWTON_TOL = 1e-13
 #: the nonlinear terms (1e-12), the noise NEWTON_TOL / step (1e-7).
 RELATIVE_STEP = 1e-6
 #: The frequency (Hz) that sets the scale of rates and accelerations from that of the strains
-#: (qd ~ 2 pi f q): only the conditioning of the differences depends on it, not J's eigenvalues.
+#: (qd ~ 2 pi f q): J's eigenvalues do not depend on it (a diagonal similarity), the conditioning
+#: of the differences and the eigenvectors' scaled shares (``participation``) do.
 SCALE_FREQUENCY_HZ = 5.0
+#: |mu| below this is an algebraic state's root at 0 seen through J's ~1e-7 noise (a physical
+#: root there would decay by 1e8 in one step: a growth rate below -4,600 1/s at dt = 4 ms)
+ZERO_ROOT = 1e-5
 
 
 @dataclass(frozen=True)
@@ -150,8 +160,9 @@ class StepMap:
     """The coupled step about a fixed point, as F(x) on packed state vectors.
 
     Args:
-        stepper: the coupled stepper (its dt, speed, sub-iterations and structural tolerance are
-            those of the map; the tolerance is tightened to :data:`NEWTON_TOL` and the passes fixed).
+        stepper: the coupled stepper (its dt, speed and sub-iterations are those of the map). The
+            map takes it over: its Newton tolerance becomes :data:`NEWTON_TOL`, its passes are
+            fixed and its failed steps are no longer retried (module doc); do not step it elsewhere.
         base: the state to linearize about (a fixed point of the step: a static equilibrium with
             its steady wake, ``stepper.initial_state(q)``).
     """
@@ -160,6 +171,8 @@ class StepMap:
         self.stepper = stepper
         stepper.subiteration_tol = 0.0
         stepper.structure.integrator.tol = NEWTON_TOL
+        stepper.structure.integrator.max_subdivisions = 0
+        stepper.structure.max_retries = 0
         self.base = base
         self.layout = layout_of(base)
         self.x0 = pack(base)
@@ -228,7 +241,8 @@ def discrete_modes(J: Array, step_map: StepMap, *, min_frequency_hz: float = 0.0
     lay = step_map.layout
     b = lay.blocks
     mu, V = np.linalg.eig(J)
-    nonzero = np.abs(mu) > 0  # the algebraic states' roots are 0 (to round-off): no growth rate
+    # the algebraic states' roots are 0 but for the differences' noise (1e-12..1e-6): no growth rate
+    nonzero = np.abs(mu) > ZERO_ROOT
     mu, V = mu[nonzero].astype(complex), V[:, nonzero]
     s = np.log(mu) / dt
     f = s.imag / (2 * math.pi)
