@@ -517,7 +517,10 @@ def _headline_section(d: dict[str, dict[str, Any]]) -> list[str]:
                      + ", ".join(f"{r['dt'] * 1e3:g}" for r in rows) + " ms (the time-domain searches' speeds to "
                      f"0.02 m/s at the steps both ran), with the limit of the three finest {ss['converged_speed']:.2f} "
                      f"+- {ss['speed_uncertainty']:.2f} m/s at {ss['converged_frequency_hz']:.2f} Hz (observed order "
-                     f"{ss['speed_order']:.2f}; no transient, no fit: docs/linear_flutter.md).")
+                     f"{ss['speed_order']:.2f}"
+                     + ("; not within 10 % of the formal 1, so extrapolated with order 1 and Roache's factor 3"
+                        if ss.get("speed_status") == "order-mismatch" else "")
+                     + "; no transient, no fit: docs/linear_flutter.md).")
     lt = d.get("linear_targets") or {}
     if "cells" in lt:
         lines.append(f"- The paper's linear flutter speed and frequency cannot both be met by a defensible reconstruction "
