@@ -361,10 +361,9 @@ def roots_of_step_map(cfg: Config, model, speed: float, dt: float, subiterations
     tangent there under its loads, as the p-k model's basis): the one-to-one assignment of the
     structural roots (a share in the strains and rates above 1e-3 of the largest) to the natural
     modes that maximizes the summed MAC of their strain shapes. Each root is labelled with its
-    natural mode's kind; a natural mode whose best match has a MAC below ``MAC_MIN`` has no root
-    here (NaN: the tracking counts it as lost)."""
+    natural mode's kind."""
     from ..core.aeroelastic import CoupledStepper, solve_static_aero
-    from ..core.aeroelastic.linear_each import MAC_MIN, Roots, mac
+    from ..core.aeroelastic.linear_each import Roots, mac
     from ..core.aeroelastic.step_map import StepMap, discrete_modes
     from ..core.beam import modal_analysis
 
@@ -381,12 +380,14 @@ def roots_of_step_map(cfg: Config, model, speed: float, dt: float, subiterations
     m, n = natural.shapes.shape
     damping, freq = np.full(m, np.nan), np.full(m, np.nan)
     shapes = np.zeros((m, n), complex)
+    # The best one-to-one match is kept whatever its MAC: past the onset the flutter root mixes
+    # torsion with flap bending (on meng2021 at 19 m/s its MAC with the natural torsion mode is
+    # 0.18, the next best far lower), and the tracking across speeds, by the MAC of the roots'
+    # own shapes, judges the match. A natural mode left without a root (fewer structural roots
+    # than modes) is NaN: the tracking counts it as lost.
     for r, c in zip(rows, cols):
-        # a natural mode without a root of its shape among the step's (above the step's frequency
-        # range, or fewer structural roots than modes) is left without a root here: NaN, lost
-        if M[r, c] >= MAC_MIN:
-            j = structural[c]
-            damping[r], freq[r], shapes[r] = modes.damping[j], modes.frequency_hz[j], modes.shapes[j]
+        j = structural[c]
+        damping[r], freq[r], shapes[r] = modes.damping[j], modes.frequency_hz[j], modes.shapes[j]
     roots = Roots(float(speed), damping, freq, tuple(natural.kinds), shapes)
     eq = Equilibrium(q=res.q, loads=loads, speed=float(speed), iterations=res.iterations,
                      residual=float(res.residuals[-1]), tip_displacement=np.asarray(res.tip_displacement, float),

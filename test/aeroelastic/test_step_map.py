@@ -8,6 +8,8 @@ and frequency a flutter probe of the time domain measures.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import scipy.linalg
@@ -119,3 +121,24 @@ def test_the_least_stable_eigenvalue_is_the_growth_rate_a_flutter_probe_measures
     assert probe.probe.growth_rate > 0.3  # flutter, clearly: the comparison is about an unstable mode
     assert modes.growth_rate[i] == pytest.approx(probe.probe.growth_rate, rel=0.05)
     assert modes.frequency_hz[i] == pytest.approx(probe.probe.frequency_hz, rel=0.01)
+
+
+def test_the_state_space_sweep_finds_the_onset_of_the_linearized_step():
+    """analyze flutter-linear --about each --method state-space on the small test wing (dt 4 ms,
+    one corrector pass): every branch is followed across 15-21 m/s (MAC of adjacent shapes >= 0.5),
+    the torsion branch goes unstable between 17 and 18 m/s and back between 20 and 21, and its
+    refined onset is the one Brent's method finds on the least stable root directly
+    (state_space_boundary, to 1e-5): the sweep refines to EACH_XTOL, 1e-3 of the speed."""
+    from flexwing_ros.analysis.linear_flutter import EACH_XTOL, run_linear_flutter_each, state_space_boundary
+    from flexwing_ros.config import load_config
+
+    cfg = load_config(Path(__file__).resolve().parents[2] / "test" / "nodes" / "small.yaml")
+    res = run_linear_flutter_each(cfg, np.arange(15.0, 21.5, 1.0), method="state-space", dt=0.004, subiterations=1)
+    assert all(not br.lost_at() for br in res.branches)
+    fl, rs = res.flutter, res.restabilization
+    assert fl is not None and fl.kind == "torsion" and fl.bracket == (17.0, 18.0)
+    assert rs is not None and rs.bracket == (20.0, 21.0)
+    direct = state_space_boundary(cfg, 17.0, 18.0, 0.004, subiterations=1)
+    assert fl.speed == pytest.approx(direct["speed"], abs=EACH_XTOL * 17.0)
+    # the frequency moves ~0.3 Hz per m/s along the branch: 0.017 m/s apart is 0.005 Hz, 0.06 %
+    assert fl.frequency_hz == pytest.approx(direct["frequency_hz"], rel=1e-3)
