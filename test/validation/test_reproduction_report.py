@@ -28,7 +28,7 @@ def _committed_stages() -> dict[str, dict]:  # type: ignore[type-arg]
     # re-derived from the probes, as run_campaign does (the tracked crossing)
     d["linear_flutter"] = {**d["linear_flutter"], **reproduction.linear_crossing(d["linear_flutter"]["probes"])}
     d["convergence"] = {"rows": load("flutter_convergence")["rows"] + load("flutter_convergence_strong")["rows"]}
-    for k in ("flutter_linear_each", "flutter_uq", "linear_targets"):
+    for k in ("flutter_linear_each", "flutter_state_space", "flutter_state_space_each", "flutter_uq", "linear_targets"):
         d[k] = load(k)
     return d
 
