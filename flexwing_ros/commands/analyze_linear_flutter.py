@@ -54,7 +54,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                         "circulations as states; --dt, --subiterations)")
     p.add_argument("--dt", type=float, default=None,
                    help="with --method state-space: the time step, s (default: run.dt); the wake rows are speed x dt")
-    p.add_argument("--subiterations", type=int, default=3,
+    p.add_argument("--subiterations", type=int, default=None,
                    help="with --method state-space: predictor-corrector passes per step (default 3, the strong "
                         "coupling of analyze flutter --subiterations 3; 0 is the paper's loose coupling)")
     add_output_args(p)
@@ -92,10 +92,12 @@ def _run(args: argparse.Namespace) -> int:
                              "--force-law, --aero strip and --damping-about equilibrium are p-k options")
         if args.dt is not None and not (math.isfinite(args.dt) and args.dt > 0):
             raise UsageError(f"--dt must be a positive number, got {args.dt:g}")
+        if args.subiterations is None:
+            args.subiterations = 3
         if args.subiterations < 0:
             raise UsageError(f"--subiterations must be >= 0, got {args.subiterations}")
-    elif args.dt is not None:
-        raise UsageError("--dt is an option of --method state-space")
+    elif args.dt is not None or args.subiterations is not None:
+        raise UsageError("--dt and --subiterations are options of --method state-space")
     plots = plots_dir(args.plots)
     speeds = np.linspace(lo, hi, args.points)
     if args.about == "each":
@@ -153,7 +155,7 @@ def _run_each(args: argparse.Namespace, cfg: object, speeds: np.ndarray, plots: 
                                      progress=lambda done, total: progress.update(done),
                                      steady_terms=args.steady_terms, force_law=args.force_law,
                                      damping_about=args.damping_about, method=args.method, dt=dt,
-                                     subiterations=args.subiterations)
+                                     subiterations=args.subiterations if state_space else 3)
     progress.close()
     wall = time.perf_counter() - t0
     doc = each_result_json(result)
