@@ -432,9 +432,11 @@ def dt_convergence_record(runs: Sequence[LCORun]) -> dict[str, Any]:
     ``status``: ``compared`` when every run ends on a limit cycle, ``not-a-cycle`` when they all end
     alike otherwise (the amplitudes are then a transient's), ``state-changed`` when the time step
     decides the end state. ``relative_change_*`` compare the two finest runs. With three runs or
-    more, ``richardson`` extrapolates the three finest (first order, the coupled scheme's
-    :data:`FORMAL_ORDER`) for each amplitude: the end amplitudes only when ``compared``, the size at
-    which attached flow was left always (it is read during the growth)."""
+    more, the three finest are extrapolated (Richardson, first order: the coupled scheme's
+    :data:`FORMAL_ORDER`) for each amplitude A of :data:`_LCO_CONVERGED_KEYS`: the end amplitudes
+    only when ``compared``, the size at which attached flow was left always (it is read during
+    the growth); keys ``extrapolated_A``, ``A_uncertainty``, ``A_order``, ``A_status``,
+    ``A_reason``."""
     def rel(a: float | None, b: float | None) -> float | None:
         if a is None or b is None:
             return None
@@ -483,18 +485,23 @@ def dt_convergence_record(runs: Sequence[LCORun]) -> dict[str, Any]:
         out["extrapolated_twist_amplitude_deg"] = (2 * finest["twist_amplitude_deg"] - fine["twist_amplitude_deg"]
                                                    if same else None)
         return out
-    rich: dict[str, Any] = {}
+    # flat keys, one set per amplitude (the units map gives each key one unit: a record per
+    # amplitude would put an order and an amplitude under one key)
     for key, what in _LCO_CONVERGED_KEYS:
         if key in ("tip_uz_amplitude", "twist_amplitude_deg") and not same:
-            rich[key] = {"what": what, "value": None, "status": "not-a-cycle",
-                         "reason": "the runs do not all end on a limit cycle: no end amplitude to converge"}
-            continue
-        e = richardson([r[key] for r in recs[-3:]], ratio=REFINEMENT_RATIO, formal_order=FORMAL_ORDER)
-        rich[key] = {"what": what, "value": e.value, "order": e.order, "uncertainty": e.uncertainty,
-                     "safety_factor": e.safety_factor, "status": e.status, "reason": e.reason}
-    out["richardson"] = rich
-    out["extrapolated_tip_uz_amplitude"] = rich["tip_uz_amplitude"]["value"]
-    out["extrapolated_twist_amplitude_deg"] = rich["twist_amplitude_deg"]["value"]
+            e = None
+            status, reason = "not-a-cycle", "the runs do not all end on a limit cycle: no end amplitude to converge"
+        elif all(r[key] is None for r in recs[-3:]):
+            e = None
+            status, reason = "missing", "no run passed the attached-flow limit"
+        else:
+            e = richardson([r[key] for r in recs[-3:]], ratio=REFINEMENT_RATIO, formal_order=FORMAL_ORDER)
+            status, reason = e.status, e.reason
+        out[f"extrapolated_{key}"] = None if e is None else e.value
+        out[f"{key}_uncertainty"] = None if e is None else e.uncertainty
+        out[f"{key}_order"] = None if e is None else e.order
+        out[f"{key}_status"] = status
+        out[f"{key}_reason"] = f"{what}: {reason}"
     return out
 
 

@@ -371,12 +371,14 @@ def _lco(args: argparse.Namespace) -> int:
                   f"{r['twist_amplitude_deg']:.2f} deg{left}")
         if c["relative_change_tip_uz"] is not None:
             print(f"    the two finest steps differ by {c['relative_change_tip_uz']:.1%} in tip Uz amplitude")
-        for key, e in c.get("richardson", {}).items():
-            if e["value"] is not None:
-                print(f"    dt -> 0, {e['what']}: {e['value']:.4g} +- {e['uncertainty']:.2g} (order "
-                      f"{e['order']:.2f}, {e['status']})")
-            else:
-                print(f"    dt -> 0, {e['what']}: {e['status']}: {e['reason']}")
+        if len(c["runs"]) >= 3:
+            for key in ("tip_uz_amplitude", "twist_amplitude_deg", "attached_flow_lost_tip_uz_amplitude",
+                        "attached_flow_lost_twist_amplitude_deg"):
+                if c[f"extrapolated_{key}"] is not None:
+                    print(f"    dt -> 0, {key}: {c[f'extrapolated_{key}']:.4g} +- {c[f'{key}_uncertainty']:.2g} (order "
+                          f"{c[f'{key}_order']:.2f}, {c[f'{key}_status']})")
+                else:
+                    print(f"    dt -> 0, {c[f'{key}_reason']} ({c[f'{key}_status']})")
     for b in doc["branches"]:
         if b["invalid_reason"] and b["state"] != "decay":
             print(f"  {b['direction']} {b['speed']:g} m/s from {b['amplitude_in']:g}: {b['invalid_reason']}",

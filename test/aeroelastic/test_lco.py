@@ -289,16 +289,18 @@ def test_the_dt_convergence_record_extrapolates_the_three_finest_steps():
     runs = [_fake_lco_run(h, "lco", 0.05 + 10.0 * h, 12.0 + 500.0 * h, 0.015 - 1.0 * h) for h in dts]
     rec = dt_convergence_record(runs)
     assert rec["status"] == "compared" and rec["dt_sequence"] == dts
-    rich = rec["richardson"]
     for key, exact in (("tip_uz_amplitude", 0.05), ("twist_amplitude_deg", 12.0),
                        ("attached_flow_lost_tip_uz_amplitude", 0.015)):
-        assert rich[key]["status"] == "converged" and rich[key]["order"] == pytest.approx(1.0, abs=1e-9)
-        assert rich[key]["value"] == pytest.approx(exact, rel=1e-9)  # exact but for round-off
-    assert rec["extrapolated_tip_uz_amplitude"] == rich["tip_uz_amplitude"]["value"]
+        assert rec[f"{key}_status"] == "converged" and rec[f"{key}_order"] == pytest.approx(1.0, abs=1e-9)
+        assert rec[f"extrapolated_{key}"] == pytest.approx(exact, rel=1e-9)  # exact but for round-off
+    # every number the record holds has a unit in the JSON's units map
+    from flexwing_ros.commands.units import KEY_UNITS, numeric_keys
+
+    assert not numeric_keys(rec, set()) - set(KEY_UNITS)
     # the change between the two finest steps: 10 x 0.5e-3 of 0.06 = 8.3 %
     assert rec["relative_change_tip_uz"] == pytest.approx(0.005 / 0.06)
     two = dt_convergence_record(runs[:2])
-    assert "richardson" not in two and two["extrapolated_tip_uz_amplitude"] == pytest.approx(0.05)
+    assert "tip_uz_amplitude_order" not in two and two["extrapolated_tip_uz_amplitude"] == pytest.approx(0.05)
 
 
 def test_the_dt_convergence_record_extrapolates_only_the_loss_of_validity_when_the_end_is_no_cycle():
@@ -311,11 +313,9 @@ def test_the_dt_convergence_record_extrapolates_only_the_loss_of_validity_when_t
             _fake_lco_run(0.0005, "growing", 0.09, 24.0, 0.01305)]
     rec = dt_convergence_record(runs)
     assert rec["status"] == "state-changed" and "dt 2 ms 'lco'" in rec["reason"]
-    rich = rec["richardson"]
-    assert rich["tip_uz_amplitude"]["value"] is None and rich["tip_uz_amplitude"]["status"] == "not-a-cycle"
-    assert rec["extrapolated_tip_uz_amplitude"] is None
-    lost = rich["attached_flow_lost_tip_uz_amplitude"]
-    assert lost["status"] == "converged" and lost["value"] == pytest.approx(0.01305 - 0.00065)
+    assert rec["extrapolated_tip_uz_amplitude"] is None and rec["tip_uz_amplitude_status"] == "not-a-cycle"
+    assert rec["attached_flow_lost_tip_uz_amplitude_status"] == "converged"
+    assert rec["extrapolated_attached_flow_lost_tip_uz_amplitude"] == pytest.approx(0.01305 - 0.00065)
     runs[2] = _fake_lco_run(0.0005, "growing", 0.09, 24.0, 0.0111)  # differences -1.3e-3, -2.6e-3
-    assert dt_convergence_record(runs)["richardson"]["attached_flow_lost_tip_uz_amplitude"]["status"] == "not-converging"
+    assert dt_convergence_record(runs)["attached_flow_lost_tip_uz_amplitude_status"] == "not-converging"
 
