@@ -52,3 +52,60 @@ def surge_stations(alpha: float) -> StationModes:
     d = np.zeros((1, K, 3))
     d[0, :, 1] = 1.0
     return StationModes(pos, rot, d, np.zeros((1, K, 3)))
+
+
+#: the nose-up pitch axis (frame B's -X, the elastic axis at the quarter chord through the origin)
+PITCH_AXIS = np.array([-1.0, 0.0, 0.0])
+
+
+def time_domain_harmonic_pitch(M: int, k: float, alpha: float, substeps: int = 1, x0: float = 1e-3) -> np.ndarray:
+    """Complex (lift, nose-up moment about the elastic axis) per unit pitch amplitude from the
+    core's UVLM: the wing at mean incidence ``alpha`` pitching rigidly about its elastic axis,
+    exactly (the grid of incidence alpha + x0 sin(omega t), its analytic velocity), with
+    dt = one panel / V / ``substeps``, fitted as :func:`time_domain_harmonic_force`. The moment
+    is taken about the axis at the moving geometry, so its derivative holds the turning of the
+    arms of the steady forces, ``e . sum (e x r_i) x f0_i``: the structure's dead-load part, which
+    the lattice's fixed-shape generalized force leaves out. It is removed here, with the steady
+    loads of the time-domain force law (the lattice's eq55 steady forces, the core's to 1e-15)."""
+    from flexwing_ros.core.aero import UnsteadyVLM, UVLMConfig, rectangular_grid
+    from flexwing_ros.core.aeroelastic.linear_aero import FrequencyVortexLattice, LatticeSettings
+
+    V, b = 1.0, 0.5 * CHORD
+    w, dt = k * V / b, CHORD / M / V / substeps
+    g0 = rectangular_grid(SPAN, CHORD, M, N, elastic_axis=0.25, alpha=alpha)
+    solver = UnsteadyVLM(UVLMConfig(density=2.0, mirror_root=True, core_radius=0.0, wake_length_chords=20))
+    state = solver.initialize(g0, np.array([0.0, V, 0.0]), dt=dt, steady=True)
+    n = int(8 * 2 * np.pi / w / dt)
+    t = dt * np.arange(1, n + 1)
+    out = np.empty((n, 2))
+    for i, tn in enumerate(t):
+        a, ad = x0 * np.sin(w * tn), x0 * w * np.cos(w * tn)
+        g = rectangular_grid(SPAN, CHORD, M, N, elastic_axis=0.25, alpha=alpha + a)
+        gv = np.zeros_like(g)
+        gv[..., 1], gv[..., 2] = ad * g[..., 2], -ad * g[..., 1]  # e x r, nose-up rate ad
+        step = solver.step(state, g, grid_velocity=gv, dt=dt)
+        state = step.state
+        out[i] = step.result.force[2], step.result.moment @ PITCH_AXIS
+    last = t > t[-1] - 4 * np.pi / w
+    A = np.stack([np.sin(w * t[last]), np.cos(w * t[last]), np.ones(last.sum())], axis=1)
+    a, c, _ = np.linalg.lstsq(A, out[last], rcond=None)[0]
+    res = (a + 1j * c) / x0
+    settings = LatticeSettings(chordwise_panels=M, wake_length_chords=20, wake_panels_per_chord=M, wake_growth=1.0)
+    vlm = FrequencyVortexLattice(pitch_plunge_stations(alpha), CHORD, 0.25, settings, steady_terms=True, force_law="eq55")
+    f_lead, p_lead, f_chord, p_chord = vlm.eq55_steady_forces(V, 2.0)
+    turning = PITCH_AXIS @ (np.cross(np.cross(PITCH_AXIS, p_lead), f_lead).sum(axis=(0, 1))
+                            + np.cross(np.cross(PITCH_AXIS, p_chord), f_chord).sum(axis=(0, 1)))
+    res[1] -= turning
+    return res
+
+
+def pitch_plunge_stations(alpha: float) -> StationModes:
+    """The wing's stations at nose-up incidence ``alpha`` with two modes: rigid plunge (+Z) and
+    rigid nose-up pitch about the elastic axis (rotation vector -X)."""
+    K = N + 1
+    st = surge_stations(alpha)
+    d = np.zeros((2, K, 3))
+    rv = np.zeros((2, K, 3))
+    d[0, :, 2] = 1.0
+    rv[1, :, 0] = -1.0
+    return StationModes(st.positions, st.rotations, d, rv)

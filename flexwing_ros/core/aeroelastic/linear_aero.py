@@ -184,6 +184,12 @@ class LatticeSettings:
             symmetric full wing, or a half model on a wall).
         cutoff: vortex core radius as a fraction of the chord (the Biot-Savart cut-off of
             :mod:`flexwing_ros.core.aero.biot_savart`; no collocation point comes near it).
+        wake_delay: convection delay of each wake ring's strength. "step" (default): the delay of
+            the ring's downstream edge, the exact image of the discrete-time UVLM with rings one
+            time step long at dt = panel / V (which lags the continuous wake by half a ring, a
+            phase of k / M in the first rings: its first-order error in dt). "centroid": the delay
+            of the ring's middle, the continuous-time limit (dt -> 0) of that UVLM (each vortex line
+            then carries the vorticity shed around it, a midpoint rule). Q(0) is the same.
     """
 
     chordwise_panels: int = 8
@@ -192,8 +198,11 @@ class LatticeSettings:
     wake_growth: float = 1.1
     mirror_root: bool = True
     cutoff: float = 1e-6
+    wake_delay: str = "step"
 
     def __post_init__(self) -> None:
+        if self.wake_delay not in ("step", "centroid"):
+            raise ValueError(f"`wake_delay` must be 'step' or 'centroid', got {self.wake_delay!r}")
         if self.chordwise_panels < 1 or self.wake_length_chords <= 0:
             raise ValueError("need chordwise_panels >= 1 and wake_length_chords > 0")
         if self.wake_panels_per_chord < 1 or self.wake_growth < 1.0:
@@ -331,8 +340,10 @@ class FrequencyVortexLattice:
         B = grid_ring_normalwash(self.collocation, self.normals, rows, cut, mirror)  # (P, nw, S)
         self._A = A
         self._B = np.ascontiguousarray(B.transpose(1, 0, 2))  # (nw, P, S)
-        # Convection delay of each wake ring, in units of b / V (so its phase is exp(-p tau)).
-        self._tau = edges[1:] / self.semi_chord
+        # Convection delay of each wake ring, in units of b / V (so its phase is exp(-p tau)): of
+        # its downstream edge (the discrete-time UVLM at dt = panel / V) or of its middle (dt -> 0).
+        delay = edges[1:] if settings.wake_delay == "step" else 0.5 * (edges[:-1] + edges[1:])
+        self._tau = delay / self.semi_chord
         self._te = np.arange(S) + (M - 1) * S  # bound index of each trailing-edge ring
         self.n_wake = nw
         self._quarter, self._mirror = quarter, mirror
