@@ -92,10 +92,11 @@ def _steady_lattice(cfg: Config, beam: StrainBeam, q: FloatArray, s_st: FloatArr
 
 
 def _lattice(cfg: Config, stations: StationModes, steady_terms: bool = False,
-             force_law: str = "free_stream") -> FrequencyVortexLattice:
+             force_law: str = "free_stream", wake_delay: str = "step") -> FrequencyVortexLattice:
     """The frequency-domain lattice of the config's wing on these stations."""
     settings = LatticeSettings(chordwise_panels=cfg.aero.chordwise_panels,
-                               wake_length_chords=cfg.aero.wake_length_chords, mirror_root=cfg.aero.mirror_root)
+                               wake_length_chords=cfg.aero.wake_length_chords, mirror_root=cfg.aero.mirror_root,
+                               wake_delay=wake_delay)
     return FrequencyVortexLattice(stations, cfg.wing.chord, cfg.wing.elastic_axis, settings, steady_terms=steady_terms,
                                   force_law=force_law)
 
@@ -204,6 +205,7 @@ def setup_linear_flutter(
     steady_terms: bool = False,
     force_law: str = "free_stream",
     damping_about: str = "undeformed",
+    wake_delay: str = "step",
 ) -> LinearFlutterSetup:
     """Build the beam, its modes about the chosen state, and the aerodynamic model of ``cfg``.
 
@@ -222,6 +224,10 @@ def setup_linear_flutter(
     (default): the constant damping matrix of the time-domain model (``assembly.build_model``), so
     that the eigenvalues are those of the model the time domain integrates. "equilibrium": built on
     the modes of the state linearized about (the same about the undeformed wing).
+
+    ``wake_delay`` (lattice only): the convection delay of the wake rings'
+    strengths (``LatticeSettings.wake_delay``): "step" (default), the image of the time-domain
+    UVLM at dt = panel / V; "centroid", closer to its limit dt -> 0.
     """
     if damping_about not in DAMPING_ABOUT:
         raise ValueError(f"`damping_about` must be one of {DAMPING_ABOUT}, got {damping_about!r}")
@@ -252,7 +258,7 @@ def setup_linear_flutter(
     if aero_model == "vlm":
         on = steady_terms and about == "deformed"
         aero: FrequencyVortexLattice | StripTheory = _lattice(cfg, model.stations, on,
-                                                              force_law if on else "free_stream")
+                                                              force_law if on else "free_stream", wake_delay)
     else:
         aero = StripTheory(model.stations, cfg.wing.chord, cfg.wing.elastic_axis)
     return LinearFlutterSetup(beam, model, aero, eq)
@@ -270,10 +276,11 @@ def run_linear_flutter(
     steady_terms: bool = False,
     force_law: str = "free_stream",
     damping_about: str = "undeformed",
+    wake_delay: str = "step",
 ) -> tuple[LinearFlutterSetup, LinearFlutterResult]:
     """Set up (see :func:`setup_linear_flutter`) and sweep ``speeds`` by the p-k method."""
     setup = setup_linear_flutter(cfg, n_modes, about, aero_model, equilibrium_speed, equilibrium, steady_terms,
-                                 force_law, damping_about)
+                                 force_law, damping_about, wake_delay)
     assert cfg.aero is not None
     result = linear_flutter(setup.model, setup.aero, speeds, cfg.aero.density, progress=progress)
     return setup, result
@@ -329,14 +336,14 @@ class EachResult:
 
 def roots_about_equilibrium(cfg: Config, speed: float, n_modes: int = 5, aero_model: str = "vlm",
                             steady_terms: bool = False, force_law: str = "free_stream",
-                            damping_about: str = "undeformed"):
+                            damping_about: str = "undeformed", wake_delay: str = "step"):
     """The p-k roots at ``speed`` about that speed's own static aeroelastic equilibrium, each
     carried by a short p-k ramp from its natural mode (``linear_each.Roots``), and the equilibrium."""
     from ..core.aeroelastic.linear_each import Roots
 
     assert cfg.aero is not None
     setup = setup_linear_flutter(cfg, n_modes, "deformed", aero_model, float(speed), steady_terms=steady_terms,
-                                 force_law=force_law, damping_about=damping_about)
+                                 force_law=force_law, damping_about=damping_about, wake_delay=wake_delay)
     ramp = np.linspace(0.25 * speed, speed, EACH_RAMP)
     res = linear_flutter(setup.model, setup.aero, ramp, cfg.aero.density)
     Phi = setup.model.shapes  # (m, n)
@@ -405,6 +412,7 @@ def run_linear_flutter_each(
     steady_terms: bool = False,
     force_law: str = "free_stream",
     damping_about: str = "undeformed",
+    wake_delay: str = "step",
     method: str = "pk",
     dt: float | None = None,
     subiterations: int = 3,
@@ -428,7 +436,8 @@ def run_linear_flutter_each(
             return roots_of_step_map(cfg, model, v, step, subiterations, n_modes)
     else:
         def roots_at(v: float):  # type: ignore[no-untyped-def]
-            return roots_about_equilibrium(cfg, v, n_modes, aero_model, steady_terms, force_law, damping_about)
+            return roots_about_equilibrium(cfg, v, n_modes, aero_model, steady_terms, force_law, damping_about,
+                                           wake_delay)
 
     from ..core.aeroelastic.linear_each import MAC_MIN, Roots, crossings, mac, track
 

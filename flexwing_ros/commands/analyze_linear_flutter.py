@@ -48,6 +48,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--damping-about", choices=("undeformed", "equilibrium"), default="undeformed",
                    help="build the config's modal damping on the undeformed wing's modes (default: the constant "
                         "damping matrix the time domain integrates) or on the modes of the state linearized about")
+    p.add_argument("--wake-delay", choices=("step", "centroid"), default="step",
+                   help="the lattice's wake: each ring's strength delayed to its downstream edge (default: the "
+                        "time-domain UVLM's image at dt = panel / V) or to its middle (closer to dt -> 0)")
     p.add_argument("--method", choices=("pk", "state-space"), default="pk",
                    help="with --about each: p-k on the frequency-domain lattice (default), or the eigenvalues of the "
                         "time-domain coupled step linearized about each equilibrium (the UVLM's bound and wake "
@@ -87,9 +90,11 @@ def _run(args: argparse.Namespace) -> int:
         if args.about != "each":
             raise UsageError("--method state-space needs --about each (the time domain starts from each speed's "
                              "own equilibrium)")
-        if args.steady_terms or args.aero != "vlm" or args.damping_about != "undeformed":
+        if (args.steady_terms or args.aero != "vlm" or args.damping_about != "undeformed"
+                or args.wake_delay != "step"):
             raise UsageError("--method state-space linearizes the time-domain model itself: --steady-terms, "
-                             "--force-law, --aero strip and --damping-about equilibrium are p-k options")
+                             "--force-law, --aero strip, --damping-about equilibrium and --wake-delay are p-k "
+                             "options")
         if args.dt is not None and not (math.isfinite(args.dt) and args.dt > 0):
             raise UsageError(f"--dt must be a positive number, got {args.dt:g}")
         if args.subiterations is None:
@@ -108,6 +113,7 @@ def _run(args: argparse.Namespace) -> int:
         cfg, speeds, n_modes=args.modes, about=args.about, aero_model=args.aero,
         equilibrium_speed=eq_speed, progress=lambda done, total: progress.update(done),
         steady_terms=args.steady_terms, force_law=args.force_law, damping_about=args.damping_about,
+        wake_delay=args.wake_delay,
     )
     progress.close()
     wall = time.perf_counter() - t0
@@ -115,6 +121,7 @@ def _run(args: argparse.Namespace) -> int:
     doc["steady_terms"] = bool(args.steady_terms)
     doc["force_law"] = args.force_law
     doc["damping_about"] = args.damping_about
+    doc["wake_delay"] = args.wake_delay
     doc["wall_time_s"] = wall
     write_json(args.json, with_units(doc))
     print(f"{cfg.name}: linear flutter ({args.aero}, about {args.about}), {args.modes} modes, rho = {result.density:g} kg/m^3")
@@ -154,7 +161,8 @@ def _run_each(args: argparse.Namespace, cfg: object, speeds: np.ndarray, plots: 
     result = run_linear_flutter_each(cfg, speeds, n_modes=args.modes, aero_model=args.aero,  # type: ignore[arg-type]
                                      progress=lambda done, total: progress.update(done),
                                      steady_terms=args.steady_terms, force_law=args.force_law,
-                                     damping_about=args.damping_about, method=args.method, dt=dt,
+                                     damping_about=args.damping_about, wake_delay=args.wake_delay,
+                                     method=args.method, dt=dt,
                                      subiterations=args.subiterations if state_space else 3)
     progress.close()
     wall = time.perf_counter() - t0
@@ -164,6 +172,7 @@ def _run_each(args: argparse.Namespace, cfg: object, speeds: np.ndarray, plots: 
     doc["steady_terms"] = bool(args.steady_terms)
     doc["force_law"] = args.force_law
     doc["damping_about"] = args.damping_about
+    doc["wake_delay"] = args.wake_delay
     if state_space:
         doc["dt"] = dt
         doc["subiterations"] = args.subiterations

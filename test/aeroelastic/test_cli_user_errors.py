@@ -31,6 +31,8 @@ CONFIG = Path(__file__).resolve().parents[2] / "config" / "meng2021.yaml"
      "--method state-space needs --about each"),
     (["flutter-linear", CONFIG, "--speeds", "16", "24", "--about", "each", "--method", "state-space",
       "--steady-terms"], "are p-k options"),
+    (["flutter-linear", CONFIG, "--speeds", "16", "24", "--about", "each", "--method", "state-space",
+      "--wake-delay", "centroid"], "are p-k options"),
     (["flutter-linear", CONFIG, "--speeds", "16", "24", "--about", "each", "--dt", "0.001"],
      "--dt and --subiterations are options of --method state-space"),
     (["flutter-linear", CONFIG, "--speeds", "16", "24", "--about", "each", "--subiterations", "1"],

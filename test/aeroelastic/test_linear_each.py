@@ -114,3 +114,17 @@ def test_the_eigenvalue_analyses_damp_with_the_time_domain_models_matrix():
     assert np.max(np.abs(d_own - d_same) / d_same) > 0.02
     with pytest.raises(ValueError, match="damping_about"):
         setup_linear_flutter(cfg, 5, "deformed", equilibrium_speed=18.0, damping_about="deflected")
+
+
+def test_the_wake_delay_reaches_the_lattice():
+    """--wake-delay is the lattice's LatticeSettings.wake_delay (test_linear_pitch_incidence.py
+    validates both delays against the time-domain UVLM); quasi-steadily the two are one lattice."""
+    from flexwing_ros.analysis.linear_flutter import setup_linear_flutter
+    from flexwing_ros.config import load_config
+
+    cfg = load_config(ROOT / "config" / "meng2021.yaml")
+    step = setup_linear_flutter(cfg, 3)
+    cent = setup_linear_flutter(cfg, 3, wake_delay="centroid")
+    assert step.aero.settings.wake_delay == "step" and cent.aero.settings.wake_delay == "centroid"
+    assert np.allclose(cent.aero.gaf(0.0), step.aero.gaf(0.0), rtol=0.0, atol=1e-12 * np.abs(step.aero.gaf(0.0)).max())
+    assert not np.allclose(cent.aero.gaf(0.3j), step.aero.gaf(0.3j), rtol=1e-3)
