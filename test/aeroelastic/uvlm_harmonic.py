@@ -20,26 +20,43 @@ def time_domain_harmonic_force(M: int, k: float, motion: str, alpha: float = 0.0
     start transient has decayed by then) with the mean force as a third unknown."""
     from flexwing_ros.core.aero import UnsteadyVLM, UVLMConfig, rectangular_grid
 
+    from flexwing_ros.core.aero import rectangular_grid
+
     axis = AXES[motion]
     V, b = 1.0, 0.5 * CHORD
     w, dt, x0 = k * V / b, CHORD / M / V, 1e-3
     g0 = rectangular_grid(SPAN, CHORD, M, N, elastic_axis=0.25, alpha=alpha)
-    solver = UnsteadyVLM(UVLMConfig(density=2.0, mirror_root=True, core_radius=0.0, wake_length_chords=20))
-    state = solver.initialize(g0, np.array([0.0, V, 0.0]), dt=dt, steady=True)
-    n = int(8 * 2 * np.pi / w / dt)
-    t = dt * np.arange(1, n + 1)
-    force = np.empty((n, 3))
-    for i, tn in enumerate(t):
+
+    def motion_at(tn: float):  # type: ignore[no-untyped-def]
         g = g0.copy()
         g[..., axis] += x0 * np.sin(w * tn)
         gv = np.zeros_like(g)
         gv[..., axis] = x0 * w * np.cos(w * tn)
+        return g, gv
+
+    return _driven(g0, dt, w, x0, motion_at, lambda r: r.force)
+
+
+def _driven(g0: np.ndarray, dt: float, w: float, x0: float, motion_at, read) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """The core's UVLM started steady on ``g0`` (V = 1 along +Y) and driven for eight periods by
+    ``motion_at(t) -> (grid, grid velocity)``; ``read(result)`` of every step, fitted over the last
+    two periods by sin, cos and a mean, per unit amplitude ``x0``: complex (sin + i cos)."""
+    from flexwing_ros.core.aero import UnsteadyVLM, UVLMConfig
+
+    solver = UnsteadyVLM(UVLMConfig(density=2.0, mirror_root=True, core_radius=0.0, wake_length_chords=20))
+    state = solver.initialize(g0, np.array([0.0, 1.0, 0.0]), dt=dt, steady=True)
+    n = int(8 * 2 * np.pi / w / dt)
+    t = dt * np.arange(1, n + 1)
+    out = []
+    for tn in t:
+        g, gv = motion_at(tn)
         step = solver.step(state, g, grid_velocity=gv, dt=dt)
         state = step.state
-        force[i] = step.result.force
+        out.append(read(step.result))
+    out_a = np.asarray(out)
     last = t > t[-1] - 4 * np.pi / w
     A = np.stack([np.sin(w * t[last]), np.cos(w * t[last]), np.ones(last.sum())], axis=1)
-    a, c, _ = np.linalg.lstsq(A, force[last], rcond=None)[0]
+    a, c, _ = np.linalg.lstsq(A, out_a[last], rcond=None)[0]
     return (a + 1j * c) / x0
 
 
@@ -67,29 +84,21 @@ def time_domain_harmonic_pitch(M: int, k: float, alpha: float, substeps: int = 1
     arms of the steady forces, ``e . sum (e x r_i) x f0_i``: the structure's dead-load part, which
     the lattice's fixed-shape generalized force leaves out. It is removed here, with the steady
     loads of the time-domain force law (the lattice's eq55 steady forces, the core's to 1e-15)."""
-    from flexwing_ros.core.aero import UnsteadyVLM, UVLMConfig, rectangular_grid
+    from flexwing_ros.core.aero import rectangular_grid
     from flexwing_ros.core.aeroelastic.linear_aero import FrequencyVortexLattice, LatticeSettings
 
     V, b = 1.0, 0.5 * CHORD
     w, dt = k * V / b, CHORD / M / V / substeps
     g0 = rectangular_grid(SPAN, CHORD, M, N, elastic_axis=0.25, alpha=alpha)
-    solver = UnsteadyVLM(UVLMConfig(density=2.0, mirror_root=True, core_radius=0.0, wake_length_chords=20))
-    state = solver.initialize(g0, np.array([0.0, V, 0.0]), dt=dt, steady=True)
-    n = int(8 * 2 * np.pi / w / dt)
-    t = dt * np.arange(1, n + 1)
-    out = np.empty((n, 2))
-    for i, tn in enumerate(t):
+
+    def motion_at(tn: float):  # type: ignore[no-untyped-def]
         a, ad = x0 * np.sin(w * tn), x0 * w * np.cos(w * tn)
         g = rectangular_grid(SPAN, CHORD, M, N, elastic_axis=0.25, alpha=alpha + a)
         gv = np.zeros_like(g)
         gv[..., 1], gv[..., 2] = ad * g[..., 2], -ad * g[..., 1]  # e x r, nose-up rate ad
-        step = solver.step(state, g, grid_velocity=gv, dt=dt)
-        state = step.state
-        out[i] = step.result.force[2], step.result.moment @ PITCH_AXIS
-    last = t > t[-1] - 4 * np.pi / w
-    A = np.stack([np.sin(w * t[last]), np.cos(w * t[last]), np.ones(last.sum())], axis=1)
-    a, c, _ = np.linalg.lstsq(A, out[last], rcond=None)[0]
-    res = (a + 1j * c) / x0
+        return g, gv
+
+    res = _driven(g0, dt, w, x0, motion_at, lambda r: (r.force[2], r.moment @ PITCH_AXIS))
     settings = LatticeSettings(chordwise_panels=M, wake_length_chords=20, wake_panels_per_chord=M, wake_growth=1.0)
     vlm = FrequencyVortexLattice(pitch_plunge_stations(alpha), CHORD, 0.25, settings, steady_terms=True, force_law="eq55")
     f_lead, p_lead, f_chord, p_chord = vlm.eq55_steady_forces(V, 2.0)
