@@ -71,7 +71,11 @@ def aeroelastic_equilibrium(cfg: Config, speed: float) -> Equilibrium:
     from ..core.aeroelastic.static import solve_static_aero
 
     model = build_model(cfg)
-    res = solve_static_aero(model, speed)
+    return _equilibrium(model, solve_static_aero(model, speed), speed)
+
+
+def _equilibrium(model, res, speed: float) -> Equilibrium:  # type: ignore[no-untyped-def]
+    """The :class:`Equilibrium` of a solved static aeroelastic state ``res`` of ``model``."""
     g = model.gravity if np.any(np.asarray(model.gravity) != 0) else None
     return Equilibrium(
         q=res.q,
@@ -369,19 +373,11 @@ def roots_of_step_map(cfg: Config, model, speed: float, dt: float, subiterations
     structural roots (a share in the strains and rates above 1e-3 of the largest) to the natural
     modes that maximizes the summed MAC of their strain shapes. Each root is labelled with its
     natural mode's kind."""
-    from ..core.aeroelastic import CoupledStepper, solve_static_aero
     from ..core.aeroelastic.linear_each import Roots, mac
-    from ..core.aeroelastic.step_map import StepMap, discrete_modes
     from ..core.beam import modal_analysis
 
-    res = solve_static_aero(model, float(speed), tol=STEP_MAP_STATIC_TOL)
-    stepper = CoupledStepper(model, float(speed), dt, subiterations=subiterations)
-    sm = StepMap(stepper, stepper.initial_state(res.q))
-    modes = discrete_modes(sm.jacobian(), sm)
-    g = model.gravity if np.any(np.asarray(model.gravity) != 0) else None
-    loads = res.loads.beam_loads(g)
-    natural = modal_analysis(model.beam, res.q, loads, n_modes=n_modes)
-    structural = np.flatnonzero(modes.participation > 1e-3 * modes.participation.max())
+    eq, modes, structural = _step_modes(model, speed, dt, subiterations)
+    natural = modal_analysis(model.beam, eq.q, eq.loads, n_modes=n_modes)
     M = mac(natural.shapes, modes.shapes[structural])
     rows, cols = scipy.optimize.linear_sum_assignment(-M)
     m, n = natural.shapes.shape
@@ -395,11 +391,23 @@ def roots_of_step_map(cfg: Config, model, speed: float, dt: float, subiterations
     for r, c in zip(rows, cols):
         j = structural[c]
         damping[r], freq[r], shapes[r] = modes.damping[j], modes.frequency_hz[j], modes.shapes[j]
-    roots = Roots(float(speed), damping, freq, tuple(natural.kinds), shapes)
-    eq = Equilibrium(q=res.q, loads=loads, speed=float(speed), iterations=res.iterations,
-                     residual=float(res.residuals[-1]), tip_displacement=np.asarray(res.tip_displacement, float),
-                     beam=model.beam)
-    return roots, eq
+    return Roots(float(speed), damping, freq, tuple(natural.kinds), shapes), eq
+
+
+def _step_modes(model, speed: float, dt: float, subiterations: int):  # type: ignore[no-untyped-def]
+    """The equilibrium at ``speed`` (to :data:`STEP_MAP_STATIC_TOL`), the oscillatory eigenvalues
+    of the coupled step linearized about it (``step_map.discrete_modes``), and the indices of the
+    structural ones: a share in the strains and rates above 1e-3 of the largest (the UVLM's own
+    roots have none to round-off)."""
+    from ..core.aeroelastic import CoupledStepper, solve_static_aero
+    from ..core.aeroelastic.step_map import StepMap, discrete_modes
+
+    res = solve_static_aero(model, float(speed), tol=STEP_MAP_STATIC_TOL)
+    stepper = CoupledStepper(model, float(speed), dt, subiterations=subiterations)
+    sm = StepMap(stepper, stepper.initial_state(res.q))
+    modes = discrete_modes(sm.jacobian(), sm)
+    structural = np.flatnonzero(modes.participation > 1e-3 * modes.participation.max())
+    return _equilibrium(model, res, speed), modes, structural
 
 
 def run_linear_flutter_each(
@@ -580,21 +588,6 @@ def result_json(result: LinearFlutterResult, setup: LinearFlutterSetup, about: s
     return out
 
 
-__all__ = [
-    "AERO_MODELS",
-    "EachResult",
-    "each_result_json",
-    "run_linear_flutter_each",
-    "Equilibrium",
-    "LinearFlutterSetup",
-    "aeroelastic_equilibrium",
-    "result_json",
-    "run_linear_flutter",
-    "setup_linear_flutter",
-    "static_equilibrium",
-    "steady_nodal_loads",
-]
-
 
 #: relative speed tolerance of :func:`state_space_boundary` (the boundary under dt refinement moves
 #: by 0.05-0.2 m/s per halving: 1e-5 of 18 m/s, 2e-4 m/s, keeps the observed order clean)
@@ -604,16 +597,8 @@ STATE_SPACE_XTOL = 1e-5
 def least_stable_root(cfg: Config, model, speed: float, dt: float, subiterations: int = 3) -> tuple[float, float]:  # type: ignore[no-untyped-def]
     """(growth rate 1/s, frequency Hz) of the least stable structural eigenvalue of the coupled step
     linearized about the static equilibrium at ``speed``: the mode a time-domain probe sees grow
-    first. Structural: a share in the strains and rates above 1e-3 of the largest share (the
-    UVLM's own roots have none to round-off)."""
-    from ..core.aeroelastic import CoupledStepper, solve_static_aero
-    from ..core.aeroelastic.step_map import StepMap, discrete_modes
-
-    res = solve_static_aero(model, float(speed), tol=STEP_MAP_STATIC_TOL)
-    stepper = CoupledStepper(model, float(speed), dt, subiterations=subiterations)
-    sm = StepMap(stepper, stepper.initial_state(res.q))
-    modes = discrete_modes(sm.jacobian(), sm)
-    structural = np.flatnonzero(modes.participation > 1e-3 * modes.participation.max())
+    first (structural as :func:`_step_modes` says)."""
+    _, modes, structural = _step_modes(model, speed, dt, subiterations)
     i = structural[int(np.argmax(modes.growth_rate[structural]))]
     return float(modes.growth_rate[i]), float(modes.frequency_hz[i])
 
@@ -643,6 +628,25 @@ def state_space_boundary(cfg: Config, low: float, high: float, dt: float, subite
                           "no onset bracketed")
         return out
     v = float(scipy.optimize.brentq(rate, low, high, xtol=STATE_SPACE_XTOL * low))
-    out.update(speed=v, frequency_hz=seen[v][1] if v in seen else least_stable_root(cfg, model, v, dt, subiterations)[1],
-               evaluations=len(seen))
+    rate(v)  # brentq's answer is its last trial speed: seen already, as a rule
+    out.update(speed=v, frequency_hz=seen[v][1], evaluations=len(seen))
     return out
+
+
+__all__ = [
+    "AERO_MODELS",
+    "EachResult",
+    "each_result_json",
+    "run_linear_flutter_each",
+    "Equilibrium",
+    "LinearFlutterSetup",
+    "aeroelastic_equilibrium",
+    "result_json",
+    "run_linear_flutter",
+    "setup_linear_flutter",
+    "state_space_boundary",
+    "least_stable_root",
+    "roots_of_step_map",
+    "static_equilibrium",
+    "steady_nodal_loads",
+]
