@@ -369,6 +369,18 @@ DOWN_SWEEP_START = ("each speed continued from the previous (faster) speed's fin
                     "down speed continues from the up sweep's fastest")
 
 
+def _first_loss(v: Any) -> tuple[float | None, float | None, float | None]:
+    """(time, tip Uz amplitude, twist amplitude) when a transient first left the model (either limit)."""
+    return v.lost_at, v.lost_at_tip_uz_amplitude, v.lost_at_twist_amplitude
+
+
+def _limit_record(limit: tuple[float | None, float | None, float | None] | None, name: str) -> dict[str, Any]:
+    """When (s) and at what size (tip Uz m, twist deg) a transient first passed one validity limit."""
+    t, uz, tw = limit if limit is not None else (None, None, None)
+    return {f"{name}_lost_at": t, f"{name}_lost_tip_uz_amplitude": uz,
+            f"{name}_lost_twist_amplitude_deg": None if tw is None else math.degrees(tw)}
+
+
 def lco_record(model: AeroelasticModel, run: LCORun) -> dict[str, Any]:
     """The JSON record of one transient of :func:`lco_analysis` (a ``branches`` entry)."""
     v = run.validity
@@ -393,11 +405,8 @@ def lco_record(model: AeroelasticModel, run: LCORun) -> dict[str, Any]:
         "wake_row_length": v.wake_row_length,
         "te_excursion_rows": v.te_excursion / v.wake_row_length,
         # when (s) and at what size of oscillation the transient first left the model, anywhere in it
-        "validity_lost_at": v.lost_at,
+        **_limit_record(_first_loss(v), "validity"),
         "validity_lost_by": v.lost_by,
-        "validity_lost_tip_uz_amplitude": v.lost_at_tip_uz_amplitude,
-        "validity_lost_twist_amplitude_deg": None if v.lost_at_twist_amplitude is None
-        else math.degrees(v.lost_at_twist_amplitude),
         "validity_limits": {name: {"t": lt, "tip_uz_amplitude": la,
                                    "twist_amplitude_deg": None if lw is None else math.degrees(lw)}
                             for name, (lt, la, lw) in v.limits.items()},
@@ -417,13 +426,6 @@ _LCO_CONVERGED_KEYS = (("tip_uz_amplitude", "end amplitude, tip Uz, m"),
                        ("twist_amplitude_deg", "end amplitude, tip twist, deg"),
                        ("attached_flow_lost_tip_uz_amplitude", "tip Uz amplitude when attached flow was left, m"),
                        ("attached_flow_lost_twist_amplitude_deg", "twist amplitude when attached flow was left, deg"))
-
-
-def _limit_record(limit: tuple[float | None, float | None, float | None] | None, name: str) -> dict[str, Any]:
-    """When (s) and at what size (tip Uz m, twist deg) a transient first passed one validity limit."""
-    t, uz, tw = limit if limit is not None else (None, None, None)
-    return {f"{name}_lost_at": t, f"{name}_lost_tip_uz_amplitude": uz,
-            f"{name}_lost_twist_amplitude_deg": None if tw is None else math.degrees(tw)}
 
 
 def dt_convergence_record(runs: Sequence[LCORun]) -> dict[str, Any]:
@@ -456,10 +458,7 @@ def dt_convergence_record(runs: Sequence[LCORun]) -> dict[str, Any]:
              "growth_rate": r.heave.growth_rate if math.isfinite(r.heave.growth_rate) else None,
              # the size at which the growing oscillation left the model: read in the growth,
              # before any saturation, so comparable even where the end states differ
-             "validity_lost_at": r.validity.lost_at,
-             "validity_lost_tip_uz_amplitude": r.validity.lost_at_tip_uz_amplitude,
-             "validity_lost_twist_amplitude_deg": None if r.validity.lost_at_twist_amplitude is None
-             else math.degrees(r.validity.lost_at_twist_amplitude),
+             **_limit_record(_first_loss(r.validity), "validity"),
              **_limit_record(r.validity.limits.get("attached_flow"), "attached_flow"),
              **_limit_record(r.validity.limits.get("fixed_wake"), "fixed_wake"),
              "wall_time": r.history.wall_time} for r in runs]
