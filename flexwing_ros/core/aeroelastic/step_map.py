@@ -99,12 +99,10 @@ def layout_of(state: CoupledState) -> StateLayout:
 
 def follower_loads(loads: AeroLoads) -> AeroLoads:
     """The same loads in each node's own frame (rotations the identity): the structural step sees
-    exactly the same follower forces and moments (``AeroLoads.beam_loads``)."""
-    Ct = np.swapaxes(loads.rotations, 1, 2)
-    f = np.einsum("kij,kj->ki", Ct, loads.forces)
-    m = np.einsum("kij,kj->ki", Ct, loads.moments)
+    exactly the same follower forces and moments, being those of ``AeroLoads.beam_loads``."""
+    own = loads.beam_loads()
     eye = np.broadcast_to(np.eye(3), loads.rotations.shape).copy()
-    return AeroLoads(loads.t, f, m, eye, loads.lift, loads.CL, loads.force)
+    return AeroLoads(loads.t, own.follower_forces, own.follower_moments, eye, loads.lift, loads.CL, loads.force)
 
 
 def pack(state: CoupledState) -> Array:
