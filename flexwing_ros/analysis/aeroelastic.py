@@ -422,7 +422,7 @@ def lco_record(model: AeroelasticModel, run: LCORun) -> dict[str, Any]:
 #: growing oscillation passed the attached-flow limit is read during the growth, so it compares
 #: across any end state; the fixed-wake limit is not extrapolated: it is one wake row, |V| dt, so
 #: it tightens with the step by construction.
-_LCO_CONVERGED_KEYS = (("tip_uz_amplitude", "end amplitude, tip Uz, m"),
+LCO_CONVERGED_KEYS = (("tip_uz_amplitude", "end amplitude, tip Uz, m"),
                        ("twist_amplitude_deg", "end amplitude, tip twist, deg"),
                        ("attached_flow_lost_tip_uz_amplitude", "tip Uz amplitude when attached flow was left, m"),
                        ("attached_flow_lost_twist_amplitude_deg", "twist amplitude when attached flow was left, deg"))
@@ -435,7 +435,7 @@ def dt_convergence_record(runs: Sequence[LCORun]) -> dict[str, Any]:
     alike otherwise (the amplitudes are then a transient's), ``state-changed`` when the time step
     decides the end state. ``relative_change_*`` compare the two finest runs. With three runs or
     more, the three finest are extrapolated (Richardson, first order: the coupled scheme's
-    :data:`FORMAL_ORDER`) for each amplitude A of :data:`_LCO_CONVERGED_KEYS`: the end amplitudes
+    :data:`FORMAL_ORDER`) for each amplitude A of :data:`LCO_CONVERGED_KEYS`: the end amplitudes
     only when ``compared``, the size at which attached flow was left always (it is read during
     the growth); keys ``extrapolated_A``, ``A_uncertainty``, ``A_order``, ``A_status``,
     ``A_reason``."""
@@ -486,7 +486,7 @@ def dt_convergence_record(runs: Sequence[LCORun]) -> dict[str, Any]:
         return out
     # flat keys, one set per amplitude (the units map gives each key one unit: a record per
     # amplitude would put an order and an amplitude under one key)
-    for key, what in _LCO_CONVERGED_KEYS:
+    for key, what in LCO_CONVERGED_KEYS:
         if key in ("tip_uz_amplitude", "twist_amplitude_deg") and not same:
             e = None
             status, reason = "not-a-cycle", "the runs do not all end on a limit cycle: no end amplitude to converge"
@@ -645,5 +645,5 @@ def boundary_from_records(doc: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-__all__ = ["FORMAL_ORDER", "REFINEMENT_RATIO", "boundary_from_records", "convergence_steps", "flutter_convergence",
+__all__ = ["FORMAL_ORDER", "LCO_CONVERGED_KEYS", "REFINEMENT_RATIO", "boundary_from_records", "convergence_steps", "flutter_convergence",
            "flutter_search", "gust_campaign", "lco_analysis", "lco_record", "probe_record", "static_point", "static_sweep"]

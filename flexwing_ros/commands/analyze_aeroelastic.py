@@ -296,7 +296,7 @@ def _flutter_converged(args: argparse.Namespace, cfg, model, st, workers: int) -
 
 
 def _lco(args: argparse.Namespace) -> int:
-    from flexwing_ros.analysis.aeroelastic import lco_analysis
+    from flexwing_ros.analysis.aeroelastic import LCO_CONVERGED_KEYS, lco_analysis
     from flexwing_ros.core.aeroelastic.lco import LCOSettings
 
     _positive("--step", args.step)
@@ -316,8 +316,6 @@ def _lco(args: argparse.Namespace) -> int:
                          subiterations=args.subiterations, window=args.window)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    if args.convergence_levels < 2:
-        raise UsageError(f"--convergence-levels must be >= 2 (dt and dt / 2 at least), got {args.convergence_levels}")
     total = len(args.amplitudes) * (2 * n - 1) + (0 if args.no_convergence else args.convergence_levels)
     prog = Progress("lco", total)
     count = [0]
@@ -372,8 +370,7 @@ def _lco(args: argparse.Namespace) -> int:
         if c["relative_change_tip_uz"] is not None:
             print(f"    the two finest steps differ by {c['relative_change_tip_uz']:.1%} in tip Uz amplitude")
         if len(c["runs"]) >= 3:
-            for key in ("tip_uz_amplitude", "twist_amplitude_deg", "attached_flow_lost_tip_uz_amplitude",
-                        "attached_flow_lost_twist_amplitude_deg"):
+            for key, _ in LCO_CONVERGED_KEYS:
                 if c[f"extrapolated_{key}"] is not None:
                     print(f"    dt -> 0, {key}: {c[f'extrapolated_{key}']:.4g} +- {c[f'{key}_uncertainty']:.2g} (order "
                           f"{c[f'{key}_order']:.2f}, {c[f'{key}_status']})")
